@@ -1,0 +1,441 @@
+//! The universal model of the drive: the elements joined at one pressure node, eqs. (4)/(5).
+//!
+//! ```text
+//! state y = [p1, ω2, x, v]: line pressure [Pa], motor speed [rad/s], spool travel [m], spool velocity [m/s]
+//! dp1/dt = E(p1)/Vc · [Q10(t) − Q11 − Q12 − Q14 − Q20 − Q21 − Q22 − Q24 − Q3 − S·v]
+//! Vc     = (V1 + V10)/2 + (V2 + V20)/2 + V3 + Vline
+//! dω2/dt = (M2 − Mc(t))/J                 (load.rs: held at rest by a reactive load)
+//! dx/dt = v,  m·dv/dt = …                 (relief_valve.rs: seat, overlap, stroke stop)
+//! ```
+//!
+//! The outputs (MODEL.md) add the two flows the paper plots:
+//! q1 = Q10 − Q11 − Q12 − Q14 − (V1 + V10)/(2E)·dp1/dt (pump delivery) and
+//! q2 = Q20 + Q21 + Q22 + Q24 + (V2 + V20)/(2E)·dp1/dt (flow into the motor).
+//!
+//! Discontinuities are the modes of the spool and the shaft (`Mode`), located as events by the
+//! solver, and the feed ripple's kinks in time, which are breakpoints. Initial state: all zero,
+//! spool seated, shaft at rest (a cold start: the pump is switched on at t = 0).
+
+pub mod feed;
+pub mod fluid;
+pub mod load;
+pub mod motor;
+pub mod pump;
+pub mod relief_valve;
+pub mod stages;
+
+use crate::params::{LoadKind, Params};
+use crate::solver::{MAX_EVENTS, OdeSystem};
+use feed::FeedRipple;
+use fluid::Fluid;
+use load::{Load, ShaftMode};
+use motor::Motor;
+use nalgebra::Vector4;
+use pump::Pump;
+use relief_valve::{ReliefValve, SpoolMode};
+
+/// The state vector `[p1 Pa, ω2 rad/s, x m, v m/s]`.
+pub type State = Vector4<f64>;
+
+/// Index of p1 in [`State`].
+pub const P1: usize = 0;
+/// Index of ω2.
+pub const OMEGA2: usize = 1;
+/// Index of the spool travel x.
+pub const X: usize = 2;
+/// Index of the spool velocity v.
+pub const V: usize = 3;
+
+/// The discrete part of the state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mode {
+    pub spool: SpoolMode,
+    pub shaft: ShaftMode,
+}
+
+/// The drive, in SI, built from valid [`Params`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Drive {
+    pub pump: Pump,
+    pub motor: Motor,
+    pub valve: ReliefValve,
+    pub fluid: Fluid,
+    pub load: Load,
+    pub feed: FeedRipple,
+    /// Line volume Vline + valve cavity V3 [m³].
+    pub line_volume_m3: f64,
+    /// Suction p0, drain p0', outlet p2 [Pa gauge].
+    pub suction_pa: f64,
+    pub drain_pa: f64,
+    pub outlet_pa: f64,
+}
+
+/// Every output of MODEL.md at one instant, in SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outputs {
+    /// Line pressure p1 [Pa].
+    pub p1_pa: f64,
+    /// Motor torque M2 [N·m].
+    pub m2_nm: f64,
+    /// Motor speed ω2 [rad/s].
+    pub omega2_rad_s: f64,
+    /// Pump delivery q1 [m³/s].
+    pub q1_m3_s: f64,
+    /// Flow into the motor q2 [m³/s].
+    pub q2_m3_s: f64,
+    /// Valve flow q3 [m³/s].
+    pub q3_m3_s: f64,
+    /// Spool travel x [m].
+    pub valve_x_m: f64,
+    /// Bulk modulus E [Pa].
+    pub e_pa: f64,
+    /// Resistance moment Mc [N·m].
+    pub mc_nm: f64,
+}
+
+/// Every flow term of the pressure node [m³/s], and what the node does with them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flows {
+    pub q10: f64,
+    pub q11: f64,
+    pub q12: f64,
+    pub q14: f64,
+    pub q20: f64,
+    pub q21: f64,
+    pub q22: f64,
+    pub q24: f64,
+    pub q3: f64,
+    /// Volume swept by the spool, S·v.
+    pub swept: f64,
+    pub modulus_pa: f64,
+    pub m2_nm: f64,
+    pub mc_nm: f64,
+}
+
+impl Flows {
+    /// What is left to compress the fluid, Q10 − all losses and consumers [m³/s].
+    pub fn net(&self) -> f64 {
+        self.q10
+            - self.q11
+            - self.q12
+            - self.q14
+            - self.q20
+            - self.q21
+            - self.q22
+            - self.q24
+            - self.q3
+            - self.swept
+    }
+}
+
+const LPM_PER_MPA_TO_SI: f64 = 1e-3 / 60.0 / 1e6;
+const CM3: f64 = 1e-6;
+const MM: f64 = 1e-3;
+
+impl Drive {
+    /// Converts a preset into SI. The parameters must have passed [`Params::validate`].
+    pub fn from_params(p: &Params) -> Self {
+        let kl = p.circuit.leak_unit_lpm_per_mpa * LPM_PER_MPA_TO_SI;
+        let feed_m3_s = p.pump.feed_lpm * 1e-3 / 60.0;
+        Self {
+            pump: Pump {
+                displacement_m3_per_rad: feed_m3_s / p.pump.shaft_speed_rad_s,
+                shaft_speed_rad_s: p.pump.shaft_speed_rad_s,
+                control: p.pump.control,
+                c1_m3: p.pump.c1_cm3 * CM3,
+                leak_m3_per_s_pa: p.pump.c11 * kl,
+                flow_over_m3_per_s_pa: p.pump.c12 * kl,
+                inactive_volume_m3: p.pump.inactive_volume_cm3 * CM3,
+            },
+            motor: Motor {
+                displacement_m3_per_rad: p.motor.displacement_cm3 * CM3 / std::f64::consts::TAU,
+                inactive_volume_m3: p.motor.inactive_volume_cm3 * CM3,
+                c2_m3: p.motor.c2_cm3 * CM3,
+                leak_m3_per_s_pa: p.motor.c21 * kl,
+                flow_over_m3_per_s_pa: p.motor.c22 * kl,
+                mech_efficiency: p.motor.mech_efficiency,
+                inertia_kg_m2: p.motor.inertia_kg_m2,
+            },
+            valve: ReliefValve {
+                spring_rate_n_per_m: p.valve.spring_rate_n_per_mm * 1e3,
+                preload_m: p.valve.preload_mm * MM,
+                overlap_m: p.valve.overlap_mm * MM,
+                stroke_m: p.valve.stroke_mm * MM,
+                diameter_m: p.valve.diameter_mm * MM,
+                mass_kg: p.valve.mass_kg,
+                damping_n_s_per_m: p.valve.damping_n_s_per_m,
+                discharge_coeff: p.valve.discharge_coeff,
+                flow_force_coeff: p.valve.flow_force_coeff,
+            },
+            fluid: Fluid {
+                density_kg_m3: p.fluid.density_kg_m3,
+                polytropic_index: p.fluid.polytropic_index,
+                modulus_slope: p.fluid.modulus_slope,
+                modulus_pa: p.fluid.modulus_mpa * 1e6,
+                air_fraction: p.fluid.air_content_pct / 100.0,
+            },
+            load: Load {
+                kind: p.load.kind,
+                torque_nm: p.load.torque_nm,
+                rise_time_s: p.load.rise_time_s,
+                ripple_nm: p.load.ripple_nm,
+                ripple_rad_s: std::f64::consts::TAU * p.load.ripple_hz,
+            },
+            feed: FeedRipple::new(
+                p.feed_ripple.depth,
+                p.feed_ripple.omega_rad_s,
+                p.feed_ripple.shift_s,
+            ),
+            line_volume_m3: (p.circuit.line_volume_cm3 + p.circuit.valve_cavity_cm3) * CM3,
+            suction_pa: p.circuit.suction_mpa * 1e6,
+            drain_pa: p.circuit.drain_mpa * 1e6,
+            outlet_pa: p.circuit.outlet_mpa * 1e6,
+        }
+    }
+
+    /// The compressed volume Vc of the pressure node [m³].
+    pub fn node_volume_m3(&self) -> f64 {
+        self.pump.node_volume_m3() + self.motor.node_volume_m3() + self.line_volume_m3
+    }
+
+    /// The cold start: everything at rest, spool seated.
+    pub fn initial(&self) -> (Mode, State) {
+        (
+            Mode {
+                spool: SpoolMode::Seated,
+                shaft: self.load.initial_mode(),
+            },
+            State::zeros(),
+        )
+    }
+
+    /// Every flow of the node at `(t, y)` in `mode`.
+    pub fn flows(&self, mode: Mode, t_s: f64, y: &State) -> Flows {
+        let (p1, omega2, x, v) = (y[P1], y[OMEGA2], y[X], y[V]);
+        let dp = p1 - self.outlet_pa;
+        let e = self.fluid.bulk_modulus_pa(p1);
+        let h = self.valve.opening_m(mode.spool, x);
+        let moving = matches!(mode.spool, SpoolMode::Covered | SpoolMode::Open);
+        Flows {
+            q10: self.pump.geometric_feed(self.feed.factor(t_s)),
+            q11: self.pump.leakage(p1, self.drain_pa),
+            q12: self.pump.flow_over(p1, self.suction_pa),
+            q14: self.pump.compression_flow(dp, e),
+            q20: self.motor.geometric_flow(omega2),
+            q21: self.motor.leakage(p1, self.drain_pa),
+            q22: self.motor.flow_over(dp),
+            q24: self.motor.compression_flow(omega2, dp, e),
+            q3: self.valve.flow(h, dp, self.fluid.density_kg_m3),
+            swept: if moving {
+                self.valve.area_m2() * v
+            } else {
+                0.0
+            },
+            modulus_pa: e,
+            m2_nm: self.motor.torque(dp),
+            mc_nm: self.load.resistance_nm(t_s),
+        }
+    }
+
+    /// dp1/dt from the node's flows [Pa/s].
+    fn pressure_rate(&self, f: &Flows) -> f64 {
+        f.modulus_pa / self.node_volume_m3() * f.net()
+    }
+
+    /// The outputs of MODEL.md at `(t, y)` in `mode`.
+    pub fn outputs(&self, mode: Mode, t_s: f64, y: &State) -> Outputs {
+        let f = self.flows(mode, t_s, y);
+        let dp1_dt = self.pressure_rate(&f);
+        let e = f.modulus_pa;
+        Outputs {
+            p1_pa: y[P1],
+            m2_nm: f.m2_nm,
+            omega2_rad_s: y[OMEGA2],
+            q1_m3_s: f.q10 - f.q11 - f.q12 - f.q14 - self.pump.node_volume_m3() / e * dp1_dt,
+            q2_m3_s: f.q20 + f.q21 + f.q22 + f.q24 + self.motor.node_volume_m3() / e * dp1_dt,
+            q3_m3_s: f.q3,
+            valve_x_m: y[X],
+            e_pa: e,
+            mc_nm: f.mc_nm,
+        }
+    }
+
+    /// A scale for each state: the absolute tolerance is `rtol` times this.
+    fn state_scale(&self) -> State {
+        let p_scale = self.valve.cracking_pressure_pa().max(1e6);
+        Vector4::new(
+            p_scale * 0.01,
+            1.0,
+            self.valve.stroke_m * 0.01,
+            self.valve.stroke_m,
+        )
+    }
+}
+
+impl OdeSystem<4> for Drive {
+    type Mode = Mode;
+
+    fn rhs(&self, mode: Mode, t: f64, y: &State) -> State {
+        let f = self.flows(mode, t, y);
+        let dp = y[P1] - self.outlet_pa;
+        let (dx, dv) = self.valve.motion(mode.spool, y[X], y[V], dp);
+        let domega = self
+            .load
+            .acceleration(mode.shaft, self.motor.inertia_kg_m2, f.m2_nm, f.mc_nm);
+        Vector4::new(self.pressure_rate(&f), domega, dx, dv)
+    }
+
+    fn jacobian(&self, mode: Mode, t: f64, y: &State) -> Option<(nalgebra::Matrix4<f64>, State)> {
+        let (p1, omega2, x) = (y[P1], y[OMEGA2], y[X]);
+        let dp = p1 - self.outlet_pa;
+        let (e, e_p) = self.fluid.bulk_modulus_and_slope(p1);
+        let f = self.flows(mode, t, y);
+        let net = f.net();
+        let vc = self.node_volume_m3();
+        let h = self.valve.opening_m(mode.spool, x);
+        let (_, q3_h, q3_dp) = self.valve.flow_and_slopes(h, dp, self.fluid.density_kg_m3);
+        let flowing = matches!(mode.spool, SpoolMode::Open | SpoolMode::AtStop);
+        let moving = matches!(mode.spool, SpoolMode::Covered | SpoolMode::Open);
+        let (pm, mm) = (&self.pump, &self.motor);
+        // ∂(net flow)/∂p1, ∂/∂ω2, ∂/∂x, ∂/∂v.
+        let compress_p = |c_m3: f64, speed: f64| c_m3 * speed * (1.0 / e - dp * e_p / (e * e));
+        let net_p = -pm.leak_m3_per_s_pa
+            - pm.flow_over_m3_per_s_pa
+            - mm.leak_m3_per_s_pa
+            - mm.flow_over_m3_per_s_pa
+            - compress_p(pm.c1_m3, pm.shaft_speed_rad_s)
+            - compress_p(mm.c2_m3, omega2.abs())
+            - q3_dp;
+        let net_w = -mm.displacement_m3_per_rad - mm.c2_m3 * omega2.signum() * dp / e;
+        let net_x = if flowing { -q3_h } else { 0.0 };
+        let net_v = if moving { -self.valve.area_m2() } else { 0.0 };
+        let k = e / vc;
+        let mut jac = nalgebra::Matrix4::zeros();
+        jac[(0, 0)] = e_p / vc * net + k * net_p;
+        jac[(0, 1)] = k * net_w;
+        jac[(0, 2)] = k * net_x;
+        jac[(0, 3)] = k * net_v;
+        let turning = mode.shaft == ShaftMode::Turning;
+        if turning {
+            jac[(1, 0)] = mm.displacement_m3_per_rad * mm.mech_efficiency / mm.inertia_kg_m2;
+        }
+        if moving {
+            let (a_dp, a_x, a_v) = self.valve.acceleration_slopes(mode.spool, x, dp);
+            jac[(2, 3)] = 1.0;
+            jac[(3, 0)] = a_dp;
+            jac[(3, 2)] = a_x;
+            jac[(3, 3)] = a_v;
+        }
+        let q10_t =
+            pm.displacement_m3_per_rad * pm.shaft_speed_rad_s * pm.control * self.feed.rate(t);
+        let omega_t = if turning {
+            -self.load.resistance_rate(t) / mm.inertia_kg_m2
+        } else {
+            0.0
+        };
+        Some((jac, Vector4::new(k * q10_t, omega_t, 0.0, 0.0)))
+    }
+
+    fn scale(&self) -> State {
+        self.state_scale()
+    }
+
+    fn events(&self, mode: Mode, t: f64, y: &State, g: &mut [f64; MAX_EVENTS]) -> usize {
+        let dp = y[P1] - self.outlet_pa;
+        let n = self.valve.events(mode.spool, y[X], dp, &mut g[..]);
+        if self.load.kind == LoadKind::Reactive {
+            let m2 = self.motor.torque(dp);
+            let mc = self.load.resistance_nm(t);
+            if let Some(gs) = self.load.event(mode.shaft, y[OMEGA2], m2, mc) {
+                g[n] = gs;
+                return n + 1;
+            }
+        }
+        n
+    }
+
+    fn on_event(&self, index: usize, mode: &mut Mode, _t: f64, y: &mut State) {
+        let n_valve = match mode.spool {
+            SpoolMode::Seated | SpoolMode::AtStop => 1,
+            SpoolMode::Covered | SpoolMode::Open => 2,
+        };
+        if index < n_valve {
+            let (mut x, mut v) = (y[X], y[V]);
+            self.valve.on_event(index, &mut mode.spool, &mut x, &mut v);
+            y[X] = x;
+            y[V] = v;
+        } else {
+            let mut omega = y[OMEGA2];
+            self.load.on_event(&mut mode.shaft, &mut omega);
+            y[OMEGA2] = omega;
+        }
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.feed.next_kink(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    /// The analytic Jacobian and ∂f/∂t against central differences, in every spool mode and
+    /// both shaft modes, at states the start-up passes through (ω2 ≠ 0: Q24 has a kink in |ω2|).
+    #[test]
+    fn analytic_jacobian_matches_differences() {
+        let mut p = Params::shipped("paper-160-operating")
+            .expect("ships")
+            .expect("valid");
+        p.valve.flow_force_coeff = 0.4;
+        let drive = Drive::from_params(&p);
+        let states = [
+            Vector4::new(3e6, 0.5, 0.0, 0.0),
+            Vector4::new(20e6, 5.0, 2e-3, 0.3),
+            Vector4::new(60e6, 10.0, 7e-3, -0.2),
+            Vector4::new(80e6, 12.0, 12e-3, 0.0),
+        ];
+        let spools = [
+            SpoolMode::Seated,
+            SpoolMode::Covered,
+            SpoolMode::Open,
+            SpoolMode::AtStop,
+        ];
+        for (y, spool) in states.iter().zip(spools) {
+            for shaft in [ShaftMode::Stuck, ShaftMode::Turning] {
+                let mode = Mode { spool, shaft };
+                let t = 0.0123;
+                let (jac, f_t) = drive.jacobian(mode, t, y).expect("analytic");
+                let scale = Vector4::new(1e3, 1e-4, 1e-8, 1e-6);
+                for j in 0..4 {
+                    let mut yp = *y;
+                    let mut ym = *y;
+                    yp[j] += scale[j];
+                    ym[j] -= scale[j];
+                    let col =
+                        (drive.rhs(mode, t, &yp) - drive.rhs(mode, t, &ym)) / (2.0 * scale[j]);
+                    for i in 0..4 {
+                        let tol = 1e-5 * col[i].abs().max(jac[(i, j)].abs()) + 1e-9;
+                        assert!(
+                            (jac[(i, j)] - col[i]).abs() <= tol,
+                            "{mode:?} J[{i},{j}] = {} vs {}",
+                            jac[(i, j)],
+                            col[i]
+                        );
+                    }
+                }
+                let dt = 1e-8;
+                let ft = (drive.rhs(mode, t + dt, y) - drive.rhs(mode, t - dt, y)) / (2.0 * dt);
+                for i in 0..4 {
+                    assert!(
+                        (f_t[i] - ft[i]).abs() <= 1e-4 * ft[i].abs() + 1e-6,
+                        "{mode:?} f_t[{i}] = {} vs {}",
+                        f_t[i],
+                        ft[i]
+                    );
+                }
+            }
+        }
+    }
+}

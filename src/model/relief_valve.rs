@@ -1,0 +1,251 @@
+//! The direct-acting safety (relief) valve: a spring-loaded spool with positive overlap.
+//!
+//! ```text
+//! m · dv/dt = S·(p1 − p2) − Cs·(x0 + x) − b·v − Fflow,   dx/dt = v,   0 ≤ x ≤ xmax
+//! h  = max(0, x − xz)                                      port opening past the overlap
+//! Q3 = μ·π·d·h · sqrt(2·|p1 − p2|/ρ) · sign(p1 − p2)       eq. (3), orifice flow
+//! Fflow = kf · 2·μ·π·d·h·|p1 − p2|                         steady flow force (kf = cos θ; 0 in the paper)
+//! S = π·d²/4,   p_crack = Cs·(x0 + xz)/S
+//! ```
+//!
+//! The spool lifts off the seat at S·Δp = Cs·x0 but passes no flow until it has travelled the
+//! overlap xz: the port opens at the cracking pressure. Its motion sweeps a volume S·v out of the
+//! pressure node (the last term of eq. 5).
+//!
+//! Discontinuities, each a mode of the spool located by the solver as an event:
+//! - `Seated` (x = 0, v = 0): held while the net force presses it on the seat; leaves when
+//!   S·Δp − Cs·x0 turns positive.
+//! - `Covered` (0 < x < xz, port shut, h = 0): free motion; lands on the seat when x reaches 0
+//!   (an inelastic stop: v is set to 0), uncovers the port when x reaches xz.
+//! - `Open` (xz < x < xmax): free motion with flow; covers the port again at x = xz, hits the
+//!   stroke stop at xmax (inelastic).
+//! - `AtStop` (x = xmax, v = 0): held while the net force presses it on the stop.
+//!
+//! Within `Open` the opening is extended linearly past xz (h = x − xz may dip below zero inside
+//! a step) so the right-hand side stays smooth; the event ends the step where h = 0. The orifice
+//! root is regularised below |Δp| = 1 kPa (laminar, linear in Δp) so its slope stays finite at
+//! Δp = 0; above that it is exactly eq. (3).
+
+/// Below this pressure drop the orifice law turns laminar (linear) [Pa].
+pub const LAMINAR_DP_PA: f64 = 1_000.0;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReliefValve {
+    /// Spring rate Cs [N/m].
+    pub spring_rate_n_per_m: f64,
+    /// Preload compression x0 [m].
+    pub preload_m: f64,
+    /// Positive overlap xz [m].
+    pub overlap_m: f64,
+    /// Stroke limit xmax [m].
+    pub stroke_m: f64,
+    /// Seat diameter d [m].
+    pub diameter_m: f64,
+    /// Moving mass m [kg].
+    pub mass_kg: f64,
+    /// Viscous damping b [N·s/m].
+    pub damping_n_s_per_m: f64,
+    /// Discharge coefficient μ.
+    pub discharge_coeff: f64,
+    /// Flow-force coefficient kf.
+    pub flow_force_coeff: f64,
+}
+
+/// Where the spool is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpoolMode {
+    Seated,
+    Covered,
+    Open,
+    AtStop,
+}
+
+impl ReliefValve {
+    /// Effective area S = π d²/4 [m²].
+    pub fn area_m2(&self) -> f64 {
+        std::f64::consts::PI * self.diameter_m * self.diameter_m / 4.0
+    }
+
+    /// Cracking pressure above the outlet, Cs·(x0 + xz)/S [Pa].
+    pub fn cracking_pressure_pa(&self) -> f64 {
+        self.spring_rate_n_per_m * (self.preload_m + self.overlap_m) / self.area_m2()
+    }
+
+    /// Port opening h in a mode [m].
+    pub fn opening_m(&self, mode: SpoolMode, x_m: f64) -> f64 {
+        match mode {
+            SpoolMode::Seated | SpoolMode::Covered => 0.0,
+            SpoolMode::Open | SpoolMode::AtStop => x_m - self.overlap_m,
+        }
+    }
+
+    /// Valve flow Q3 through opening `h` at pressure drop `dp` [m³/s].
+    pub fn flow(&self, h_m: f64, dp_pa: f64, density_kg_m3: f64) -> f64 {
+        self.flow_and_slopes(h_m, dp_pa, density_kg_m3).0
+    }
+
+    /// Q3 [m³/s] and its slopes ∂Q3/∂h [m²/s] and ∂Q3/∂Δp [m³/(s·Pa)].
+    pub fn flow_and_slopes(&self, h_m: f64, dp_pa: f64, density_kg_m3: f64) -> (f64, f64, f64) {
+        let (root, root_slope) = if dp_pa.abs() >= LAMINAR_DP_PA {
+            let r = dp_pa.abs().sqrt();
+            (dp_pa.signum() * r, 0.5 / r)
+        } else {
+            let s = 1.0 / LAMINAR_DP_PA.sqrt();
+            (dp_pa * s, s)
+        };
+        let gain = self.discharge_coeff
+            * std::f64::consts::PI
+            * self.diameter_m
+            * (2.0 / density_kg_m3).sqrt();
+        (gain * h_m * root, gain * root, gain * h_m * root_slope)
+    }
+
+    /// Flow force per unit opening and pressure drop, kf·2·μ·π·d [m].
+    fn flow_force_gain_m(&self) -> f64 {
+        self.flow_force_coeff * 2.0 * self.discharge_coeff * std::f64::consts::PI * self.diameter_m
+    }
+
+    /// Net opening force on a free spool: pressure − spring − damping − flow force [N].
+    pub fn net_force_n(&self, x_m: f64, v_m_s: f64, h_m: f64, dp_pa: f64) -> f64 {
+        let flow_force = self.flow_force_gain_m() * h_m * dp_pa.abs();
+        self.area_m2() * dp_pa
+            - self.spring_rate_n_per_m * (self.preload_m + x_m)
+            - self.damping_n_s_per_m * v_m_s
+            - flow_force
+    }
+
+    /// `(dx/dt, dv/dt)` in a mode.
+    pub fn motion(&self, mode: SpoolMode, x_m: f64, v_m_s: f64, dp_pa: f64) -> (f64, f64) {
+        match mode {
+            SpoolMode::Seated | SpoolMode::AtStop => (0.0, 0.0),
+            SpoolMode::Covered | SpoolMode::Open => {
+                let h = self.opening_m(mode, x_m);
+                (v_m_s, self.net_force_n(x_m, v_m_s, h, dp_pa) / self.mass_kg)
+            }
+        }
+    }
+
+    /// Slopes of dv/dt with respect to Δp, x and v in a mode (all zero on a stop).
+    pub fn acceleration_slopes(&self, mode: SpoolMode, x_m: f64, dp_pa: f64) -> (f64, f64, f64) {
+        match mode {
+            SpoolMode::Seated | SpoolMode::AtStop => (0.0, 0.0, 0.0),
+            SpoolMode::Covered | SpoolMode::Open => {
+                let h = self.opening_m(mode, x_m);
+                let h_slope = if mode == SpoolMode::Open { 1.0 } else { 0.0 };
+                let k = self.flow_force_gain_m();
+                let d_dp = self.area_m2() - k * h * dp_pa.signum();
+                let d_x = -self.spring_rate_n_per_m - k * h_slope * dp_pa.abs();
+                (
+                    d_dp / self.mass_kg,
+                    d_x / self.mass_kg,
+                    -self.damping_n_s_per_m / self.mass_kg,
+                )
+            }
+        }
+    }
+
+    /// The mode's event functions (a switch is due when one turns negative), written to `g`.
+    pub fn events(&self, mode: SpoolMode, x_m: f64, dp_pa: f64, g: &mut [f64]) -> usize {
+        match mode {
+            SpoolMode::Seated => {
+                g[0] = -self.net_force_n(0.0, 0.0, 0.0, dp_pa);
+                1
+            }
+            SpoolMode::Covered => {
+                g[0] = x_m;
+                g[1] = self.overlap_m - x_m;
+                2
+            }
+            SpoolMode::Open => {
+                g[0] = x_m - self.overlap_m;
+                g[1] = self.stroke_m - x_m;
+                2
+            }
+            SpoolMode::AtStop => {
+                g[0] = self.net_force_n(self.stroke_m, 0.0, self.stroke_m - self.overlap_m, dp_pa);
+                1
+            }
+        }
+    }
+
+    /// Switches the mode at event `index`, projecting the spool onto a stop it hits.
+    pub fn on_event(&self, index: usize, mode: &mut SpoolMode, x_m: &mut f64, v_m_s: &mut f64) {
+        let stop_at = |x: &mut f64, v: &mut f64, at: f64| {
+            *x = at;
+            *v = 0.0;
+        };
+        *mode = match (*mode, index) {
+            (SpoolMode::Seated, _) => {
+                stop_at(x_m, v_m_s, 0.0);
+                SpoolMode::Covered
+            }
+            (SpoolMode::Covered, 0) => {
+                stop_at(x_m, v_m_s, 0.0);
+                SpoolMode::Seated
+            }
+            (SpoolMode::Covered, _) => SpoolMode::Open,
+            (SpoolMode::Open, 0) => SpoolMode::Covered,
+            (SpoolMode::Open, _) => {
+                stop_at(x_m, v_m_s, self.stroke_m);
+                SpoolMode::AtStop
+            }
+            (SpoolMode::AtStop, _) => {
+                stop_at(x_m, v_m_s, self.stroke_m);
+                SpoolMode::Open
+            }
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> ReliefValve {
+        ReliefValve {
+            spring_rate_n_per_m: 196_133.0,
+            preload_m: 1.25e-3,
+            overlap_m: 5.3e-3,
+            stroke_m: 12e-3,
+            diameter_m: 8e-3,
+            mass_kg: 0.05,
+            damping_n_s_per_m: 2500.0,
+            discharge_coeff: 0.65,
+            flow_force_coeff: 0.0,
+        }
+    }
+
+    #[test]
+    fn orifice_flow_is_eq_3() {
+        // Q = μ π d h sqrt(2 Δp / ρ): 0.65·π·8 mm·0.4 mm·sqrt(2·27 MPa/870) = 1.6281e-3 m³/s.
+        let q = paper().flow(0.4e-3, 27e6, 870.0);
+        let expect = 0.65 * std::f64::consts::PI * 8e-3 * 0.4e-3 * (2.0 * 27e6 / 870.0f64).sqrt();
+        assert!((q / expect - 1.0).abs() < 1e-12);
+        assert!(
+            (q * 60_000.0 - 97.68).abs() < 0.01,
+            "{} l/min",
+            q * 60_000.0
+        );
+        assert!(paper().flow(0.4e-3, -27e6, 870.0) < 0.0, "reverse flow");
+        // Continuous across the laminar regularisation.
+        let v = paper();
+        let a = v.flow(1e-3, LAMINAR_DP_PA * (1.0 - 1e-9), 870.0);
+        let b = v.flow(1e-3, LAMINAR_DP_PA * (1.0 + 1e-9), 870.0);
+        assert!((a / b - 1.0).abs() < 1e-8);
+    }
+
+    #[test]
+    fn seat_holds_until_preload_and_port_opens_at_cracking() {
+        let v = paper();
+        let lift_pa = v.spring_rate_n_per_m * v.preload_m / v.area_m2();
+        let mut g = [0.0; 2];
+        v.events(SpoolMode::Seated, 0.0, lift_pa * 0.999, &mut g);
+        assert!(g[0] > 0.0, "still seated below the preload");
+        v.events(SpoolMode::Seated, 0.0, lift_pa * 1.001, &mut g);
+        assert!(g[0] < 0.0, "lifts above it");
+        // In static equilibrium at the overlap the pressure is the cracking pressure.
+        let f = v.net_force_n(v.overlap_m, 0.0, 0.0, v.cracking_pressure_pa());
+        assert!(f.abs() < 1e-9, "{f}");
+        assert!((v.cracking_pressure_pa() / 1e6 - 25.56).abs() < 0.01);
+    }
+}

@@ -1,0 +1,318 @@
+//! `hydrodrive reproduce`: the paper's cases against MODEL.md's reproduction table, and
+//! figures in the spirit of its Figs. 7-11 (ideal) and 14-18 (operating conditions).
+
+use crate::params::Params;
+use crate::record::figure::{Curve, line_chart};
+use crate::sim::{SimError, Simulation};
+use crate::summary::Summary;
+use crate::trace::{M3_S_TO_LPM, Trace};
+use std::path::Path;
+
+/// How a model value is judged against the paper's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tolerance {
+    /// Within ± this fraction of the paper's value.
+    Relative(f64),
+    /// At most this value.
+    AtMost(f64),
+    /// Inside `[lo, hi]`.
+    Within(f64, f64),
+}
+
+impl Tolerance {
+    fn passes(self, paper: f64, model: f64) -> bool {
+        match self {
+            Self::Relative(f) => (model - paper).abs() <= f * paper.abs(),
+            Self::AtMost(v) => model <= v,
+            Self::Within(lo, hi) => (lo..=hi).contains(&model),
+        }
+    }
+    fn describe(self, unit: &str) -> String {
+        match self {
+            Self::Relative(f) => format!("±{:.0} %", f * 100.0),
+            Self::AtMost(v) => format!("≤ {v} {unit}"),
+            Self::Within(lo, hi) => format!("{lo}–{hi} {unit}"),
+        }
+    }
+}
+
+/// One row of the table for one motor.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    pub conditions: &'static str,
+    pub quantity: &'static str,
+    pub motor_cm3: u32,
+    pub unit: &'static str,
+    pub paper: f64,
+    pub tolerance: String,
+    /// `None` when the run never reached the quantity (a stage boundary not crossed).
+    pub model: Option<f64>,
+    pub pass: bool,
+}
+
+/// The four paper cases, each run to its end.
+pub struct Cases {
+    pub ideal: [(u32, Simulation); 2],
+    pub operating: [(u32, Simulation); 2],
+}
+
+fn run_shipped(name: &str) -> Result<Simulation, SimError> {
+    let params = Params::shipped(name).ok_or_else(|| {
+        SimError::Params(crate::params::ParamsError::UnknownPreset {
+            name: name.to_owned(),
+            known: String::new(),
+        })
+    })??;
+    Simulation::run(params)
+}
+
+impl Cases {
+    pub fn run() -> Result<Self, SimError> {
+        Ok(Self {
+            ideal: [
+                (160, run_shipped("paper-160-ideal")?),
+                (630, run_shipped("paper-630-ideal")?),
+            ],
+            operating: [
+                (160, run_shipped("paper-160-operating")?),
+                (630, run_shipped("paper-630-operating")?),
+            ],
+        })
+    }
+
+    /// MODEL.md's reproduction table with the model's column.
+    pub fn table(&self) -> Vec<Row> {
+        let mut rows = Vec::new();
+        let mut push =
+            |conditions, quantity, motor, unit, paper, tol: Tolerance, model: Option<f64>| {
+                rows.push(Row {
+                    conditions,
+                    quantity,
+                    motor_cm3: motor,
+                    unit,
+                    paper,
+                    tolerance: tol.describe(unit),
+                    model,
+                    pass: model.is_some_and(|m| tol.passes(paper, m)),
+                });
+            };
+        for (motor, sim) in &self.ideal {
+            let s = Summary::of(sim);
+            let big = *motor == 630;
+            let ideal = "ideal";
+            push(
+                ideal,
+                "peak p1",
+                *motor,
+                "MPa",
+                if big { 63.0 } else { 84.0 },
+                Tolerance::Relative(0.10),
+                Some(s.peak_p1_mpa),
+            );
+            push(
+                ideal,
+                "time of the peak",
+                *motor,
+                "s",
+                0.02,
+                Tolerance::AtMost(0.02),
+                Some(s.peak_p1_time_s),
+            );
+            if !big {
+                let p04 = sim
+                    .trace()
+                    .index_at(0.4)
+                    .map(|i| sim.trace().p1_pa[i] * 1e-6);
+                push(
+                    ideal,
+                    "p1 at t = 0.4 s",
+                    *motor,
+                    "MPa",
+                    27.0,
+                    Tolerance::Relative(0.08),
+                    p04,
+                );
+            }
+            let (tc_tol, ts_tol) = if big {
+                (Tolerance::Within(0.03, 0.08), Tolerance::AtMost(0.35))
+            } else {
+                (Tolerance::Relative(0.15), Tolerance::Relative(0.15))
+            };
+            push(
+                ideal,
+                "t_close",
+                *motor,
+                "s",
+                if big { 0.05 } else { 0.78 },
+                tc_tol,
+                s.stages.t_close_s,
+            );
+            push(
+                ideal,
+                "t_steady",
+                *motor,
+                "s",
+                if big { 0.3 } else { 0.9 },
+                ts_tol,
+                s.stages.t_steady_s,
+            );
+            push(
+                ideal,
+                "steady p1",
+                *motor,
+                "MPa",
+                16.0,
+                Tolerance::Relative(0.03),
+                Some(s.steady_p1_mpa.mean),
+            );
+            push(
+                ideal,
+                "steady M2",
+                *motor,
+                "N·m",
+                if big { 1430.0 } else { 365.0 },
+                Tolerance::Relative(0.03),
+                Some(s.steady_m2_nm.mean),
+            );
+            push(
+                ideal,
+                "steady n2",
+                *motor,
+                "rpm",
+                if big { 150.0 } else { 600.0 },
+                Tolerance::Relative(0.06),
+                Some(s.steady_n2_rpm.mean),
+            );
+            push(
+                ideal,
+                "steady Q2",
+                *motor,
+                "l/min",
+                98.0,
+                Tolerance::Relative(0.03),
+                Some(s.steady_q2_lpm.mean),
+            );
+        }
+        for (motor, sim) in &self.operating {
+            let s = Summary::of(sim);
+            let big = *motor == 630;
+            let op = "operating";
+            push(
+                op,
+                "peak p1",
+                *motor,
+                "MPa",
+                if big { 57.0 } else { 88.0 },
+                Tolerance::Relative(0.12),
+                Some(s.peak_p1_mpa),
+            );
+            if !big {
+                push(
+                    op,
+                    "steady p1 amplitude",
+                    *motor,
+                    "MPa",
+                    15.0,
+                    Tolerance::Relative(0.35),
+                    Some(s.steady_p1_mpa.amplitude),
+                );
+            }
+            push(
+                op,
+                "mean steady M2",
+                *motor,
+                "N·m",
+                if big { 1450.0 } else { 370.0 },
+                Tolerance::Relative(0.05),
+                Some(s.steady_m2_nm.mean),
+            );
+            push(
+                op,
+                "steady M2 amplitude",
+                *motor,
+                "N·m",
+                if big { 1000.0 } else { 300.0 },
+                Tolerance::Relative(0.40),
+                Some(s.steady_m2_nm.amplitude),
+            );
+        }
+        rows
+    }
+
+    /// Writes the figures into `dir`; returns the files written.
+    pub fn write_figures(&self, dir: &Path) -> Result<Vec<std::path::PathBuf>, String> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        type Pick = fn(&Trace, usize) -> f64;
+        let quantities: [(&str, &str, &str, Pick); 5] = [
+            ("p1", "Pressure in the injection line", "p1, MPa", |t, i| {
+                t.p1_pa[i] * 1e-6
+            }),
+            ("m2", "Torque on the motor shaft", "M2, N·m", |t, i| {
+                t.m2_nm[i]
+            }),
+            ("n2", "Motor shaft speed", "n2, rpm", |t, i| t.n2_rpm(i)),
+            (
+                "q3",
+                "Flow through the safety valve",
+                "Q3, l/min",
+                |t, i| t.q3_m3_s[i] * M3_S_TO_LPM,
+            ),
+            ("q2", "Flow into the motor", "Q2, l/min", |t, i| {
+                t.q2_m3_s[i] * M3_S_TO_LPM
+            }),
+        ];
+        let mut written = Vec::new();
+        for (conditions, first_fig, cases) in [
+            ("ideal", 7, &self.ideal),
+            ("operating", 14, &self.operating),
+        ] {
+            for (k, (key, title, y_label, pick)) in quantities.iter().enumerate() {
+                let labels: Vec<String> =
+                    cases.iter().map(|(m, _)| format!("V2 = {m} cm³")).collect();
+                let curves: Vec<Curve> = cases
+                    .iter()
+                    .zip(&labels)
+                    .map(|((_, sim), label)| {
+                        let tr = sim.trace();
+                        Curve {
+                            label,
+                            points: (0..tr.len()).map(|i| (tr.t_s[i], pick(tr, i))).collect(),
+                        }
+                    })
+                    .collect();
+                let fig = first_fig + k;
+                let path = dir.join(format!("fig{fig:02}_{key}_{conditions}.png"));
+                let title = format!("Fig. {fig} ({conditions} conditions): {title}");
+                line_chart(&path, &title, y_label, &curves)?;
+                written.push(path);
+            }
+        }
+        Ok(written)
+    }
+}
+
+/// The table as aligned text.
+pub fn table_text(rows: &[Row]) -> String {
+    let mut out = format!(
+        "{:<10} {:<21} {:>5}  {:>9}  {:<12} {:>10}  {}\n",
+        "conditions", "quantity", "V2", "paper", "tolerance", "model", "result"
+    );
+    for r in rows {
+        let model = r
+            .model
+            .map_or_else(|| "—".to_owned(), |m| format!("{m:.3}"));
+        out.push_str(&format!(
+            "{:<10} {:<21} {:>5}  {:>9} {:<5} {:<12} {:>10}  {}\n",
+            r.conditions,
+            r.quantity,
+            r.motor_cm3,
+            r.paper,
+            r.unit,
+            r.tolerance,
+            model,
+            if r.pass { "pass" } else { "FAIL" }
+        ));
+    }
+    out
+}

@@ -1,0 +1,236 @@
+//! `Simulation`: the one object the CLI, the GUI and the tests drive.
+//!
+//! It owns the parameters, the drive built from them, the integrator with its state and mode,
+//! and the trace. It steps to a time, takes new parameters mid-run (the run goes on from the
+//! current state with the new values), restarts from t = 0, and samples the trace at a fixed
+//! interval from each step's interpolant. There is no wall clock inside: two runs of the same
+//! parameters give the same numbers, bit for bit.
+
+use crate::model::load::ShaftMode;
+use crate::model::relief_valve::SpoolMode;
+use crate::model::stages::Stages;
+use crate::model::{Drive, Mode, OMEGA2, P1, State, V, X};
+use crate::params::{LoadKind, Params, ParamsError};
+use crate::solver::{Integrator, Options, SolverError, Stats};
+use crate::trace::Trace;
+
+/// Why a simulation could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    #[error("the solver stopped: {0} (the trace is kept up to there)")]
+    Solver(#[from] SolverError),
+}
+
+pub struct Simulation {
+    params: Params,
+    drive: Drive,
+    integ: Integrator<4, Mode>,
+    trace: Trace,
+    /// Time of the sample the interval counts from, and how many intervals have been sampled.
+    sample_base_s: f64,
+    samples_since_base: u64,
+    /// Work done before the last parameter change.
+    stats_before: Stats,
+    /// The highest line pressure since t = 0, located on the solver's steps: (time s, p1 Pa).
+    peak_p1: (f64, f64),
+}
+
+fn solver_options(p: &Params) -> Options {
+    Options {
+        rtol: p.run.rel_tol,
+        h_max: (p.run.t_end_s / 10.0).clamp(1e-4, 0.05),
+        ..Options::default()
+    }
+}
+
+impl Simulation {
+    /// A simulation at t = 0 of valid parameters.
+    pub fn new(params: Params) -> Result<Self, SimError> {
+        params.validate(&format!("preset '{}'", params.name))?;
+        let drive = Drive::from_params(&params);
+        let (mode, y0) = drive.initial();
+        let integ = Integrator::new(&drive, mode, 0.0, y0, solver_options(&params))?;
+        let mut me = Self {
+            params,
+            drive,
+            integ,
+            trace: Trace::default(),
+            sample_base_s: 0.0,
+            samples_since_base: 0,
+            stats_before: Stats::default(),
+            peak_p1: (0.0, f64::NEG_INFINITY),
+        };
+        me.reserve_trace();
+        me.push_sample_now();
+        Ok(me)
+    }
+
+    fn reserve_trace(&mut self) {
+        let n = (self.params.run.t_end_s / self.params.run.sample_interval_s).ceil() as usize + 2;
+        for c in [
+            &mut self.trace.t_s,
+            &mut self.trace.p1_pa,
+            &mut self.trace.m2_nm,
+            &mut self.trace.omega2_rad_s,
+            &mut self.trace.q1_m3_s,
+            &mut self.trace.q2_m3_s,
+            &mut self.trace.q3_m3_s,
+            &mut self.trace.valve_x_m,
+            &mut self.trace.e_pa,
+            &mut self.trace.mc_nm,
+        ] {
+            c.reserve(n.min(1 << 22));
+        }
+    }
+
+    fn push_sample_now(&mut self) {
+        let t = self.integ.t();
+        if self.integ.y()[P1] > self.peak_p1.1 {
+            self.peak_p1 = (t, self.integ.y()[P1]);
+        }
+        let o = self.drive.outputs(self.integ.mode(), t, &self.integ.y());
+        self.trace.push(t, &o);
+    }
+
+    /// Runs a whole preset to its `run.t_end_s` (use [`Self::new`] and [`Self::run_to_end`] to
+    /// keep the trace of a run that fails).
+    pub fn run(params: Params) -> Result<Self, SimError> {
+        let mut sim = Self::new(params)?;
+        sim.run_to_end()?;
+        Ok(sim)
+    }
+
+    /// Steps to the parameters' `run.t_end_s`.
+    pub fn run_to_end(&mut self) -> Result<(), SimError> {
+        self.step_to(self.params.run.t_end_s)
+    }
+
+    /// Simulated time reached [s].
+    pub fn t_s(&self) -> f64 {
+        self.integ.t()
+    }
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    pub fn drive(&self) -> &Drive {
+        &self.drive
+    }
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+    pub fn state(&self) -> State {
+        self.integ.y()
+    }
+    pub fn mode(&self) -> Mode {
+        self.integ.mode()
+    }
+    /// Solver work since the last restart.
+    pub fn stats(&self) -> Stats {
+        let mut s = self.stats_before;
+        s += self.integ.stats();
+        s
+    }
+
+    /// The highest line pressure since t = 0 and when: `(t s, p1 Pa)`, located between samples
+    /// on the solver's own steps, so it does not depend on the sample interval.
+    pub fn peak_p1(&self) -> (f64, f64) {
+        self.peak_p1
+    }
+
+    /// The four stages of the trace so far.
+    pub fn stages(&self) -> Stages {
+        Stages::from_trace(&self.trace, self.drive.valve.overlap_m)
+    }
+
+    /// Integrates to `t_s`, sampling the trace on the way. On a solver error the trace holds
+    /// every sample up to the time reached.
+    pub fn step_to(&mut self, t_s: f64) -> Result<(), SimError> {
+        let dt = self.params.run.sample_interval_s;
+        let tol = dt * 1e-6;
+        while self.integ.t() < t_s - tol {
+            let seg = self.integ.step(&self.drive, t_s)?;
+            let (tp, pp) = seg.max_of(P1);
+            if pp > self.peak_p1.1 {
+                self.peak_p1 = (tp, pp);
+            }
+            loop {
+                let k = self.samples_since_base + 1;
+                let tk = self.sample_base_s + k as f64 * dt;
+                if tk > seg.t1 + tol {
+                    break;
+                }
+                let o = self.drive.outputs(seg.mode, tk, &seg.state_at(tk));
+                self.trace.push(tk, &o);
+                self.samples_since_base = k;
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes new parameters from the current instant on: the state is kept (projected into the
+    /// new valve's travel if it shrank) and the mode made consistent with it.
+    pub fn set_params(&mut self, params: Params) -> Result<(), SimError> {
+        params.validate(&format!("preset '{}'", params.name))?;
+        let drive = Drive::from_params(&params);
+        let t = self.integ.t();
+        let (mode, y) = reconcile(&drive, self.integ.mode(), self.integ.y());
+        self.stats_before += self.integ.stats();
+        if (params.run.sample_interval_s - self.params.run.sample_interval_s).abs() > 0.0 {
+            self.sample_base_s = self.trace.t_s.last().copied().unwrap_or(0.0);
+            self.samples_since_base = 0;
+        }
+        let mut integ = Integrator::new(&drive, mode, t, y, solver_options(&params))?;
+        std::mem::swap(&mut self.integ, &mut integ);
+        self.params = params;
+        self.drive = drive;
+        Ok(())
+    }
+
+    /// Back to t = 0 with the current parameters; the trace starts again.
+    pub fn restart(&mut self) -> Result<(), SimError> {
+        let (mode, y0) = self.drive.initial();
+        self.integ = Integrator::new(&self.drive, mode, 0.0, y0, solver_options(&self.params))?;
+        self.stats_before = Stats::default();
+        self.peak_p1 = (0.0, f64::NEG_INFINITY);
+        self.trace.clear();
+        self.sample_base_s = 0.0;
+        self.samples_since_base = 0;
+        self.push_sample_now();
+        Ok(())
+    }
+}
+
+/// Makes a mode and state from one drive consistent with another drive's geometry.
+fn reconcile(drive: &Drive, mode: Mode, mut y: State) -> (Mode, State) {
+    let v = &drive.valve;
+    let spool = if y[X] <= 0.0 {
+        y[X] = 0.0;
+        if mode.spool == SpoolMode::Seated || y[V] <= 0.0 {
+            y[V] = 0.0;
+            SpoolMode::Seated
+        } else {
+            SpoolMode::Covered
+        }
+    } else if y[X] >= v.stroke_m {
+        y[X] = v.stroke_m;
+        y[V] = 0.0;
+        SpoolMode::AtStop
+    } else if y[X] < v.overlap_m {
+        SpoolMode::Covered
+    } else {
+        SpoolMode::Open
+    };
+    let shaft = match drive.load.kind {
+        LoadKind::Active => ShaftMode::Turning,
+        LoadKind::Reactive if y[OMEGA2] <= 0.0 => {
+            y[OMEGA2] = 0.0;
+            ShaftMode::Stuck
+        }
+        LoadKind::Reactive => ShaftMode::Turning,
+    };
+    // A held shaft that now has torque enough to turn is released by the integrator's event
+    // check at the instant.
+    (Mode { spool, shaft }, y)
+}

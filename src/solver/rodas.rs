@@ -1,0 +1,416 @@
+//! RODAS: a stiffly accurate, L-stable Rosenbrock method of order 4 with an embedded order-3
+//! solution (Hairer & Wanner, *Solving Ordinary Differential Equations II*, 2nd ed., §IV.7,
+//! Table 7.2 coefficients in the transformed form of their code `RODAS`).
+//!
+//! One step from `(t, y)` with size `h`, `W = I/(γ h) − J`, `J = ∂f/∂y`, `f_t = ∂f/∂t`:
+//!
+//! ```text
+//! W k_i = f(t + c_i h, y + Σ_{j<i} a_ij k_j) + Σ_{j<i} (c_ij / h) k_j + d_i h f_t,   i = 1..6
+//! ```
+//!
+//! with the stage-5 and stage-6 arguments at `t + h`; the embedded solution is
+//! `y + Σ a_5j k_j + k_5`, the new solution adds `k_6`, and `k_6` is the error estimate. The
+//! Jacobian and `f_t` come from forward differences and are reused when a step is retried.
+
+use super::lu::Lu;
+use super::{MAX_EVENTS, OdeSystem, Options, Segment, SolverError, Stats};
+use nalgebra::{SMatrix, SVector};
+
+const GAMMA: f64 = 0.25;
+const C2: f64 = 0.386;
+const C3: f64 = 0.21;
+const C4: f64 = 0.63;
+const D1: f64 = 0.25;
+const D2: f64 = -0.1043;
+const D3: f64 = 0.1035;
+const D4: f64 = -0.036_200_000_000_000_23;
+const A21: f64 = 1.544;
+const A31: f64 = 0.946_678_528_081_582_6;
+const A32: f64 = 0.255_701_169_898_328_4;
+const A41: f64 = 3.314_825_187_068_521;
+const A42: f64 = 2.896_124_015_972_201;
+const A43: f64 = 0.998_641_913_997_781_7;
+const A51: f64 = 1.221_224_509_226_641;
+const A52: f64 = 6.019_134_481_288_629;
+const A53: f64 = 12.537_083_329_320_87;
+const A54: f64 = -0.687_886_036_105_895;
+const C21: f64 = -5.6688;
+const C31: f64 = -2.430_093_356_833_875;
+const C32: f64 = -0.206_359_915_709_191_5;
+const C41: f64 = -0.107_352_905_815_137_5;
+const C42: f64 = -9.594_562_251_023_355;
+const C43: f64 = -20.470_286_148_096_16;
+const C51: f64 = 7.496_443_313_967_647;
+const C52: f64 = -10.246_804_314_643_52;
+const C53: f64 = -33.999_903_528_199_05;
+const C54: f64 = 11.708_908_932_061_6;
+const C61: f64 = 8.083_246_795_921_522;
+const C62: f64 = -7.981_132_988_064_893;
+const C63: f64 = -31.521_594_328_743_71;
+const C64: f64 = 16.319_305_431_231_36;
+const C65: f64 = -6.058_818_238_834_054;
+
+/// Step-size controller limits and safety factor.
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 6.0;
+const SAFETY: f64 = 0.9;
+
+/// The integrator's state between steps.
+pub struct Integrator<const N: usize, M> {
+    t: f64,
+    y: SVector<f64, N>,
+    f: SVector<f64, N>,
+    mode: M,
+    h: f64,
+    g: [f64; MAX_EVENTS],
+    n_g: usize,
+    atol: SVector<f64, N>,
+    opts: Options,
+    stats: Stats,
+    /// The last accepted step and its error, for the predictive controller.
+    last_accepted: Option<(f64, f64)>,
+}
+
+/// The iteration matrix's pieces at the step's start.
+struct Linearisation<const N: usize> {
+    jac: SMatrix<f64, N, N>,
+    f_t: SVector<f64, N>,
+}
+
+impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
+    /// Starts at `(t, y)` in `mode`, first resolving any event that holds already there.
+    pub fn new<S>(
+        sys: &S,
+        mode: M,
+        t: f64,
+        y: SVector<f64, N>,
+        opts: Options,
+    ) -> Result<Self, SolverError>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        let mut me = Self {
+            t,
+            y,
+            f: SVector::zeros(),
+            mode,
+            h: opts.h_init,
+            g: [0.0; MAX_EVENTS],
+            n_g: 0,
+            atol: sys.scale() * opts.rtol,
+            opts,
+            stats: Stats::default(),
+            last_accepted: None,
+        };
+        me.restart(sys)?;
+        Ok(me)
+    }
+
+    /// Continues from the current `(t, y, mode)` with a new system (new parameters): the
+    /// tolerances are re-derived, pending events resolved and the slope re-evaluated.
+    pub fn restart<S>(&mut self, sys: &S) -> Result<(), SolverError>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        self.atol = sys.scale() * self.opts.rtol;
+        self.resolve_events_at_instant(sys)?;
+        Ok(())
+    }
+
+    /// Replaces the state and mode (a restart from new initial conditions).
+    pub fn reset<S>(
+        &mut self,
+        sys: &S,
+        mode: M,
+        t: f64,
+        y: SVector<f64, N>,
+    ) -> Result<(), SolverError>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        self.t = t;
+        self.y = y;
+        self.mode = mode;
+        self.h = self.opts.h_init;
+        self.stats = Stats::default();
+        self.last_accepted = None;
+        self.restart(sys)
+    }
+
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    pub fn y(&self) -> SVector<f64, N> {
+        self.y
+    }
+    pub fn mode(&self) -> M {
+        self.mode
+    }
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+    pub fn options(&self) -> Options {
+        self.opts
+    }
+
+    /// Applies every event that holds at the current instant (function already `< 0`), then
+    /// evaluates the slope and the event functions for the next step.
+    fn resolve_events_at_instant<S>(&mut self, sys: &S) -> Result<(), SolverError>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        let mut count = 0;
+        loop {
+            self.n_g = sys.events(self.mode, self.t, &self.y, &mut self.g);
+            let Some(i) = (0..self.n_g).find(|&i| self.g[i] < 0.0) else {
+                break;
+            };
+            count += 1;
+            if count > self.opts.max_events_at_instant {
+                return Err(SolverError::Chattering {
+                    t_s: self.t,
+                    count: count - 1,
+                });
+            }
+            sys.on_event(i, &mut self.mode, self.t, &mut self.y);
+            self.stats.events += 1;
+        }
+        self.f = sys.rhs(self.mode, self.t, &self.y);
+        self.stats.rhs_evals += 1;
+        if !all_finite(&self.y) || !all_finite(&self.f) {
+            return Err(SolverError::NonFinite { t_s: self.t });
+        }
+        Ok(())
+    }
+
+    fn linearise<S>(&mut self, sys: &S) -> Linearisation<N>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        self.stats.jacobians += 1;
+        if let Some((jac, f_t)) = sys.jacobian(self.mode, self.t, &self.y) {
+            return Linearisation { jac, f_t };
+        }
+        let sqrt_eps = f64::EPSILON.sqrt();
+        let mut jac = SMatrix::<f64, N, N>::zeros();
+        let scale = sys.scale();
+        for j in 0..N {
+            let delta = sqrt_eps * self.y[j].abs().max(scale[j]);
+            let mut yp = self.y;
+            yp[j] += delta;
+            let fp = sys.rhs(self.mode, self.t, &yp);
+            let dj = (fp - self.f) / (yp[j] - self.y[j]);
+            jac.set_column(j, &dj);
+        }
+        let dt = sqrt_eps * self.t.abs().max(1e-3);
+        let f_t = (sys.rhs(self.mode, self.t + dt, &self.y) - self.f) / dt;
+        self.stats.rhs_evals += N as u64 + 1;
+        Linearisation { jac, f_t }
+    }
+
+    /// One Rosenbrock step of size `h` from the current point: the new state and its weighted
+    /// RMS error (≤ 1 passes).
+    fn attempt<S>(
+        &mut self,
+        sys: &S,
+        lin: &Linearisation<N>,
+        h: f64,
+    ) -> Option<(SVector<f64, N>, f64)>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        let w = SMatrix::<f64, N, N>::identity() / (GAMMA * h) - lin.jac;
+        let lu = Lu::new(w)?;
+        let (t, y, m) = (self.t, self.y, self.mode);
+        let ft = lin.f_t * h;
+        let k1 = lu.solve(&(self.f + ft * D1));
+        let f2 = sys.rhs(m, t + C2 * h, &(y + k1 * A21));
+        let k2 = lu.solve(&(f2 + k1 * (C21 / h) + ft * D2));
+        let f3 = sys.rhs(m, t + C3 * h, &(y + k1 * A31 + k2 * A32));
+        let k3 = lu.solve(&(f3 + (k1 * C31 + k2 * C32) / h + ft * D3));
+        let f4 = sys.rhs(m, t + C4 * h, &(y + k1 * A41 + k2 * A42 + k3 * A43));
+        let k4 = lu.solve(&(f4 + (k1 * C41 + k2 * C42 + k3 * C43) / h + ft * D4));
+        let dy5 = k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54;
+        let f5 = sys.rhs(m, t + h, &(y + dy5));
+        let k5 = lu.solve(&(f5 + (k1 * C51 + k2 * C52 + k3 * C53 + k4 * C54) / h));
+        let dy6 = dy5 + k5;
+        let f6 = sys.rhs(m, t + h, &(y + dy6));
+        let k6 = lu.solve(&(f6 + (k1 * C61 + k2 * C62 + k3 * C63 + k4 * C64 + k5 * C65) / h));
+        self.stats.rhs_evals += 5;
+        let y_new = y + dy6 + k6;
+        let mut sum = 0.0;
+        for i in 0..N {
+            let sc = self.atol[i] + self.opts.rtol * y[i].abs().max(y_new[i].abs());
+            sum += (k6[i] / sc).powi(2);
+        }
+        Some((y_new, (sum / N as f64).sqrt()))
+    }
+
+    /// Takes one accepted step that ends no later than `t_limit`, at the next breakpoint, or at
+    /// the first event inside it, whichever comes first, and returns the step as a segment in
+    /// the mode it was taken in. After an event the integrator stands at the event time in the
+    /// new mode.
+    pub fn step<S>(&mut self, sys: &S, t_limit: f64) -> Result<Segment<N, M>, SolverError>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        let t_end = match sys.next_breakpoint(self.t) {
+            Some(tb) if tb < t_limit => tb,
+            _ => t_limit,
+        };
+        let lin = self.linearise(sys);
+        let h_min = 16.0 * f64::EPSILON * self.t.abs().max(1e-3);
+        let mut h = self.h.min(self.opts.h_max);
+        for _ in 0..self.opts.max_attempts_per_step {
+            let remaining = t_end - self.t;
+            let clipped = h >= remaining * 0.999;
+            let h_try = if clipped { remaining } else { h };
+            if h_try < h_min {
+                return Err(SolverError::StepSizeCollapse {
+                    t_s: self.t,
+                    h_s: h_try,
+                });
+            }
+            let result = self.attempt(sys, &lin, h_try);
+            let Some((y_new, err)) = result.filter(|(y, e)| e.is_finite() && all_finite(y)) else {
+                self.stats.rejected += 1;
+                h = h_try * FAC_MIN;
+                continue;
+            };
+            let err = err.max(1e-10);
+            let mut fac = (SAFETY * err.powf(-0.25)).clamp(FAC_MIN, FAC_MAX);
+            if err > 1.0 {
+                self.stats.rejected += 1;
+                h = h_try * fac.min(1.0);
+                continue;
+            }
+            // Gustafsson's predictive controller (as in Hairer's RODAS): take the more cautious
+            // of the standard proposal and one that extrapolates the error's trend.
+            if let Some((h_prev, err_prev)) = self.last_accepted {
+                let fac_pred = (SAFETY * (h_try / h_prev) * (err_prev / (err * err)).powf(0.25))
+                    .clamp(FAC_MIN, FAC_MAX);
+                fac = fac.min(fac_pred);
+            }
+            self.last_accepted = Some((h_try, err.max(1e-2)));
+            self.stats.steps += 1;
+            let t_new = if clipped { t_end } else { self.t + h_try };
+            let f_new = sys.rhs(self.mode, t_new, &y_new);
+            self.stats.rhs_evals += 1;
+            // The controller's proposal; a step shortened to land on a limit keeps the longer one.
+            self.h = (h_try * fac).max(if clipped { h } else { 0.0 });
+            let seg = Segment {
+                t0: self.t,
+                t1: t_new,
+                y0: self.y,
+                y1: y_new,
+                f0: self.f,
+                f1: f_new,
+                mode: self.mode,
+            };
+            return self.finish_step(sys, seg);
+        }
+        Err(SolverError::StepSizeCollapse {
+            t_s: self.t,
+            h_s: h,
+        })
+    }
+
+    /// Checks the accepted segment for events; moves the integrator to its end or to the
+    /// earliest event in it.
+    fn finish_step<S>(
+        &mut self,
+        sys: &S,
+        mut seg: Segment<N, M>,
+    ) -> Result<Segment<N, M>, SolverError>
+    where
+        S: OdeSystem<N, Mode = M>,
+    {
+        let mut g1 = [0.0; MAX_EVENTS];
+        let n = sys.events(seg.mode, seg.t1, &seg.y1, &mut g1);
+        let mut first: Option<(usize, f64)> = None;
+        for (i, (&ga, &gb)) in self.g.iter().zip(&g1).enumerate().take(n.min(self.n_g)) {
+            if ga >= 0.0 && gb < 0.0 {
+                let t_root = locate_root(sys, &seg, i, ga, gb);
+                if first.is_none_or(|(_, tf)| t_root < tf) {
+                    first = Some((i, t_root));
+                }
+            }
+        }
+        match first {
+            None => {
+                self.t = seg.t1;
+                self.y = seg.y1;
+                self.f = seg.f1;
+                self.g = g1;
+                self.n_g = n;
+            }
+            Some((i, t_root)) => {
+                let y_root = seg.state_at(t_root);
+                seg.f1 = sys.rhs(seg.mode, t_root, &y_root);
+                self.stats.rhs_evals += 1;
+                seg.t1 = t_root;
+                seg.y1 = y_root;
+                self.t = t_root;
+                self.y = y_root;
+                sys.on_event(i, &mut self.mode, t_root, &mut self.y);
+                self.stats.events += 1;
+                self.resolve_events_at_instant(sys)?;
+            }
+        }
+        if !all_finite(&self.y) {
+            return Err(SolverError::NonFinite { t_s: self.t });
+        }
+        Ok(seg)
+    }
+}
+
+/// The Illinois (modified regula falsi) method on the segment's interpolant: returns the end
+/// of the final bracket at which event `i` has already fired (`g < 0`).
+fn locate_root<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    seg: &Segment<N, S::Mode>,
+    i: usize,
+    g0: f64,
+    g1: f64,
+) -> f64 {
+    let (mut a, mut b) = (seg.t0, seg.t1);
+    let (mut ga, mut gb) = (g0, g1);
+    let tol = 4.0 * f64::EPSILON * b.abs().max(1e-3);
+    let mut side = 0i8;
+    let mut g = [0.0; MAX_EVENTS];
+    for _ in 0..200 {
+        if b - a <= tol {
+            break;
+        }
+        let mut t = if (ga - gb).abs() <= f64::MIN_POSITIVE {
+            0.5 * (a + b)
+        } else {
+            b - gb * (b - a) / (gb - ga)
+        };
+        if !(t > a && t < b) {
+            t = 0.5 * (a + b);
+        }
+        sys.events(seg.mode, t, &seg.state_at(t), &mut g);
+        let gt = g[i];
+        if gt < 0.0 {
+            b = t;
+            gb = gt;
+            if side == -1 {
+                ga *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = t;
+            ga = gt;
+            if side == 1 {
+                gb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}
+
+fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}

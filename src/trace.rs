@@ -1,0 +1,112 @@
+//! The sampled outputs of a run: one column per signal, in SI, at a fixed interval.
+
+use crate::model::Outputs;
+
+/// One column per output of MODEL.md; `t_s[i]` is the time of row i.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    pub t_s: Vec<f64>,
+    pub p1_pa: Vec<f64>,
+    pub m2_nm: Vec<f64>,
+    pub omega2_rad_s: Vec<f64>,
+    pub q1_m3_s: Vec<f64>,
+    pub q2_m3_s: Vec<f64>,
+    pub q3_m3_s: Vec<f64>,
+    pub valve_x_m: Vec<f64>,
+    pub e_pa: Vec<f64>,
+    pub mc_nm: Vec<f64>,
+}
+
+/// m³/s → l/min.
+pub const M3_S_TO_LPM: f64 = 60_000.0;
+/// rad/s → rpm.
+pub const RAD_S_TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
+
+impl Trace {
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    pub fn clear(&mut self) {
+        for c in self.columns_mut() {
+            c.clear();
+        }
+    }
+
+    pub fn push(&mut self, t_s: f64, o: &Outputs) {
+        self.t_s.push(t_s);
+        self.p1_pa.push(o.p1_pa);
+        self.m2_nm.push(o.m2_nm);
+        self.omega2_rad_s.push(o.omega2_rad_s);
+        self.q1_m3_s.push(o.q1_m3_s);
+        self.q2_m3_s.push(o.q2_m3_s);
+        self.q3_m3_s.push(o.q3_m3_s);
+        self.valve_x_m.push(o.valve_x_m);
+        self.e_pa.push(o.e_pa);
+        self.mc_nm.push(o.mc_nm);
+    }
+
+    fn columns_mut(&mut self) -> [&mut Vec<f64>; 10] {
+        [
+            &mut self.t_s,
+            &mut self.p1_pa,
+            &mut self.m2_nm,
+            &mut self.omega2_rad_s,
+            &mut self.q1_m3_s,
+            &mut self.q2_m3_s,
+            &mut self.q3_m3_s,
+            &mut self.valve_x_m,
+            &mut self.e_pa,
+            &mut self.mc_nm,
+        ]
+    }
+
+    /// Bytes held by the sample buffers (capacity, not length).
+    pub fn heap_bytes(&self) -> usize {
+        [
+            &self.t_s,
+            &self.p1_pa,
+            &self.m2_nm,
+            &self.omega2_rad_s,
+            &self.q1_m3_s,
+            &self.q2_m3_s,
+            &self.q3_m3_s,
+            &self.valve_x_m,
+            &self.e_pa,
+            &self.mc_nm,
+        ]
+        .iter()
+        .map(|c| c.capacity() * std::mem::size_of::<f64>())
+        .sum()
+    }
+
+    /// Motor speed n2 [rpm] at row i.
+    pub fn n2_rpm(&self, i: usize) -> f64 {
+        self.omega2_rad_s[i] * RAD_S_TO_RPM
+    }
+
+    /// The row nearest to `t_s`.
+    pub fn index_at(&self, t_s: f64) -> Option<usize> {
+        if self.is_empty() {
+            return None;
+        }
+        let i = self.t_s.partition_point(|&t| t < t_s);
+        if i == 0 {
+            return Some(0);
+        }
+        if i >= self.len() {
+            return Some(self.len() - 1);
+        }
+        Some(
+            if (self.t_s[i] - t_s).abs() < (t_s - self.t_s[i - 1]).abs() {
+                i
+            } else {
+                i - 1
+            },
+        )
+    }
+}

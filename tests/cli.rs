@@ -1,0 +1,198 @@
+//! The command line as a user runs it: the built binary, its output and its exit status.
+
+use std::process::{Command, Output};
+
+fn hydrodrive(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("hydrodrive-cli-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn run_prints_a_readable_summary() {
+    let o = hydrodrive(&["run"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for needle in [
+        "paper-160-ideal",
+        "peak p1",
+        "MPa",
+        "t_close",
+        "steady n2",
+        "rpm",
+        "rhs evaluations",
+        "wall time",
+    ] {
+        assert!(text.contains(needle), "missing '{needle}' in\n{text}");
+    }
+}
+
+#[test]
+fn run_json_is_one_object_with_the_figures() {
+    let o = hydrodrive(&["run", "--preset", "paper-630-ideal", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("one JSON object");
+    let peak = v["peak_p1_mpa"].as_f64().expect("peak");
+    assert!((50.0..70.0).contains(&peak), "{peak}");
+    assert!(v["stages"]["t_close_s"].as_f64().is_some());
+    assert!(v["solver"]["rhs_evals"].as_u64().expect("count") > 0);
+    assert!((v["steady_m2_nm"]["mean"].as_f64().expect("m2") - 1430.0).abs() < 5.0);
+}
+
+#[test]
+fn csv_has_the_contract_columns_and_one_row_per_sample() {
+    let path = temp("trace.csv");
+    let o = hydrodrive(&[
+        "run",
+        "--t-end",
+        "0.2",
+        "--csv",
+        path.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&path).expect("written");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t_s,p1_mpa,m2_nm,n2_rpm,q1_lpm,q2_lpm,q3_lpm,valve_x_mm,e_mpa,mc_nm,stage")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().expect("numbers")).collect())
+        .collect();
+    assert_eq!(rows.len(), 401, "0 … 0.2 s every 0.5 ms");
+    assert!(rows.iter().all(|r| r.len() == 11));
+    let peak = rows.iter().map(|r| r[1]).fold(0.0, f64::max);
+    assert!(peak > 70.0, "the start-up peak is in the CSV: {peak} MPa");
+    assert!(
+        rows.iter().any(|r| (r[10] - 2.0).abs() < 1e-9),
+        "stage 2 appears"
+    );
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn presets_lists_every_shipped_preset() {
+    let o = hydrodrive(&["presets"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    for name in hydrodrive::params::SHIPPED_PRESETS.iter().map(|(n, _)| *n) {
+        assert!(text.contains(name), "{name} missing");
+    }
+    assert_eq!(text.lines().count(), 11);
+}
+
+#[test]
+fn presets_show_reads_back_unchanged() {
+    let o = hydrodrive(&[
+        "presets",
+        "show",
+        "paper-630-operating",
+        "--set",
+        "fluid.air_content_pct=3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let path = temp("resolved.toml");
+    std::fs::write(&path, stdout(&o)).expect("write");
+    let again = hydrodrive(&["presets", "show", path.to_str().expect("utf-8")]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(stdout(&again), stdout(&o), "byte for byte");
+    assert!(stdout(&o).contains("air_content_pct = 3.0"));
+    let a = hydrodrive(&["run", "--preset", path.to_str().expect("utf-8"), "--json"]);
+    let b = hydrodrive(&[
+        "run",
+        "--preset",
+        "paper-630-operating",
+        "--set",
+        "fluid.air_content_pct=3",
+        "--json",
+    ]);
+    let strip = |o: &Output| {
+        let mut v: serde_json::Value = serde_json::from_str(stdout(o).trim()).expect("json");
+        v["wall_time_s"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(
+        strip(&a),
+        strip(&b),
+        "the file runs exactly as the preset with --set"
+    );
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn bad_input_exits_2_with_one_clear_message() {
+    let cases: [(&[&str], &[&str]); 5] = [
+        (
+            &["run", "--set", "valve.spring=3"],
+            &["unknown key 'spring'", "[valve]"],
+        ),
+        (
+            &["run", "--set", "fluid.air_content_pct=100"],
+            &["fluid.air_content_pct", "100", "%", "allowed"],
+        ),
+        (
+            &["run", "--set", "valve.diameter_mm=wide"],
+            &["diameter_mm"],
+        ),
+        (
+            &["run", "--preset", "nosuch"],
+            &["unknown preset 'nosuch'", "paper-160-ideal"],
+        ),
+        (
+            &["run", "--preset", "/nonexistent/p.toml"],
+            &["/nonexistent/p.toml", "cannot read"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let o = hydrodrive(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let msg = stderr(&o);
+        assert_eq!(msg.trim().lines().count(), 1, "one line: {msg}");
+        for n in needles {
+            assert!(msg.contains(n), "{args:?}: '{n}' missing in {msg}");
+        }
+        assert!(!msg.contains("panicked"), "{msg}");
+    }
+}
+
+#[test]
+fn an_unwritable_csv_is_reported_before_the_run() {
+    let o = hydrodrive(&["run", "--csv", "/nonexistent-dir/out.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("/nonexistent-dir/out.csv"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stdout(&o).is_empty(), "nothing was run");
+}
+
+#[test]
+fn reproduce_passes_and_writes_figures() {
+    let dir = temp("figs");
+    let o = hydrodrive(&["reproduce", "--out", dir.to_str().expect("utf-8")]);
+    assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("peak p1") && !text.contains("FAIL"), "{text}");
+    assert_eq!(std::fs::read_dir(&dir).expect("folder").count(), 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn no_command_says_how_to_run_headless() {
+    let o = hydrodrive(&[]);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("hydrodrive run"), "{}", stderr(&o));
+}

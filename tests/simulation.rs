@@ -1,0 +1,118 @@
+//! The `Simulation` API: stepping in pieces, parameter changes mid-run, restart, determinism.
+
+use hydrodrive::model::P1;
+use hydrodrive::params::{Params, PresetSource};
+use hydrodrive::record::csv::write_trace;
+use hydrodrive::sim::Simulation;
+
+fn preset(name: &str) -> Params {
+    PresetSource::find(name)
+        .expect("ships")
+        .resolve(&[])
+        .expect("valid")
+}
+
+fn csv_bytes(sim: &Simulation) -> Vec<u8> {
+    let mut out = Vec::new();
+    write_trace(&mut out, sim.trace(), &sim.stages()).expect("in memory");
+    out
+}
+
+#[test]
+fn two_runs_give_the_same_bytes() {
+    for name in ["paper-160-ideal", "paper-630-operating"] {
+        let a = Simulation::run(preset(name)).expect("runs");
+        let b = Simulation::run(preset(name)).expect("runs");
+        assert_eq!(csv_bytes(&a), csv_bytes(&b), "{name}");
+    }
+}
+
+#[test]
+fn restart_reproduces_the_first_run() {
+    let mut sim = Simulation::run(preset("paper-160-operating")).expect("runs");
+    let first = csv_bytes(&sim);
+    let first_stats = sim.stats();
+    sim.restart().expect("restarts");
+    assert_eq!(sim.trace().len(), 1, "the trace starts again at t = 0");
+    assert!(sim.t_s().abs() < 1e-15);
+    sim.step_to(1.5).expect("runs");
+    assert_eq!(csv_bytes(&sim), first);
+    assert_eq!(sim.stats(), first_stats);
+}
+
+#[test]
+fn stepping_in_frames_matches_one_run_within_tolerance() {
+    let whole = Simulation::run(preset("paper-160-ideal")).expect("runs");
+    let mut framed = Simulation::new(preset("paper-160-ideal")).expect("valid");
+    let mut t = 0.0f64;
+    while t < 1.5 {
+        t = (t + 1.0 / 60.0).min(1.5);
+        framed.step_to(t).expect("runs");
+    }
+    let (a, b) = (whole.trace(), framed.trace());
+    assert_eq!(a.len(), b.len(), "the same samples");
+    assert_eq!(a.t_s, b.t_s, "at the same times");
+    let worst = a
+        .p1_pa
+        .iter()
+        .zip(&b.p1_pa)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    // Both are within rtol = 1e-6 of the truth, relative to pressures up to 86 MPa.
+    assert!(worst < 1e-6 * 86e6 * 10.0, "largest difference {worst} Pa");
+}
+
+#[test]
+fn a_parameter_change_mid_run_continues_from_the_current_state() {
+    let mut sim = Simulation::new(preset("paper-160-ideal")).expect("valid");
+    sim.step_to(1.2).expect("runs");
+    let before = sim.state();
+    let n_before = sim.trace().len();
+    let mut p = sim.params().clone();
+    p.load.torque_nm = 500.0;
+    sim.set_params(p).expect("valid");
+    assert_eq!(sim.state(), before, "the state carries over");
+    assert!((sim.t_s() - 1.2).abs() < 1e-12, "the clock carries over");
+    sim.step_to(2.5).expect("runs");
+    let tr = sim.trace();
+    assert!(tr.len() > n_before, "the trace goes on");
+    // Pressure is continuous across the change...
+    let i = tr.index_at(1.2).expect("sample");
+    assert!(
+        (tr.p1_pa[i + 1] - tr.p1_pa[i]).abs() < 0.5e6,
+        "no jump in p1"
+    );
+    // ...and settles where the new load needs it: M2 = 500 N·m.
+    let m2_end = *tr.m2_nm.last().expect("samples");
+    assert!(
+        (m2_end / 500.0 - 1.0).abs() < 2e-3,
+        "M2 settles at the new load: {m2_end}"
+    );
+    assert!(
+        tr.p1_pa[tr.len() - 1] > before[P1],
+        "more load, more pressure"
+    );
+}
+
+#[test]
+fn a_smaller_valve_stroke_mid_run_projects_the_spool_into_it() {
+    let mut sim = Simulation::new(preset("paper-160-ideal")).expect("valid");
+    sim.step_to(0.0097).expect("runs"); // near the peak: the spool is far open
+    let x = sim.state()[hydrodrive::model::X];
+    let mut p = sim.params().clone();
+    p.valve.stroke_mm = (x * 1e3 * 0.9).max(p.valve.overlap_mm + 0.1);
+    sim.set_params(p.clone()).expect("valid");
+    assert!(sim.state()[hydrodrive::model::X] <= p.valve.stroke_mm * 1e-3 + 1e-12);
+    let n_before = sim.trace().len();
+    sim.step_to(0.3).expect("runs on");
+    let stroke_m = p.valve.stroke_mm * 1e-3;
+    let after = &sim.trace().valve_x_m[n_before..];
+    assert!(
+        after.iter().all(|&x| (0.0..=stroke_m + 1e-12).contains(&x)),
+        "the spool stays within the new stroke"
+    );
+    assert!(
+        after.iter().any(|&x| (x - stroke_m).abs() < 1e-9),
+        "and rests on the new stop while the pressure is high"
+    );
+}
