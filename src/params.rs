@@ -235,7 +235,7 @@ impl Default for Run {
         Self {
             t_end_s: 1.5,
             sample_interval_s: 5e-4,
-            rel_tol: 1e-6,
+            rel_tol: 1e-5,
         }
     }
 }

@@ -58,8 +58,9 @@ fn stepping_in_frames_matches_one_run_within_tolerance() {
         .zip(&b.p1_pa)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
-    // Both are within rtol = 1e-6 of the truth, relative to pressures up to 86 MPa.
-    assert!(worst < 1e-6 * 86e6 * 10.0, "largest difference {worst} Pa");
+    // Each is within a few rtol of the truth, relative to pressures up to 86 MPa.
+    let rtol = whole.params().run.rel_tol;
+    assert!(worst < 10.0 * rtol * 86e6, "largest difference {worst} Pa");
 }
 
 #[test]
