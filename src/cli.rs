@@ -3,10 +3,12 @@
 //! 2 for bad input (a preset, an override, a path), with one message on stderr.
 
 use crate::params::{DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS};
+use crate::record::rerun as rerun_io;
 use crate::record::{self, csv};
 use crate::reproduce::{Cases, table_text};
 use crate::sim::{SimError, Simulation};
 use crate::summary::Summary;
+use crate::sweep::{self as sweeps, Variation};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +33,8 @@ pub enum Command {
         #[command(subcommand)]
         action: Option<PresetsAction>,
     },
+    /// Many runs with keys varied over lists or ranges, in parallel.
+    Sweep(SweepArgs),
     /// Run the paper's cases, print the reproduction table (exit 1 if a row fails), write figures.
     Reproduce {
         /// Folder for the figures (PNG); none are written without it.
@@ -40,10 +44,11 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Open the explorer.
+    /// Open the explorer (the same as no command): on the last parameters, or on --preset.
     Gui {
-        #[arg(long, default_value = DEFAULT_PRESET)]
-        preset: String,
+        /// A shipped preset's name or a path to a preset TOML file.
+        #[arg(long)]
+        preset: Option<String>,
     },
 }
 
@@ -61,7 +66,36 @@ pub struct RunArgs {
     /// Write the trace as CSV.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    /// Write the run as a Rerun recording (.rrd), with the default layout.
+    #[arg(long, value_name = "PATH")]
+    pub rrd: Option<PathBuf>,
+    /// Stream the run to a running Rerun viewer (default: the SDK's local address).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = rerun::DEFAULT_CONNECT_URL)]
+    pub connect: Option<String>,
     /// Print the summary as one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// The preset every run starts from (name or path).
+    #[arg(long, default_value = DEFAULT_PRESET)]
+    pub preset: String,
+    /// Vary a key: KEY=a,b,c or KEY=start:stop:count (repeatable: the runs are the product).
+    /// KEY may be `preset` to vary whole presets.
+    #[arg(long, value_name = "KEY=VALUES", required = true)]
+    pub vary: Vec<String>,
+    /// Override a key for every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Write every run into one Rerun recording, each under runs/<label>/.
+    #[arg(long, value_name = "PATH")]
+    pub rrd: Option<PathBuf>,
+    /// Write one CSV row per run with its summary figures.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Print the figures of every run as a JSON array.
     #[arg(long)]
     pub json: bool,
 }
@@ -106,8 +140,8 @@ pub fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
     match cli.command {
-        None => explorer(DEFAULT_PRESET),
-        Some(Command::Gui { preset }) => explorer(&preset),
+        None => explorer(None),
+        Some(Command::Gui { preset }) => explorer(preset.as_deref()),
         Some(Command::Run(args)) => run(args),
         Some(Command::Presets { action: None }) => {
             for (name, _) in SHIPPED_PRESETS {
@@ -127,14 +161,16 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Reproduce { out, json }) => reproduce(out, json),
+        Some(Command::Sweep(args)) => sweep(args),
     }
 }
 
-fn explorer(preset: &str) -> Result<ExitCode, Failure> {
-    PresetSource::find(preset)?.resolve(&[])?;
-    eprintln!(
-        "hydrodrive: the interactive explorer is not built yet; run a preset headless with\n  hydrodrive run --preset {preset}"
-    );
+fn explorer(preset: Option<&str>) -> Result<ExitCode, Failure> {
+    let params = match preset {
+        Some(name) => Some(PresetSource::find(name)?.resolve(&[])?),
+        None => None,
+    };
+    crate::app::run_explorer(params).map_err(Failure::Run)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -144,7 +180,7 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
         sets.push(format!("run.t_end_s={t}"));
     }
     let params = PresetSource::find(&args.preset)?.resolve(&sets)?;
-    if let Some(path) = &args.csv {
+    for path in [&args.csv, &args.rrd].into_iter().flatten() {
         record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
     }
     for w in params.warnings() {
@@ -161,6 +197,21 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
         record::write_atomically(path, |w| csv::write_trace(w, sim.trace(), &stages))
             .map_err(|e| Failure::Run(e.to_string()))?;
     }
+    let stages = sim.stages();
+    let record = [rerun_io::RunRecord {
+        prefix: String::new(),
+        trace: sim.trace(),
+        stages: Some(&stages),
+        params: sim.params(),
+    }];
+    if let Some(path) = &args.rrd {
+        rerun_io::write_rrd(path, &sim.params().name, &record)
+            .map_err(|e| Failure::Run(e.to_string()))?;
+    }
+    let streamed = args
+        .connect
+        .as_deref()
+        .map(|url| rerun_io::stream_runs(url, &sim.params().name, &record));
     if args.json {
         let mut value = serde_json::to_value(&summary).map_err(|e| Failure::Run(e.to_string()))?;
         if let (Some(e), Some(obj)) = (&failure, value.as_object_mut()) {
@@ -169,6 +220,9 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
         println!("{value}");
     } else {
         print!("{}", summary.to_text());
+    }
+    if let Some(Err(e)) = streamed {
+        return Err(Failure::Run(e));
     }
     match failure {
         None => Ok(ExitCode::SUCCESS),
@@ -199,4 +253,111 @@ fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
     }
     eprintln!("all {} rows pass", rows.len());
     Ok(ExitCode::SUCCESS)
+}
+
+fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
+    let vary = args
+        .vary
+        .iter()
+        .map(|v| Variation::parse(v))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let base = PresetSource::find(&args.preset)?;
+    let planned =
+        sweeps::plan(&base, &args.sets, &vary).map_err(|e| Failure::Input(e.to_string()))?;
+    for path in [&args.csv, &args.rrd].into_iter().flatten() {
+        record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
+    }
+    let n = planned.len();
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(n as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs, {elapsed} ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let started = std::time::Instant::now();
+    let runs = sweeps::run(planned, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let failed = runs.iter().filter(|r| r.outcome.is_err()).count();
+    if let Some(path) = &args.csv {
+        record::write_atomically(path, |w| sweeps::write_csv(w, &runs, &vary))
+            .map_err(|e| Failure::Run(e.to_string()))?;
+    }
+    if let Some(path) = &args.rrd {
+        let stages: Vec<_> = runs
+            .iter()
+            .map(|r| r.outcome.as_ref().ok().map(|s| s.stages()))
+            .collect();
+        let records: Vec<_> = runs
+            .iter()
+            .zip(&stages)
+            .filter_map(|(r, st)| {
+                let sim = r.outcome.as_ref().ok()?;
+                Some(rerun_io::RunRecord {
+                    prefix: format!("runs/{}/", r.label),
+                    trace: sim.trace(),
+                    stages: st.as_ref(),
+                    params: &r.params,
+                })
+            })
+            .collect();
+        rerun_io::write_rrd(path, &format!("sweep of {}", base.label), &records)
+            .map_err(|e| Failure::Run(e.to_string()))?;
+    }
+    if args.json {
+        let rows: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|r| serde_json::json!({ "run": r.label, "summary": r.summary(), "error": r.outcome.as_ref().err() }))
+            .collect();
+        println!("{}", serde_json::Value::Array(rows));
+    } else {
+        println!(
+            "{:<40} {:>10} {:>9} {:>9} {:>9}",
+            "run", "peak p1", "t_close", "M2", "n2"
+        );
+        println!(
+            "{:<40} {:>10} {:>9} {:>9} {:>9}",
+            "", "MPa", "s", "N·m", "rpm"
+        );
+        for r in &runs {
+            match r.summary() {
+                Some(s) => println!(
+                    "{:<40} {:>10.2} {:>9} {:>9.1} {:>9.1}",
+                    r.label,
+                    s.peak_p1_mpa,
+                    s.stages
+                        .t_close_s
+                        .map_or_else(|| "—".into(), |t| format!("{t:.4}")),
+                    s.steady_m2_nm.mean,
+                    s.steady_n2_rpm.mean
+                ),
+                None => println!(
+                    "{:<40} failed: {}",
+                    r.label,
+                    r.outcome.as_ref().err().map_or("", |e| e)
+                ),
+            }
+        }
+    }
+    eprintln!(
+        "{n} runs in {:.3} s on {} threads{}",
+        wall,
+        rayon::current_num_threads(),
+        if failed > 0 {
+            format!(", {failed} failed")
+        } else {
+            String::new()
+        }
+    );
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }

@@ -15,13 +15,18 @@
 //! - [`trace`], [`summary`]: the sampled outputs and the key figures of a run.
 //! - [`record`]: writers (CSV) that only read traces.
 //! - [`reproduce`]: the paper's table and figures.
+//! - [`app`]: the explorer (eframe/egui), which only reads traces.
+//! - [`signals`]: names, units, colours and Rerun paths of the outputs.
 
+pub mod app;
 pub mod cli;
 pub mod model;
 pub mod params;
 pub mod record;
 pub mod reproduce;
+pub mod signals;
 pub mod sim;
 pub mod solver;
 pub mod summary;
+pub mod sweep;
 pub mod trace;

@@ -636,6 +636,15 @@ impl Params {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
     }
 
+    /// Every numeric key, dotted (`valve.preload_mm`), in schema order.
+    pub fn numeric_keys() -> Vec<&'static str> {
+        Self::default()
+            .numeric_fields()
+            .into_iter()
+            .map(|(k, _)| k)
+            .collect()
+    }
+
     /// Numeric value of a dotted key, for sweeps, tables and the GUI.
     pub fn value(&self, key: &str) -> Option<f64> {
         self.numeric_fields()

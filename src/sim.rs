@@ -133,6 +133,12 @@ impl Simulation {
         s
     }
 
+    /// Forgets the oldest `n` samples of the trace (a live run keeps a window); the sampling
+    /// grid and everything else go on unchanged.
+    pub fn drop_oldest_samples(&mut self, n: usize) {
+        self.trace.drop_front(n);
+    }
+
     /// The highest line pressure since t = 0 and when: `(t s, p1 Pa)`, located between samples
     /// on the solver's own steps, so it does not depend on the sample interval.
     pub fn peak_p1(&self) -> (f64, f64) {

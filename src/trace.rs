@@ -65,6 +65,50 @@ impl Trace {
         ]
     }
 
+    /// Rows `range` as a trace of their own.
+    pub fn slice(&self, range: std::ops::Range<usize>) -> Self {
+        let r = || range.clone();
+        Self {
+            t_s: self.t_s[r()].to_vec(),
+            p1_pa: self.p1_pa[r()].to_vec(),
+            m2_nm: self.m2_nm[r()].to_vec(),
+            omega2_rad_s: self.omega2_rad_s[r()].to_vec(),
+            q1_m3_s: self.q1_m3_s[r()].to_vec(),
+            q2_m3_s: self.q2_m3_s[r()].to_vec(),
+            q3_m3_s: self.q3_m3_s[r()].to_vec(),
+            valve_x_m: self.valve_x_m[r()].to_vec(),
+            e_pa: self.e_pa[r()].to_vec(),
+            mc_nm: self.mc_nm[r()].to_vec(),
+        }
+    }
+
+    /// Appends every row of `other`.
+    pub fn extend(&mut self, other: &Self) {
+        let theirs = [
+            &other.t_s,
+            &other.p1_pa,
+            &other.m2_nm,
+            &other.omega2_rad_s,
+            &other.q1_m3_s,
+            &other.q2_m3_s,
+            &other.q3_m3_s,
+            &other.valve_x_m,
+            &other.e_pa,
+            &other.mc_nm,
+        ];
+        for (mine, theirs) in self.columns_mut().into_iter().zip(theirs) {
+            mine.extend_from_slice(theirs);
+        }
+    }
+
+    /// Drops the oldest `n` rows.
+    pub fn drop_front(&mut self, n: usize) {
+        let n = n.min(self.len());
+        for c in self.columns_mut() {
+            c.drain(..n);
+        }
+    }
+
     /// Bytes held by the sample buffers (capacity, not length).
     pub fn heap_bytes(&self) -> usize {
         [

@@ -191,8 +191,24 @@ fn reproduce_passes_and_writes_figures() {
 }
 
 #[test]
-fn no_command_says_how_to_run_headless() {
-    let o = hydrodrive(&[]);
-    assert!(o.status.success());
-    assert!(stderr(&o).contains("hydrodrive run"), "{}", stderr(&o));
+fn without_a_display_the_explorer_says_so_in_one_line() {
+    for args in [&[][..], &["gui", "--preset", "paper-630-ideal"][..]] {
+        let o = Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
+            .args(args)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .expect("runs");
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let msg = stderr(&o);
+        assert_eq!(msg.trim().lines().count(), 1, "one line: {msg}");
+        assert!(
+            msg.contains("no display") && msg.contains("hydrodrive run"),
+            "{msg}"
+        );
+        assert!(
+            !msg.contains("panicked") && !msg.contains("backtrace"),
+            "{msg}"
+        );
+    }
 }

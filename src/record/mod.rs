@@ -2,6 +2,7 @@
 
 pub mod csv;
 pub mod figure;
+pub mod rerun;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,746 @@
+//! The explorer (eframe/egui): pick a preset, turn the knobs, watch the traces answer.
+//!
+//! Layout: a toolbar (preset, Open…/Save as…, Live/Transient, rate, pause/step/restart, Pin),
+//! a summary strip of the key figures, the knobs on the left, the stacked plots in the middle,
+//! a status line at the bottom. The simulation runs in [`engine::Engine`] on a worker thread;
+//! the UI only reads the updates it sends, so it never waits on the solver.
+
+pub mod controls;
+pub mod engine;
+pub mod plots;
+pub mod stream;
+
+use crate::model::stages::Stages;
+use crate::params::{DEFAULT_PRESET, Params, PresetSource, SHIPPED_PRESETS};
+use crate::record::write_atomically;
+use crate::summary::Summary;
+use crate::trace::Trace;
+use eframe::egui::{self, Color32, RichText};
+use engine::{Backend, Command, Engine, Rate, RunMode, Status, Update};
+use std::time::{Duration, Instant};
+use stream::{StreamMsg, Streamer};
+
+/// A recomputed start-up goes to Rerun once the knobs have rested this long (a dragged slider
+/// would otherwise make a recording per frame).
+const STREAM_SETTLE: Duration = Duration::from_millis(300);
+
+/// Key of the persisted settings in eframe's storage.
+const STORAGE_KEY: &str = "hydrodrive-explorer";
+/// Simulated time shown at once in live mode [s].
+const LIVE_VIEW_S: f64 = 2.0;
+/// Pin colours, in order.
+const PIN_COLOURS: [Color32; 6] = [
+    Color32::from_rgb(230, 85, 13),
+    Color32::from_rgb(49, 130, 189),
+    Color32::from_rgb(117, 107, 177),
+    Color32::from_rgb(49, 163, 84),
+    Color32::from_rgb(222, 45, 38),
+    Color32::from_rgb(99, 99, 99),
+];
+
+/// What survives a restart of the program.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    pub params: Params,
+    pub preset: String,
+    pub run_mode: RunMode,
+    pub rate: Rate,
+}
+
+/// A run kept on the plots for comparison.
+pub struct Pin {
+    pub label: String,
+    pub colour: Color32,
+    pub trace: Trace,
+}
+
+/// The Open…/Save as… dialog.
+struct FileDialog {
+    saving: bool,
+    path: String,
+    error: Option<String>,
+}
+
+pub struct ExplorerApp {
+    backend: Backend,
+    /// The knobs' values (what the user set).
+    params: Params,
+    /// The preset loaded last: what the reset buttons return to.
+    base: Params,
+    preset: String,
+    /// Why the knobs' values were refused, if they were.
+    problem: Option<String>,
+    run_mode: RunMode,
+    rate: Rate,
+    paused: bool,
+    /// The run on screen, as the engine sent it.
+    trace: Trace,
+    stages: Option<Stages>,
+    summary: Option<Summary>,
+    status: Status,
+    pins: Vec<Pin>,
+    dialog: Option<FileDialog>,
+    /// Pins made so far, for labels.
+    pins_made: usize,
+    /// Where "Stream to Rerun" sends to, and the stream when it is on.
+    stream_url: String,
+    streamer: Option<Streamer>,
+    /// A recomputed start-up waiting to be streamed, and since when.
+    stream_pending: Option<Instant>,
+    /// Transient mode: show only the first 60 ms (the overshoot and the valve's lag).
+    zoom_start_up: bool,
+    /// Smoothed frames per second of the UI.
+    fps: f32,
+    /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
+    show_timing: bool,
+}
+
+/// The start-up view's time span [s].
+const START_UP_VIEW_S: f64 = 0.06;
+
+impl ExplorerApp {
+    /// The app with the engine on a worker thread that wakes `ctx` when it has news.
+    pub fn new(cc: &eframe::CreationContext<'_>, preset: Option<Params>) -> Self {
+        let stored: Option<Settings> = cc.storage.and_then(|s| eframe::get_value(s, STORAGE_KEY));
+        let settings = match (preset, stored) {
+            (Some(p), _) => Settings {
+                preset: p.name.clone(),
+                params: p,
+                run_mode: RunMode::Transient,
+                rate: Rate::RealTime,
+            },
+            (None, Some(s)) if s.params.validate("stored settings").is_ok() => s,
+            (None, _) => default_settings(),
+        };
+        let ctx = cc.egui_ctx.clone();
+        let make = |s: &Settings| Engine::new(s.params.clone(), s.run_mode);
+        let (engine, settings) = match make(&settings) {
+            Ok(e) => (e, settings),
+            Err(_) => {
+                let d = default_settings();
+                (make(&d).unwrap_or_else(|_| unreachable_engine()), d)
+            }
+        };
+        let backend = Backend::spawn(engine, move || ctx.request_repaint());
+        Self::with_backend(backend, settings)
+    }
+
+    /// The app with an inline engine advanced `sim_dt_per_frame` per frame: for tests and
+    /// screenshots, where every frame must show the same thing every time.
+    pub fn new_inline(params: Params, run_mode: RunMode, sim_dt_per_frame: f64) -> Self {
+        let settings = Settings {
+            preset: params.name.clone(),
+            params,
+            run_mode,
+            rate: Rate::RealTime,
+        };
+        let engine =
+            Engine::new(settings.params.clone(), run_mode).unwrap_or_else(|_| unreachable_engine());
+        Self::with_backend(Backend::inline(engine, sim_dt_per_frame), settings)
+    }
+
+    fn with_backend(mut backend: Backend, s: Settings) -> Self {
+        let backend_kind = if matches!(backend, Backend::Inline { .. }) {
+            BackendKind::Inline
+        } else {
+            BackendKind::Thread
+        };
+        backend.send(Command::SetRate(s.rate));
+        let base = PresetSource::find(&s.preset)
+            .and_then(|src| src.resolve(&[]))
+            .unwrap_or_else(|_| s.params.clone());
+        Self {
+            backend,
+            params: s.params,
+            base,
+            preset: s.preset,
+            problem: None,
+            run_mode: s.run_mode,
+            rate: s.rate,
+            paused: false,
+            trace: Trace::default(),
+            stages: None,
+            summary: None,
+            status: Status::default(),
+            pins: Vec::new(),
+            dialog: None,
+            pins_made: 0,
+            stream_url: rerun::DEFAULT_CONNECT_URL.to_owned(),
+            streamer: None,
+            stream_pending: None,
+            zoom_start_up: false,
+            fps: 0.0,
+            show_timing: !matches!(backend_kind, BackendKind::Inline),
+        }
+    }
+
+    /// Shows only the first 60 ms of a transient (or the whole run again).
+    pub fn set_zoom_start_up(&mut self, on: bool) {
+        self.zoom_start_up = on;
+    }
+
+    // --- what tests and the UI both use ---------------------------------------------------
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+    pub fn pins(&self) -> &[Pin] {
+        &self.pins
+    }
+    pub fn run_mode(&self) -> RunMode {
+        self.run_mode
+    }
+    pub fn status(&self) -> &Status {
+        &self.status
+    }
+    pub fn problem(&self) -> Option<&str> {
+        self.problem.as_deref()
+    }
+    pub fn summary(&self) -> Option<&Summary> {
+        self.summary.as_ref()
+    }
+
+    /// Applies new knob values: refused with the reason if the model would refuse them.
+    pub fn apply_params(&mut self, p: Params) {
+        match p.validate("this setting") {
+            Ok(()) => {
+                self.problem = None;
+                self.params = p.clone();
+                self.backend.send(Command::SetParams(Box::new(p)));
+            }
+            Err(e) => {
+                self.problem = Some(e.to_string());
+                self.params = p;
+            }
+        }
+    }
+
+    /// Loads a preset (shipped name or path) as the new base.
+    pub fn load_preset(&mut self, name_or_path: &str) -> Result<(), String> {
+        let p = PresetSource::find(name_or_path)
+            .and_then(|s| s.resolve(&[]))
+            .map_err(|e| e.to_string())?;
+        self.preset = name_or_path.to_owned();
+        self.base = p.clone();
+        self.apply_params(p);
+        Ok(())
+    }
+
+    pub fn set_run_mode(&mut self, m: RunMode) {
+        self.run_mode = m;
+        self.backend.send(Command::SetRunMode(m));
+    }
+
+    pub fn pin_current(&mut self) {
+        self.pins_made += 1;
+        let label = format!("#{} {}", self.pins_made, self.describe_params());
+        let colour = PIN_COLOURS[(self.pins_made - 1) % PIN_COLOURS.len()];
+        if let Some(s) = &mut self.streamer {
+            s.send(StreamMsg::Pin {
+                label: label.clone(),
+                params: Box::new(self.params.clone()),
+                trace: Box::new(self.trace.clone()),
+            });
+        }
+        self.pins.push(Pin {
+            label,
+            colour,
+            trace: self.trace.clone(),
+        });
+    }
+
+    /// Turns "Stream to Rerun" on (to `stream_url`) or off.
+    pub fn set_streaming(&mut self, on: bool) {
+        if on {
+            let mut s = Streamer::start(&self.stream_url);
+            s.send(self.begin_msg());
+            self.streamer = Some(s);
+        } else {
+            self.streamer = None;
+        }
+    }
+
+    pub fn streamer(&self) -> Option<&Streamer> {
+        self.streamer.as_ref()
+    }
+
+    fn begin_msg(&self) -> StreamMsg {
+        StreamMsg::Begin {
+            name: self.params.name.clone(),
+            params: Box::new(self.params.clone()),
+            trace: Box::new(self.trace.clone()),
+            stages: self.stages.filter(|_| self.run_mode == RunMode::Transient),
+        }
+    }
+
+    pub fn unpin(&mut self, i: usize) {
+        if i < self.pins.len() {
+            self.pins.remove(i);
+        }
+    }
+
+    /// The current parameters in a few words: the preset and what differs from it.
+    fn describe_params(&self) -> String {
+        let Some(base) = Params::shipped(&self.params.name)
+            .and_then(Result::ok)
+            .or_else(|| Some(self.base.clone()))
+        else {
+            return self.params.name.clone();
+        };
+        let diffs: Vec<String> = Params::numeric_keys()
+            .iter()
+            .filter_map(|k| {
+                let (a, b) = (self.params.value(k)?, base.value(k)?);
+                ((a - b).abs() > 1e-12 * b.abs().max(1.0))
+                    .then(|| format!("{}={a:.4}", k.split('.').nth(1).unwrap_or(k)))
+            })
+            .collect();
+        let mut d = self.params.name.clone();
+        if !diffs.is_empty() {
+            let n = diffs.len();
+            d.push(' ');
+            d.push_str(&diffs.into_iter().take(3).collect::<Vec<_>>().join(" "));
+            if n > 3 {
+                d.push_str(" …");
+            }
+        }
+        d
+    }
+
+    /// Takes what the engine sent since the last frame.
+    pub fn drain_updates(&mut self) {
+        let mut reset = false;
+        for u in self.backend.poll() {
+            match u {
+                Update::Reset { trace, summary } => {
+                    self.trace = *trace;
+                    self.summary = summary.map(|s| *s);
+                    reset = true;
+                    if self.streamer.is_some() {
+                        self.stream_pending = Some(Instant::now());
+                    }
+                }
+                Update::Append(samples) => {
+                    if let (Some(s), None) = (&mut self.streamer, self.stream_pending) {
+                        s.send(StreamMsg::Samples(samples.clone()));
+                    }
+                    self.trace.extend(&samples);
+                    reset = true;
+                }
+                Update::Status(s) => self.status = s,
+            }
+        }
+        if reset {
+            // The live view keeps a bounded window too.
+            if self.run_mode == RunMode::Live {
+                let dt = self.params.run.sample_interval_s;
+                let keep = (engine::LIVE_WINDOW_S / dt).ceil() as usize;
+                if self.trace.len() > 2 * keep {
+                    self.trace.drop_front(self.trace.len() - keep);
+                }
+            }
+            self.stages = match &self.summary {
+                Some(s) => Some(s.stages),
+                None => Some(Stages::from_trace(
+                    &self.trace,
+                    self.params.valve.overlap_mm * 1e-3,
+                )),
+            };
+        }
+        // A new run goes to Rerun as a recording of its own: at once when live (its samples
+        // follow), once the knobs rest when transient.
+        let settle = if self.run_mode == RunMode::Live {
+            Duration::ZERO
+        } else {
+            STREAM_SETTLE
+        };
+        if self.stream_pending.is_some_and(|t| t.elapsed() >= settle) {
+            self.stream_pending = None;
+            let msg = self.begin_msg();
+            if let Some(s) = &mut self.streamer {
+                s.send(msg);
+            }
+        }
+    }
+
+    // --- the UI ------------------------------------------------------------------------------
+
+    fn toolbar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new("hydrodrive").strong().size(16.0));
+            ui.separator();
+            let mut chosen = None;
+            egui::ComboBox::from_label("Preset").selected_text(self.preset.clone()).width(170.0).show_ui(ui, |ui| {
+                for (name, _) in SHIPPED_PRESETS {
+                    if ui.selectable_label(self.preset == *name, *name).clicked() {
+                        chosen = Some((*name).to_owned());
+                    }
+                }
+            });
+            if let Some(name) = chosen {
+                if let Err(e) = self.load_preset(&name) {
+                    self.problem = Some(e);
+                }
+            }
+            if ui.button("Open…").on_hover_text("Load a preset TOML file").clicked() {
+                self.dialog = Some(FileDialog { saving: false, path: String::new(), error: None });
+            }
+            if ui.button("Save as…").on_hover_text("Write the current parameters as a preset TOML file").clicked() {
+                self.dialog = Some(FileDialog { saving: true, path: format!("{}.toml", self.params.name), error: None });
+            }
+            ui.separator();
+            let mut mode = self.run_mode;
+            ui.selectable_value(&mut mode, RunMode::Live, "Live")
+                .on_hover_text("The plant runs in simulated time; a knob acts from the current instant, like on a running machine.");
+            ui.selectable_value(&mut mode, RunMode::Transient, "Transient")
+                .on_hover_text("Every change recomputes the whole start-up from t = 0, so dragging a knob sweeps the curves.");
+            if mode != self.run_mode {
+                self.set_run_mode(mode);
+            }
+            if self.run_mode == RunMode::Live {
+                let mut rate = self.rate;
+                egui::ComboBox::from_label("rate").selected_text(rate.label()).width(60.0).show_ui(ui, |ui| {
+                    for r in Rate::ALL {
+                        ui.selectable_value(&mut rate, r, r.label());
+                    }
+                });
+                if rate != self.rate {
+                    self.rate = rate;
+                    self.backend.send(Command::SetRate(rate));
+                }
+                let pause_label = if self.paused { "Run" } else { "Pause" };
+                if ui.button(pause_label).clicked() {
+                    self.paused = !self.paused;
+                    self.backend.send(Command::SetPaused(self.paused));
+                }
+                if ui.add_enabled(self.paused, egui::Button::new("Step")).on_hover_text("Advance 10 ms of simulated time").clicked() {
+                    self.backend.send(Command::Step(0.01));
+                }
+            }
+            if self.run_mode == RunMode::Transient {
+                ui.selectable_value(&mut self.zoom_start_up, false, "Whole run");
+                ui.selectable_value(&mut self.zoom_start_up, true, "Start-up 0–60 ms")
+                    .on_hover_text("The first 60 ms: the pressure overshoot while the valve's spool still covers its port");
+            }
+            if ui.button("Restart").on_hover_text("Back to t = 0 with the current knobs").clicked() {
+                self.backend.send(Command::Restart);
+            }
+            ui.separator();
+            if ui.button("Pin").on_hover_text("Keep the current run on the plots for comparison").clicked() {
+                self.pin_current();
+            }
+            ui.separator();
+            let mut on = self.streamer.is_some();
+            if ui
+                .checkbox(&mut on, "Stream to Rerun")
+                .on_hover_text("Send every run to a Rerun viewer at the address on the right (one is started if none runs and `rerun` is on the PATH)")
+                .changed()
+            {
+                self.set_streaming(on);
+            }
+            ui.add_enabled(self.streamer.is_none(), egui::TextEdit::singleline(&mut self.stream_url).desired_width(230.0))
+                .on_hover_text("The viewer's address");
+        });
+    }
+
+    fn summary_ui(&self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            let fmt_t = |t: Option<f64>| t.map_or_else(|| "—".to_owned(), |t| format!("{t:.3} s"));
+            match (&self.summary, self.run_mode) {
+                (Some(s), RunMode::Transient) => {
+                    let item = |ui: &mut egui::Ui, name: &str, value: String, hover: &str| {
+                        ui.label(RichText::new(name).weak()).on_hover_text(hover);
+                        ui.label(RichText::new(value).strong().monospace());
+                        ui.add_space(10.0);
+                    };
+                    item(ui, "peak p1", format!("{:.1} MPa at {:.4} s", s.peak_p1_mpa, s.peak_p1_time_s), "The start-up overshoot: the valve lags behind the rising pressure.");
+                    item(ui, "t_close", fmt_t(s.stages.t_close_s), "The valve shuts for good: end of stage 2.");
+                    item(ui, "t_steady", fmt_t(s.stages.t_steady_s), "n2 stays within ±2 % of its final value: end of stage 3.");
+                    item(ui, "steady p1", format!("{:.2} MPa", s.steady_p1_mpa.mean), "Mean over the last third of the run.");
+                    item(ui, "M2", format!("{:.0} N·m", s.steady_m2_nm.mean), "Steady motor torque.");
+                    item(ui, "n2", format!("{:.1} rpm", s.steady_n2_rpm.mean), "Steady motor speed.");
+                    item(ui, "Q2", format!("{:.1} l/min", s.steady_q2_lpm.mean), "Steady flow into the motor.");
+                    item(ui, "p_crack", format!("{:.1} MPa", s.cracking_pressure_mpa), "The valve's cracking pressure.");
+                }
+                _ => {
+                    let i = self.trace.len().saturating_sub(1);
+                    if !self.trace.is_empty() {
+                        ui.label(RichText::new("now").weak());
+                        ui.label(
+                            RichText::new(format!(
+                                "p1 {:.2} MPa   M2 {:.0} N·m   n2 {:.1} rpm   Q3 {:.1} l/min   x {:.2} mm",
+                                self.trace.p1_pa[i] * 1e-6,
+                                self.trace.m2_nm[i],
+                                self.trace.n2_rpm(i),
+                                self.trace.q3_m3_s[i] * crate::trace::M3_S_TO_LPM,
+                                self.trace.valve_x_m[i] * 1e3
+                            ))
+                            .monospace()
+                            .strong(),
+                        );
+                    }
+                }
+            }
+        });
+    }
+
+    fn status_ui(&self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            if self.show_timing {
+                ui.label(format!("{:.0} fps", self.fps))
+                    .on_hover_text("Frames per second of this window");
+                ui.separator();
+            }
+            ui.label(format!("t = {:.3} s", self.status.t_s));
+            match (
+                self.run_mode,
+                self.status.realtime_factor,
+                self.status.compute_s,
+            ) {
+                (RunMode::Live, Some(f), _) if !self.paused => {
+                    ui.label(format!("· {f:.2}× real time"));
+                }
+                (RunMode::Live, _, _) if self.paused => {
+                    ui.label("· paused");
+                }
+                (RunMode::Transient, _, Some(c)) if self.show_timing => {
+                    ui.label(format!("· start-up computed in {:.1} ms", c * 1e3));
+                }
+                _ => {}
+            }
+            if let Some(s) = &self.streamer {
+                ui.separator();
+                ui.label(s.status_text());
+            }
+            if let Some(e) = &self.status.error {
+                ui.label(
+                    RichText::new(format!("Solver: {e}")).color(Color32::from_rgb(200, 40, 40)),
+                );
+            } else if let Some(p) = &self.problem {
+                ui.label(
+                    RichText::new(format!("Not applied: {p}"))
+                        .color(Color32::from_rgb(200, 40, 40)),
+                );
+            }
+        });
+    }
+
+    fn pins_ui(&mut self, ui: &mut egui::Ui) {
+        if self.pins.is_empty() {
+            return;
+        }
+        ui.label(RichText::new("Pinned runs").strong());
+        let mut remove = None;
+        for (i, pin) in self.pins.iter().enumerate() {
+            ui.horizontal(|ui| {
+                let (rect, _) =
+                    ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+                ui.painter().rect_filled(rect, 2.0, pin.colour);
+                ui.label(&pin.label);
+                if ui
+                    .small_button("remove")
+                    .on_hover_text("Remove this pin")
+                    .clicked()
+                {
+                    remove = Some(i);
+                }
+            });
+        }
+        if let Some(i) = remove {
+            self.unpin(i);
+        }
+        ui.separator();
+    }
+
+    fn dialog_ui(&mut self, ctx: &egui::Context) {
+        let Some(mut d) = self.dialog.take() else {
+            return;
+        };
+        let mut keep = true;
+        let title = if d.saving {
+            "Save parameters as a preset"
+        } else {
+            "Open a preset file"
+        };
+        egui::Window::new(title)
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                ui.label("Path of the TOML file:");
+                ui.text_edit_singleline(&mut d.path);
+                if let Some(e) = &d.error {
+                    ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
+                }
+                ui.horizontal(|ui| {
+                    let ok = if d.saving { "Save" } else { "Open" };
+                    if ui.button(ok).clicked() {
+                        let result = if d.saving {
+                            let text = self.params.to_toml();
+                            write_atomically(std::path::Path::new(&d.path), |w| {
+                                w.write_all(text.as_bytes())
+                            })
+                            .map_err(|e| e.to_string())
+                        } else {
+                            self.load_preset(&d.path.clone())
+                        };
+                        match result {
+                            Ok(()) => keep = false,
+                            Err(e) => d.error = Some(e),
+                        }
+                    }
+                    if ui.button("Cancel").clicked() {
+                        keep = false;
+                    }
+                });
+            });
+        if keep {
+            self.dialog = Some(d);
+        }
+    }
+
+    /// The whole window.
+    pub fn explorer_ui(&mut self, ui: &mut egui::Ui) {
+        self.drain_updates();
+        let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
+        self.fps = if self.fps <= 0.0 {
+            1.0 / dt
+        } else {
+            0.9 * self.fps + 0.1 / dt
+        };
+        let ctx = ui.ctx().clone();
+        egui::Panel::top("toolbar").show(ui, |ui| {
+            self.toolbar_ui(ui);
+            ui.separator();
+            self.summary_ui(ui);
+        });
+        egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
+        egui::Panel::left("knobs")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.pins_ui(ui);
+                    let mut p = self.params.clone();
+                    let problem = self.problem.clone();
+                    let problem = problem
+                        .as_deref()
+                        .map(|message| controls::Problem { message });
+                    if controls::controls_ui(ui, &mut p, &self.base, problem.as_ref()) {
+                        self.apply_params(p);
+                    }
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            let current_label = self.params.name.clone();
+            let mut runs = vec![plots::Run {
+                label: &current_label,
+                trace: &self.trace,
+                colour: None,
+            }];
+            for pin in &self.pins {
+                runs.push(plots::Run {
+                    label: &pin.label,
+                    trace: &pin.trace,
+                    colour: Some(pin.colour),
+                });
+            }
+            let x_range = match self.run_mode {
+                RunMode::Live => {
+                    let t = self.trace.t_s.last().copied().unwrap_or(0.0);
+                    Some(((t - LIVE_VIEW_S).max(0.0), t.max(LIVE_VIEW_S)))
+                }
+                RunMode::Transient if self.zoom_start_up => Some((0.0, START_UP_VIEW_S)),
+                RunMode::Transient => None,
+            };
+            plots::traces_ui(
+                ui,
+                &runs,
+                self.stages
+                    .as_ref()
+                    .filter(|_| self.run_mode == RunMode::Transient),
+                x_range,
+            );
+        });
+        self.dialog_ui(&ctx);
+        if self.run_mode == RunMode::Live && !self.paused {
+            ctx.request_repaint();
+        } else if self.stream_pending.is_some() || self.streamer.is_some() {
+            ctx.request_repaint_after(Duration::from_millis(200));
+        }
+    }
+}
+
+enum BackendKind {
+    Thread,
+    Inline,
+}
+
+fn default_settings() -> Settings {
+    let params = Params::shipped(DEFAULT_PRESET)
+        .and_then(Result::ok)
+        .unwrap_or_default();
+    Settings {
+        preset: DEFAULT_PRESET.to_owned(),
+        params,
+        run_mode: RunMode::Transient,
+        rate: Rate::RealTime,
+    }
+}
+
+/// The default preset always builds an engine (a test checks it); this is the fallback's fallback.
+fn unreachable_engine() -> Engine {
+    match Engine::new(Params::default(), RunMode::Transient) {
+        Ok(e) => e,
+        Err(e) => panic!("the built-in defaults are invalid: {e}"),
+    }
+}
+
+impl eframe::App for ExplorerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.explorer_ui(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        let s = Settings {
+            params: self.params.clone(),
+            preset: self.preset.clone(),
+            run_mode: self.run_mode,
+            rate: self.rate,
+        };
+        eframe::set_value(storage, STORAGE_KEY, &s);
+    }
+}
+
+/// The window's title.
+pub const TITLE: &str = "hydrodrive — hydraulic drive transients";
+
+/// Opens the explorer window. Without a display it says so in one line (the error).
+pub fn run_explorer(preset: Option<Params>) -> Result<(), String> {
+    #[cfg(target_os = "linux")]
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        return Err("no display to open the explorer on (neither DISPLAY nor WAYLAND_DISPLAY is set); run headless with `hydrodrive run --preset paper-160-ideal`".to_owned());
+    }
+    let icon = eframe::icon_data::from_png_bytes(include_bytes!("../../assets/icon.png")).ok();
+    let mut viewport = egui::ViewportBuilder::default()
+        .with_title(TITLE)
+        .with_inner_size([1400.0, 900.0])
+        .with_min_inner_size([900.0, 600.0]);
+    if let Some(icon) = icon {
+        viewport = viewport.with_icon(icon);
+    }
+    let options = eframe::NativeOptions {
+        viewport,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "hydrodrive",
+        options,
+        Box::new(move |cc| Ok(Box::new(ExplorerApp::new(cc, preset)))),
+    )
+    .map_err(|e| {
+        format!("cannot open the explorer window: {e}; run headless with `hydrodrive run`")
+    })
+}

@@ -1,0 +1,229 @@
+//! The stacked trace plots: p1, M2 (with Mc), n2, the three flows, the spool travel and E,
+//! on one linked time axis, with the four stages shaded and labelled, pinned runs overlaid
+//! and a hover readout in units.
+
+use crate::model::stages::Stages;
+use crate::signals::Signal;
+use crate::trace::Trace;
+use eframe::egui::{self, Color32, Id};
+use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, Span, VLine};
+
+/// Most points drawn per curve; longer traces are thinned to the min and max of each bucket,
+/// so spikes survive.
+const MAX_POINTS: usize = 3000;
+
+/// A run drawn on the plots.
+pub struct Run<'a> {
+    pub label: &'a str,
+    pub trace: &'a Trace,
+    /// `None` draws each signal in its own colour (the current run).
+    pub colour: Option<Color32>,
+}
+
+pub fn colour(rgb: [u8; 3]) -> Color32 {
+    Color32::from_rgb(rgb[0], rgb[1], rgb[2])
+}
+
+/// The rows of one plot.
+struct Panel {
+    title: &'static str,
+    unit: &'static str,
+    signals: &'static [Signal],
+}
+
+const PANELS: [Panel; 6] = [
+    Panel {
+        title: "p1",
+        unit: "MPa",
+        signals: &[Signal::P1],
+    },
+    Panel {
+        title: "M2, Mc",
+        unit: "N·m",
+        signals: &[Signal::M2, Signal::Mc],
+    },
+    Panel {
+        title: "n2",
+        unit: "rpm",
+        signals: &[Signal::N2],
+    },
+    Panel {
+        title: "Q1 Q2 Q3",
+        unit: "l/min",
+        signals: &[Signal::Q1, Signal::Q2, Signal::Q3],
+    },
+    Panel {
+        title: "x",
+        unit: "mm",
+        signals: &[Signal::ValveX],
+    },
+    Panel {
+        title: "E",
+        unit: "MPa",
+        signals: &[Signal::E],
+    },
+];
+
+/// The points of one signal, thinned to at most [`MAX_POINTS`].
+pub fn points(trace: &Trace, signal: Signal) -> Vec<[f64; 2]> {
+    let n = trace.len();
+    if n <= MAX_POINTS {
+        return (0..n)
+            .map(|i| [trace.t_s[i], signal.value(trace, i)])
+            .collect();
+    }
+    let buckets = MAX_POINTS / 2;
+    let mut out = Vec::with_capacity(MAX_POINTS + 2);
+    for b in 0..buckets {
+        let (lo, hi) = (
+            b * n / buckets,
+            ((b + 1) * n / buckets).max(b * n / buckets + 1),
+        );
+        let (mut i_min, mut i_max) = (lo, lo);
+        for i in lo..hi {
+            let v = signal.value(trace, i);
+            if v < signal.value(trace, i_min) {
+                i_min = i;
+            }
+            if v > signal.value(trace, i_max) {
+                i_max = i;
+            }
+        }
+        let (a, b) = if i_min <= i_max {
+            (i_min, i_max)
+        } else {
+            (i_max, i_min)
+        };
+        out.push([trace.t_s[a], signal.value(trace, a)]);
+        if b != a {
+            out.push([trace.t_s[b], signal.value(trace, b)]);
+        }
+    }
+    out
+}
+
+/// Stage names as the paper describes them (section 6).
+pub const STAGE_NAMES: [&str; 4] = [
+    "1 start, valve acts",
+    "2 valve closing",
+    "3 run-up ends",
+    "4 steady",
+];
+
+/// The stages as `(index, start, end)`; a boundary the run never reached ends its stage at
+/// the end of the trace and leaves the later stages out.
+fn stage_spans(stages: &Stages, t_end: f64) -> Vec<(usize, f64, f64)> {
+    let ends = [
+        stages.t_open_peak_s,
+        stages.t_close_s,
+        stages.t_steady_s,
+        Some(t_end),
+    ];
+    let mut spans = Vec::new();
+    let mut start = 0.0;
+    for (k, end) in ends.into_iter().enumerate() {
+        let end = end.unwrap_or(t_end).min(t_end);
+        if end > start {
+            spans.push((k, start, end));
+        }
+        if ends[k].is_none() || end >= t_end {
+            break;
+        }
+        start = end;
+    }
+    spans
+}
+
+/// Draws the stacked plots in the space left; `x_range` fixes the time axis (live mode),
+/// `cursor_t` draws a vertical line there.
+pub fn traces_ui(
+    ui: &mut egui::Ui,
+    runs: &[Run],
+    stages: Option<&Stages>,
+    x_range: Option<(f64, f64)>,
+) {
+    let group = Id::unique("hydrodrive-time-axis");
+    let height = ((ui.available_height() - 8.0) / PANELS.len() as f32).max(60.0);
+    let t_end = runs
+        .first()
+        .and_then(|r| r.trace.t_s.last().copied())
+        .unwrap_or(0.0);
+    let spans = stages.map(|s| stage_spans(s, t_end)).unwrap_or_default();
+    for (k, panel) in PANELS.iter().enumerate() {
+        let unit = panel.unit;
+        let mut plot = Plot::new(("trace-plot", k))
+            .height(height)
+            .link_axis(group, [true, false])
+            .link_cursor(group, [true, false])
+            .y_axis_label(format!("{} [{unit}]", panel.title))
+            .y_axis_min_width(56.0)
+            .y_grid_spacer(egui_plot::log_grid_spacer(5))
+            .legend(Legend::default().position(egui_plot::Corner::RightTop))
+            .label_formatter(move |hover| match hover {
+                egui_plot::HoverPosition::NearDataPoint {
+                    plot_name,
+                    position,
+                    ..
+                } => Some(format!(
+                    "{plot_name}\nt = {:.4} s\n{:.3} {unit}",
+                    position.x, position.y
+                )),
+                egui_plot::HoverPosition::Elsewhere { position } => {
+                    Some(format!("t = {:.4} s\n{:.3} {unit}", position.x, position.y))
+                }
+            })
+            .allow_scroll(false);
+        if k + 1 == PANELS.len() {
+            plot = plot.x_axis_label("t [s]");
+        } else {
+            plot = plot.show_axes([false, true]);
+        }
+        if let Some((a, b)) = x_range {
+            plot = plot.default_x_bounds(a, b);
+        }
+        plot.show(ui, |plot_ui| {
+            if let Some((a, b)) = x_range {
+                plot_ui.set_plot_bounds_x(a..=b);
+            }
+            for &(stage, a, b) in &spans {
+                let fill = if stage % 2 == 0 {
+                    Color32::from_rgba_unmultiplied(120, 120, 160, 22)
+                } else {
+                    Color32::from_rgba_unmultiplied(120, 160, 120, 22)
+                };
+                let label = if k == 0 { STAGE_NAMES[stage] } else { "" };
+                plot_ui.span(Span::new(label, a..=b).fill(fill).border_width(0.0));
+            }
+            for (r, run) in runs.iter().enumerate() {
+                for &signal in panel.signals {
+                    let pts = PlotPoints::from(points(run.trace, signal));
+                    let (c, width) = match run.colour {
+                        None => (colour(signal.rgb()), 1.6),
+                        Some(c) => (c, 1.2),
+                    };
+                    // A pinned run's curves share one legend entry (its label).
+                    let name = if r == 0 && run.colour.is_none() {
+                        format!("{} {}", signal.name(), signal.description())
+                    } else {
+                        run.label.to_owned()
+                    };
+                    let line = Line::new(name, pts)
+                        .color(c)
+                        .width(if signal == Signal::Mc { 1.0 } else { width });
+                    plot_ui.line(line);
+                }
+            }
+            if k == 0 {
+                if let Some(s) = stages {
+                    for t in [s.t_close_s, s.t_steady_s].into_iter().flatten() {
+                        plot_ui.vline(
+                            VLine::new("", t)
+                                .color(Color32::from_gray(140))
+                                .style(LineStyle::dotted_dense()),
+                        );
+                    }
+                }
+            }
+        });
+    }
+}

@@ -1,0 +1,280 @@
+//! Runs as Rerun recordings: a file (`.rrd`) or a stream to a running viewer, one logging code.
+//!
+//! Layout of a recording (timeline `sim_time`, a duration):
+//!
+//! ```text
+//! {prefix}pressure/p1  torque/m2  torque/mc ... (one entity per output, see signals.rs)
+//! {prefix}stages/marks         the stage boundaries, as points on the p1 curve
+//! {prefix}stages/log           the same boundaries, named, in a text log
+//! {prefix}preset               the fully resolved preset (TOML), static
+//! ```
+//!
+//! where `prefix` is empty for one run and `runs/<label>/` for each run of a sweep. Every
+//! series is named with its unit and coloured as in the GUI (logged static), and whole columns
+//! go out at once (`send_columns`), so writing costs little next to solving. A blueprint lays
+//! the viewer out like the GUI: one time-series view per quantity, the flows together.
+
+use crate::model::stages::Stages;
+use crate::params::Params;
+use crate::signals::Signal;
+use crate::trace::Trace;
+use rerun::blueprint::{Blueprint, TextDocumentView, TextLogView, TimeSeriesView, Vertical};
+use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
+use std::path::Path;
+
+/// The application id recordings carry.
+pub const APP_ID: &str = "hydrodrive";
+/// The timeline every sample is on.
+pub const TIMELINE: &str = "sim_time";
+
+#[derive(Debug, thiserror::Error)]
+pub enum RerunError {
+    #[error("Rerun: {0}")]
+    Stream(#[from] rerun::RecordingStreamError),
+    #[error("Rerun: cannot encode the data: {0}")]
+    Serialize(#[from] rerun::SerializationError),
+    #[error("cannot write {path}: {reason}")]
+    Write { path: String, reason: String },
+}
+
+/// One run to log: where it goes in the tree, its samples, stages and parameters.
+pub struct RunRecord<'a> {
+    /// `""` for a single run, `"runs/<label>/"` in a sweep.
+    pub prefix: String,
+    pub trace: &'a Trace,
+    pub stages: Option<&'a Stages>,
+    pub params: &'a Params,
+}
+
+/// The views of the GUI's stacked plots, for the runs under `prefixes`.
+pub fn blueprint(prefixes: &[String]) -> Blueprint {
+    let view = |title: &str, group: &str| {
+        let mut contents: Vec<String> = prefixes
+            .iter()
+            .map(|p| format!("+ /{p}{group}/**"))
+            .collect();
+        if group == "pressure" {
+            contents.extend(prefixes.iter().map(|p| format!("+ /{p}stages/marks")));
+        }
+        TimeSeriesView::new(title).with_contents(contents).into()
+    };
+    let first = prefixes.first().cloned().unwrap_or_default();
+    Blueprint::new(
+        Vertical::new([
+            view("pressure p1 [MPa]", "pressure"),
+            view("torque M2, load Mc [N·m]", "torque"),
+            view("speed n2 [rpm]", "speed"),
+            view("flows Q1 Q2 Q3 [l/min]", "flow"),
+            view("valve spool x [mm]", "valve"),
+            view("bulk modulus E [MPa]", "fluid"),
+            TextLogView::new("stages")
+                .with_contents(prefixes.iter().map(|p| format!("+ /{p}stages/log")))
+                .into(),
+            TextDocumentView::new("preset")
+                .with_origin(format!("/{first}preset"))
+                .into(),
+        ])
+        .with_row_shares([3.0, 2.0, 2.0, 2.0, 2.0, 1.5, 1.2, 1.5]),
+    )
+}
+
+/// The entity of a signal; M2 and Mc share the torque group, as in the GUI.
+fn entity(prefix: &str, s: Signal) -> String {
+    format!("{prefix}{}", s.entity_path())
+}
+
+/// Logs the static description of a run: series names, units and colours, and the preset.
+pub fn log_run_header(rec: &RecordingStream, run: &RunRecord) -> Result<(), RerunError> {
+    for s in Signal::ALL {
+        let name = format!("{} [{}] {}", s.name(), s.unit(), s.description());
+        let width = if s == Signal::Mc { 1.0 } else { 1.6 };
+        rec.log_static(
+            entity(&run.prefix, s),
+            &rerun::SeriesLines::new()
+                .with_names([name])
+                .with_colors([s.rgb()])
+                .with_widths([width]),
+        )?;
+    }
+    rec.log_static(
+        format!("{}stages/marks", run.prefix),
+        &rerun::SeriesPoints::new()
+            .with_names(["stage boundary"])
+            .with_colors([[20, 20, 20]])
+            .with_markers([rerun::components::MarkerShape::Diamond])
+            .with_marker_sizes([6.0f32]),
+    )?;
+    let toml = run.params.to_toml();
+    rec.log_static(
+        format!("{}preset", run.prefix),
+        &rerun::TextDocument::from_markdown(format!(
+            "# {}\n\n{}\n\nThe fully resolved preset this run was made with:\n\n```toml\n{toml}```\n",
+            run.params.name, run.params.description
+        )),
+    )?;
+    Ok(())
+}
+
+/// Sends rows `from..` of the trace as whole columns.
+pub fn log_samples(
+    rec: &RecordingStream,
+    prefix: &str,
+    trace: &Trace,
+    from: usize,
+) -> Result<(), RerunError> {
+    if from >= trace.len() {
+        return Ok(());
+    }
+    let times = || TimeColumn::new_duration_secs(TIMELINE, trace.t_s[from..].iter().copied());
+    for s in Signal::ALL {
+        let values: Vec<f64> = (from..trace.len()).map(|i| s.value(trace, i)).collect();
+        rec.send_columns(
+            entity(prefix, s),
+            [times()],
+            rerun::Scalars::new(values).columns_of_unit_batches()?,
+        )?;
+    }
+    Ok(())
+}
+
+/// The stage boundaries: points on the p1 curve and named lines in a text log.
+pub fn log_stages(
+    rec: &RecordingStream,
+    prefix: &str,
+    trace: &Trace,
+    stages: &Stages,
+) -> Result<(), RerunError> {
+    let names = [
+        "stage 2 begins: valve fully open, closing from here (first maximum of the opening)",
+        "stage 3 begins: t_close, the valve shuts for good",
+        "stage 4 begins: t_steady, n2 within ±2 %",
+    ];
+    let bounds = [stages.t_open_peak_s, stages.t_close_s, stages.t_steady_s];
+    let (mut times, mut p1, mut texts) = (Vec::new(), Vec::new(), Vec::new());
+    for (t, name) in bounds.iter().zip(names) {
+        let Some(t) = *t else { continue };
+        let Some(i) = trace.index_at(t) else { continue };
+        times.push(t);
+        p1.push(trace.p1_pa[i] * 1e-6);
+        texts.push(format!("t = {t:.4} s: {name}"));
+    }
+    if times.is_empty() {
+        return Ok(());
+    }
+    rec.send_columns(
+        format!("{prefix}stages/marks"),
+        [TimeColumn::new_duration_secs(
+            TIMELINE,
+            times.iter().copied(),
+        )],
+        rerun::Scalars::new(p1).columns_of_unit_batches()?,
+    )?;
+    rec.send_columns(
+        format!("{prefix}stages/log"),
+        [TimeColumn::new_duration_secs(
+            TIMELINE,
+            times.iter().copied(),
+        )],
+        rerun::TextLog::update_fields()
+            .with_many_text(texts)
+            .columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
+/// Logs whole runs: header, samples, stages.
+pub fn log_runs(rec: &RecordingStream, runs: &[RunRecord]) -> Result<(), RerunError> {
+    for run in runs {
+        log_run_header(rec, run)?;
+        log_samples(rec, &run.prefix, run.trace, 0)?;
+        if let Some(st) = run.stages {
+            log_stages(rec, &run.prefix, run.trace, st)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes `runs` as an `.rrd` with the default layout: whole or not at all (into a temporary
+/// file beside it, renamed when the recording is complete).
+pub fn write_rrd(path: &Path, recording_name: &str, runs: &[RunRecord]) -> Result<(), RerunError> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.partial"));
+    let fail = |reason: String| RerunError::Write {
+        path: path.display().to_string(),
+        reason,
+    };
+    let prefixes: Vec<String> = runs.iter().map(|r| r.prefix.clone()).collect();
+    let result = (|| {
+        let rec = RecordingStreamBuilder::new(APP_ID)
+            .recording_name(recording_name)
+            .with_blueprint(blueprint(&prefixes))
+            .save(&tmp)?;
+        log_runs(&rec, runs)?;
+        rec.flush_blocking().map_err(|e| fail(e.to_string()))?;
+        // Dropping the last handle closes the file sink, which writes the footer.
+        drop(rec);
+        Ok::<(), RerunError>(())
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        fail(e.to_string())
+    })
+}
+
+/// `host:port` of a viewer URL such as `rerun+http://127.0.0.1:9876/proxy`.
+pub fn viewer_address(url: &str) -> Option<String> {
+    let rest = url.split_once("://").map_or(url, |(_, r)| r);
+    let host_port = rest.split('/').next()?;
+    (!host_port.is_empty()).then(|| host_port.to_owned())
+}
+
+/// Whether anything accepts connections at the viewer's address (within `timeout`).
+pub fn viewer_listening(url: &str, timeout: std::time::Duration) -> bool {
+    use std::net::ToSocketAddrs;
+    let Some(addr) = viewer_address(url) else {
+        return false;
+    };
+    let Ok(addrs) = addr.to_socket_addrs() else {
+        return false;
+    };
+    addrs
+        .into_iter()
+        .any(|a| std::net::TcpStream::connect_timeout(&a, timeout).is_ok())
+}
+
+/// How long a stream may take to reach the viewer before it counts as gone.
+pub const VIEWER_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(7);
+
+/// Streams whole runs to the viewer at `url` and waits until it has them. A viewer that is not
+/// there, or stops answering, is an error after at most [`VIEWER_TIMEOUT`], never a hang.
+pub fn stream_runs(url: &str, recording_name: &str, runs: &[RunRecord]) -> Result<(), String> {
+    if !viewer_listening(url, std::time::Duration::from_secs(1)) {
+        return Err(format!(
+            "no Rerun viewer is listening at {url}; start one with `rerun` (pip install \"rerun-sdk==0.36.3\")"
+        ));
+    }
+    let prefixes: Vec<String> = runs.iter().map(|r| r.prefix.clone()).collect();
+    let rec = RecordingStreamBuilder::new(APP_ID)
+        .recording_name(recording_name)
+        .with_blueprint(blueprint(&prefixes))
+        .connect_grpc_opts(url)
+        .map_err(|e| format!("Rerun: {e}"))?;
+    log_runs(&rec, runs).map_err(|e| e.to_string())?;
+    match rec.flush_with_timeout(VIEWER_TIMEOUT) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            // Dropping a stream whose viewer never answered can block on its queue: let it go.
+            std::mem::forget(rec);
+            Err(format!(
+                "the Rerun viewer at {url} did not take the data: {e}"
+            ))
+        }
+    }
+}

@@ -1,0 +1,295 @@
+//! Sweeps: many runs of one preset with some keys varied over lists or ranges, in parallel on
+//! all cores, each with its summary figures.
+//!
+//! A variation is `KEY=a,b,c` (a list) or `KEY=start:stop:count` (`count` evenly spaced values,
+//! both ends included). Several variations make their cartesian product. The special key
+//! `preset` varies whole presets (`preset=prg22-160,prg22-630`), so coupled values (a motor's
+//! size and its load) move together.
+
+use crate::params::{Params, ParamsError, PresetSource};
+use crate::sim::Simulation;
+use crate::summary::Summary;
+use rayon::prelude::*;
+
+/// One varied key and its values (as text, so presets and numbers are alike).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variation {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("--vary '{text}': {reason}")]
+    BadVary { text: String, reason: String },
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+}
+
+/// The most runs one sweep may have.
+pub const MAX_RUNS: usize = 100_000;
+
+impl Variation {
+    /// Reads `KEY=a,b,c` or `KEY=start:stop:count`.
+    pub fn parse(text: &str) -> Result<Self, SweepError> {
+        let bad = |reason: &str| SweepError::BadVary {
+            text: text.to_owned(),
+            reason: reason.to_owned(),
+        };
+        let (key, spec) = text
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=a,b,c or KEY=start:stop:count"))?;
+        let (key, spec) = (key.trim(), spec.trim());
+        if key.is_empty() || spec.is_empty() {
+            return Err(bad("expected KEY=a,b,c or KEY=start:stop:count"));
+        }
+        if key != "preset" && Params::default().value(key).is_none() {
+            return Err(bad(&format!(
+                "'{key}' is not a numeric preset key (or 'preset'); keys are e.g. fluid.air_content_pct, motor.displacement_cm3"
+            )));
+        }
+        let values = if let [a, b, n] = spec.split(':').collect::<Vec<_>>()[..] {
+            let num = |s: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .map_err(|_| bad(&format!("'{s}' is not a number")))
+            };
+            let (a, b) = (num(a)?, num(b)?);
+            let n: usize = n
+                .trim()
+                .parse()
+                .map_err(|_| bad(&format!("count '{n}' is not a whole number")))?;
+            if !(1..=MAX_RUNS).contains(&n) {
+                return Err(bad(&format!("count must be 1 … {MAX_RUNS}")));
+            }
+            (0..n)
+                .map(|i| {
+                    if n == 1 {
+                        a
+                    } else {
+                        a + (b - a) * i as f64 / (n - 1) as f64
+                    }
+                })
+                .map(|v| format!("{}", (v * 1e9).round() / 1e9))
+                .collect()
+        } else {
+            let items: Vec<String> = spec.split(',').map(|s| s.trim().to_owned()).collect();
+            if items.iter().any(String::is_empty) {
+                return Err(bad("an empty item in the list"));
+            }
+            if key != "preset" {
+                for s in &items {
+                    s.parse::<f64>()
+                        .map_err(|_| bad(&format!("'{s}' is not a number")))?;
+                }
+            }
+            items
+        };
+        Ok(Self {
+            key: key.to_owned(),
+            values,
+        })
+    }
+}
+
+/// One point of a sweep: what was set, and how it went.
+pub struct SweepRun {
+    /// `key=value` pairs (keys without their section), joined by commas: the run's name.
+    pub label: String,
+    pub settings: Vec<(String, String)>,
+    pub params: Params,
+    pub outcome: Result<Simulation, String>,
+}
+
+impl SweepRun {
+    pub fn summary(&self) -> Option<Summary> {
+        self.outcome.as_ref().ok().map(Summary::of)
+    }
+}
+
+/// Every combination of the variations, as resolved parameters (checked before anything runs).
+pub fn plan(
+    base: &PresetSource,
+    sets: &[String],
+    vary: &[Variation],
+) -> Result<Vec<(Vec<(String, String)>, Params)>, SweepError> {
+    let total: usize = vary.iter().map(|v| v.values.len()).product();
+    if total > MAX_RUNS {
+        return Err(SweepError::BadVary {
+            text: "(all)".into(),
+            reason: format!("{total} runs is more than {MAX_RUNS}"),
+        });
+    }
+    let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for v in vary {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                v.values
+                    .iter()
+                    .map(move |val| [c.clone(), vec![(v.key.clone(), val.clone())]].concat())
+            })
+            .collect();
+    }
+    combos
+        .into_iter()
+        .map(|settings| {
+            let preset = settings.iter().find(|(k, _)| k == "preset");
+            let source = match preset {
+                Some((_, name)) => PresetSource::find(name)?,
+                None => base.clone(),
+            };
+            let mut all_sets = sets.to_vec();
+            all_sets.extend(
+                settings
+                    .iter()
+                    .filter(|(k, _)| k != "preset")
+                    .map(|(k, v)| format!("{k}={v}")),
+            );
+            let params = source.resolve(&all_sets)?;
+            Ok((settings, params))
+        })
+        .collect()
+}
+
+/// A run's name from its settings: `air_content_pct=2,displacement_cm3=160`.
+pub fn label(settings: &[(String, String)]) -> String {
+    if settings.is_empty() {
+        return "base".to_owned();
+    }
+    settings
+        .iter()
+        .map(|(k, v)| format!("{}={v}", k.rsplit('.').next().unwrap_or(k)))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Runs every planned point in parallel; `tick` is called once per finished run.
+pub fn run(
+    planned: Vec<(Vec<(String, String)>, Params)>,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<SweepRun> {
+    planned
+        .into_par_iter()
+        .map(|(settings, params)| {
+            let outcome = Simulation::run(params.clone()).map_err(|e| e.to_string());
+            tick();
+            SweepRun {
+                label: label(&settings),
+                settings,
+                params,
+                outcome,
+            }
+        })
+        .collect()
+}
+
+/// The CSV of a sweep: one row per run, the varied values and the summary figures.
+pub fn write_csv(
+    w: &mut dyn std::io::Write,
+    runs: &[SweepRun],
+    vary: &[Variation],
+) -> std::io::Result<()> {
+    let mut out = csv::Writer::from_writer(w);
+    let mut header: Vec<String> = vec!["run".into()];
+    header.extend(vary.iter().map(|v| v.key.clone()));
+    header.extend(
+        [
+            "peak_p1_mpa",
+            "peak_p1_time_s",
+            "t_open_peak_s",
+            "t_close_s",
+            "t_steady_s",
+            "steady_p1_mpa",
+            "steady_p1_amplitude_mpa",
+            "steady_m2_nm",
+            "steady_m2_amplitude_nm",
+            "steady_n2_rpm",
+            "steady_q2_lpm",
+            "peak_q3_lpm",
+            "steps",
+            "rhs_evals",
+            "error",
+        ]
+        .map(String::from),
+    );
+    out.write_record(&header)?;
+    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    for r in runs {
+        let mut row = vec![r.label.clone()];
+        row.extend(vary.iter().map(|v| {
+            r.settings
+                .iter()
+                .find(|(k, _)| *k == v.key)
+                .map(|(_, x)| x.clone())
+                .unwrap_or_default()
+        }));
+        match (r.summary(), &r.outcome) {
+            (Some(s), _) => row.extend([
+                s.peak_p1_mpa.to_string(),
+                s.peak_p1_time_s.to_string(),
+                opt(s.stages.t_open_peak_s),
+                opt(s.stages.t_close_s),
+                opt(s.stages.t_steady_s),
+                s.steady_p1_mpa.mean.to_string(),
+                s.steady_p1_mpa.amplitude.to_string(),
+                s.steady_m2_nm.mean.to_string(),
+                s.steady_m2_nm.amplitude.to_string(),
+                s.steady_n2_rpm.mean.to_string(),
+                s.steady_q2_lpm.mean.to_string(),
+                s.peak_q3_lpm.to_string(),
+                s.solver.steps.to_string(),
+                s.solver.rhs_evals.to_string(),
+                String::new(),
+            ]),
+            (None, Err(e)) => {
+                row.extend(std::iter::repeat_n(String::new(), 14));
+                row.push(e.clone());
+            }
+            (None, Ok(_)) => row.extend(std::iter::repeat_n(String::new(), 15)),
+        }
+        out.write_record(&row)?;
+    }
+    out.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_and_lists_parse() {
+        let v = Variation::parse("fluid.air_content_pct=0:2:5").expect("range");
+        assert_eq!(v.values, ["0", "0.5", "1", "1.5", "2"]);
+        let v = Variation::parse("motor.displacement_cm3=160,630").expect("list");
+        assert_eq!(v.values, ["160", "630"]);
+        assert!(Variation::parse("fluid.air=1,2").is_err(), "unknown key");
+        assert!(
+            Variation::parse("fluid.air_content_pct=a,b").is_err(),
+            "not numbers"
+        );
+        assert!(
+            Variation::parse("fluid.air_content_pct=0:1:0").is_err(),
+            "no points"
+        );
+    }
+
+    #[test]
+    fn plan_is_the_cartesian_product_and_checks_every_point() {
+        let base = PresetSource::find("paper-160-ideal").expect("ships");
+        let vary = [
+            Variation::parse("preset=prg22-160,prg22-630").expect("ok"),
+            Variation::parse("fluid.air_content_pct=0:10:3").expect("ok"),
+        ];
+        let planned = plan(&base, &[], &vary).expect("valid");
+        assert_eq!(planned.len(), 6);
+        assert!((planned[5].1.motor.displacement_cm3 - 630.0).abs() < 1e-9);
+        assert!((planned[5].1.fluid.air_content_pct - 10.0).abs() < 1e-9);
+        assert_eq!(label(&planned[5].0), "preset=prg22-630,air_content_pct=10");
+        let too_much = [Variation::parse("fluid.air_content_pct=99:100:2").expect("parses")];
+        assert!(
+            plan(&base, &[], &too_much).is_err(),
+            "100 % air is refused before anything runs"
+        );
+    }
+}

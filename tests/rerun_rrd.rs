@@ -1,0 +1,200 @@
+//! A written `.rrd`, decoded again with the SDK's own decoder: the entities, the `sim_time`
+//! timeline, the values against the run's trace, the preset document and the stage marks.
+
+use hydrodrive::params::PresetSource;
+use hydrodrive::record::rerun::{RunRecord, write_rrd};
+use hydrodrive::signals::Signal;
+use hydrodrive::sim::Simulation;
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use std::collections::BTreeMap;
+use std::io::BufReader;
+use std::path::Path;
+
+/// What a recording holds: every temporal scalar row on `sim_time` per entity, sorted by time
+/// (t s, value); the entities with static data; the text of every static text document.
+struct Decoded {
+    series: BTreeMap<String, Vec<(f64, f64)>>,
+    statics: Vec<String>,
+    documents: BTreeMap<String, String>,
+}
+
+fn read_scalars(path: &Path) -> (BTreeMap<String, Vec<(f64, f64)>>, Vec<String>) {
+    let d = decode(path);
+    (d.series, d.statics)
+}
+
+fn decode(path: &Path) -> Decoded {
+    let scalars = rerun::Scalars::descriptor_scalars().component;
+    let text = rerun::TextDocument::descriptor_text().component;
+    let mut documents = BTreeMap::new();
+    let sim_time = rerun::TimelineName::from("sim_time");
+    let mut series: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut static_entities = Vec::new();
+    let file = std::fs::File::open(path).expect("the recording exists");
+    for msg in DecoderApp::decode_eager(BufReader::new(file)).expect("an rrd") {
+        let LogMsg::ArrowMsg(store_id, arrow) = msg.expect("decodes") else {
+            continue;
+        };
+        if !store_id.is_recording() {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).expect("a chunk");
+        let entity = chunk.entity_path().to_string();
+        if chunk.is_static() {
+            for texts in chunk.iter_slices::<String>(text) {
+                for s in texts {
+                    documents.insert(entity.clone(), s.as_str().to_owned());
+                }
+            }
+            static_entities.push(entity);
+            continue;
+        }
+        if !chunk.timelines().contains_key(&sim_time) {
+            continue;
+        }
+        let rows = series.entry(entity).or_default();
+        for ((t, _), v) in chunk
+            .iter_component_indices(sim_time, scalars)
+            .zip(chunk.iter_slices::<f64>(scalars))
+        {
+            rows.push((t.as_i64() as f64 * 1e-9, v[0]));
+        }
+    }
+    for rows in series.values_mut() {
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    Decoded {
+        series,
+        statics: static_entities,
+        documents,
+    }
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("hydrodrive-rrd-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn a_written_recording_holds_every_output_on_sim_time() {
+    let params = PresetSource::find("paper-160-operating")
+        .and_then(|s| s.resolve(&[]))
+        .expect("ships");
+    let sim = Simulation::run(params).expect("runs");
+    let stages = sim.stages();
+    let path = temp("run.rrd");
+    let record = [RunRecord {
+        prefix: String::new(),
+        trace: sim.trace(),
+        stages: Some(&stages),
+        params: sim.params(),
+    }];
+    write_rrd(&path, "test", &record).expect("written");
+    assert!(
+        !path
+            .with_file_name(format!(
+                ".{}.partial",
+                path.file_name().expect("name").to_string_lossy()
+            ))
+            .exists(),
+        "no partial file left"
+    );
+
+    let Decoded {
+        series,
+        statics,
+        documents,
+    } = decode(&path);
+    let tr = sim.trace();
+    for s in Signal::ALL {
+        let entity = format!("/{}", s.entity_path());
+        let rows = series
+            .get(&entity)
+            .unwrap_or_else(|| panic!("{entity} missing; have {:?}", series.keys()));
+        assert_eq!(rows.len(), tr.len(), "{entity}: one row per sample");
+        for (i, &(t, v)) in rows.iter().enumerate() {
+            assert!(
+                (t - tr.t_s[i]).abs() < 1e-9,
+                "{entity} row {i}: t = {t} vs {}",
+                tr.t_s[i]
+            );
+            assert!(
+                v.to_bits() == s.value(tr, i).to_bits(),
+                "{entity} row {i}: {v} vs {}",
+                s.value(tr, i)
+            );
+        }
+        assert!(
+            statics.contains(&entity),
+            "{entity} has its name and colour (static SeriesLines)"
+        );
+    }
+    let marks = series.get("/stages/marks").expect("stage marks");
+    assert_eq!(marks.len(), 3, "three boundaries: {marks:?}");
+    assert!(
+        (marks[1].0 - stages.t_close_s.expect("closes")).abs() < 1e-9,
+        "t_close is marked"
+    );
+    let doc = documents
+        .get("/preset")
+        .expect("the preset is a static text document");
+    let toml = sim.params().to_toml();
+    assert!(
+        doc.contains(&toml),
+        "the document holds the fully resolved preset:\n{doc}"
+    );
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn a_sweep_puts_each_run_under_its_own_subtree() {
+    let path = temp("sweep.rrd");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
+        .args([
+            "sweep",
+            "--vary",
+            "fluid.air_content_pct=0,5",
+            "--rrd",
+            path.to_str().expect("utf-8"),
+            "--csv",
+        ])
+        .arg(temp("sweep.csv"))
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (series, _) = read_scalars(&path);
+    // The viewer shows `runs/air_content_pct=2/pressure/p1`; written out, '=' is escaped.
+    let p1_of =
+        |label: &str| rerun::EntityPath::from(format!("runs/{label}/pressure/p1")).to_string();
+    for label in ["air_content_pct=0", "air_content_pct=5"] {
+        let p1 = series
+            .get(&p1_of(label))
+            .unwrap_or_else(|| panic!("{label}: {:?}", series.keys()));
+        assert_eq!(p1.len(), 3001);
+    }
+    // Time of the highest sample: softer fluid, the pressure builds later (8 ms → 16 ms).
+    let peak_time = |label: &str| {
+        series[&p1_of(label)]
+            .iter()
+            .fold((0.0, f64::MIN), |a, r| if r.1 > a.1 { *r } else { a })
+            .0
+    };
+    assert!(
+        peak_time("air_content_pct=5") > peak_time("air_content_pct=0") + 0.005,
+        "more air, a later start-up peak"
+    );
+    let csv = std::fs::read_to_string(temp("sweep.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 3, "a header and one row per run");
+    assert!(
+        csv.lines()
+            .next()
+            .expect("header")
+            .starts_with("run,fluid.air_content_pct,peak_p1_mpa")
+    );
+    let _ = std::fs::remove_file(&path);
+    let _ = std::fs::remove_file(temp("sweep.csv"));
+}

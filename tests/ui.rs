@@ -1,0 +1,230 @@
+//! The explorer as a user sees and drives it, headless (egui_kittest on wgpu, software
+//! rendered by Mesa). The engine runs inline, advanced a fixed 1/60 s of simulated time per
+//! frame, so every snapshot is the same on every machine with the same renderer.
+//!
+//! Snapshots live in `tests/snapshots/`; `UPDATE_SNAPSHOTS=1 cargo test --test ui` rewrites
+//! them. The threshold is kittest's default (0.6 per-pixel colour distance, no failed pixels
+//! allowed): the same Mesa renderer gives identical pixels.
+
+use eframe::egui;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
+use hydrodrive::app::ExplorerApp;
+use hydrodrive::app::engine::RunMode;
+use hydrodrive::params::{Params, PresetSource};
+
+const SIZE: [f32; 2] = [1280.0, 820.0];
+
+fn preset(name: &str) -> Params {
+    PresetSource::find(name)
+        .and_then(|s| s.resolve(&[]))
+        .expect("shipped preset")
+}
+
+fn harness(name: &str, mode: RunMode) -> Harness<'static, ExplorerApp> {
+    let params = preset(name);
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_max_steps(400)
+        .wgpu()
+        .build_eframe(move |_cc| ExplorerApp::new_inline(params, mode, 1.0 / 60.0));
+    h.run_steps(4);
+    h
+}
+
+fn snapshot(h: &mut Harness<'_, ExplorerApp>, name: &str) {
+    h.snapshot_options(name, &SnapshotOptions::new());
+}
+
+#[test]
+fn default_window() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    let s = h
+        .state()
+        .summary()
+        .expect("the start-up is computed")
+        .clone();
+    assert!(
+        (s.peak_p1_mpa - 85.77).abs() < 0.05,
+        "the same peak as the CLI: {}",
+        s.peak_p1_mpa
+    );
+    assert!(h.state().trace().len() == 3001);
+    h.get_by_label("Pin");
+    snapshot(&mut h, "default_window");
+}
+
+#[test]
+fn operating_630() {
+    let mut h = harness("paper-630-operating", RunMode::Transient);
+    let s = h.state().summary().expect("computed").clone();
+    assert!(
+        (s.steady_m2_nm.mean - 1427.4).abs() < 1.0,
+        "{}",
+        s.steady_m2_nm.mean
+    );
+    snapshot(&mut h, "operating_630");
+}
+
+#[test]
+fn comparison_of_two_pins() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Pin").click();
+    h.run_steps(2);
+    h.state_mut().load_preset("paper-630-ideal").expect("ships");
+    h.run_steps(4);
+    h.get_by_label("Pin").click();
+    h.run_steps(2);
+    h.state_mut()
+        .load_preset("paper-160-operating")
+        .expect("ships");
+    h.run_steps(4);
+    let pins = h.state().pins();
+    assert_eq!(pins.len(), 2);
+    assert!(
+        pins[0].label.contains("paper-160-ideal") && pins[1].label.contains("paper-630-ideal"),
+        "{} / {}",
+        pins[0].label,
+        pins[1].label
+    );
+    let peak = |tr: &hydrodrive::trace::Trace| tr.p1_pa.iter().copied().fold(0.0, f64::max);
+    assert!(
+        peak(&pins[0].trace) > peak(&pins[1].trace) + 10e6,
+        "the 160 cm³ start-up peaks higher than the 630"
+    );
+    snapshot(&mut h, "comparison_two_pins");
+}
+
+#[test]
+fn valve_group_shows_cracking_pressure() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Safety valve").click();
+    h.run_steps(3);
+    h.get_by_label("25.56 MPa");
+    snapshot(&mut h, "valve_group");
+}
+
+#[test]
+fn pin_keeps_the_current_run_and_unpin_removes_it() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Pin").click();
+    h.run_steps(2);
+    assert_eq!(h.state().pins().len(), 1);
+    assert_eq!(
+        h.state().pins()[0].trace,
+        *h.state().trace(),
+        "the pin holds the run on screen"
+    );
+    h.get_by_label("remove").click();
+    h.run_steps(2);
+    assert!(h.state().pins().is_empty());
+}
+
+#[test]
+fn moving_the_air_slider_recomputes_the_transient() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    let before = h.state().summary().expect("computed").clone();
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "m0 air")
+        .set_value_accesskit(5.0);
+    h.run_steps(4);
+    let app = h.state();
+    assert!(
+        (app.params().fluid.air_content_pct - 5.0).abs() < 1e-9,
+        "{}",
+        app.params().fluid.air_content_pct
+    );
+    let after = app.summary().expect("recomputed");
+    // Softer fluid: the pressure builds more slowly, the peak comes later (9.7 → 16.4 ms).
+    assert!(
+        after.peak_p1_time_s > before.peak_p1_time_s + 0.005,
+        "{} → {} s",
+        before.peak_p1_time_s,
+        after.peak_p1_time_s
+    );
+    assert!(after.peak_p1_mpa < before.peak_p1_mpa, "and a little lower");
+}
+
+#[test]
+fn an_impossible_combination_is_refused_next_to_its_control() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Safety valve").click();
+    h.run_steps(2);
+    let applied = h.state().summary().expect("computed").peak_p1_mpa;
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "xmax stroke")
+        .set_value_accesskit(3.0);
+    h.run_steps(3);
+    let problem = h.state().problem().expect("refused").to_owned();
+    assert!(problem.contains("could never open"), "{problem}");
+    h.get_by_label_contains("Refused: ");
+    // The run on screen is still the last valid one.
+    assert!((h.state().summary().expect("kept").peak_p1_mpa - applied).abs() < 1e-12);
+}
+
+#[test]
+fn switching_to_live_runs_in_simulated_time() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Live").click();
+    h.run_steps(30);
+    let app = h.state();
+    assert_eq!(app.run_mode(), RunMode::Live);
+    let t = app.status().t_s;
+    // 1× real time, 1/60 s per frame: about half a second after 30 frames.
+    assert!((0.3..=0.6).contains(&t), "t = {t}");
+    assert!(
+        app.trace().len() > 500,
+        "the live trace grows: {}",
+        app.trace().len()
+    );
+    // A knob turned on the running plant acts from now on: more load, more pressure.
+    let mut p = app.params().clone();
+    p.load.torque_nm = 700.0;
+    h.state_mut().apply_params(p);
+    h.run_steps(60);
+    let tr = h.state().trace();
+    let m2_end = *tr.m2_nm.last().expect("samples");
+    assert!(
+        m2_end > 400.0,
+        "the motor answers the heavier load: M2 = {m2_end}"
+    );
+    assert!(
+        tr.t_s.windows(2).all(|w| w[1] > w[0]),
+        "one continuous run, no restart"
+    );
+}
+
+#[test]
+fn picking_a_preset_changes_the_model() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_role_and_label(egui::accesskit::Role::ComboBox, "Preset")
+        .click();
+    h.run_steps(2);
+    h.get_by_label("prg22-400").click();
+    h.run_steps(4);
+    let app = h.state();
+    assert!((app.params().motor.displacement_cm3 - 400.0).abs() < 1e-9);
+    let s = app.summary().expect("computed");
+    assert!(
+        (s.steady_m2_nm.mean - 900.0).abs() < 5.0,
+        "M2 balances the 900 N·m of prg22-400: {}",
+        s.steady_m2_nm.mean
+    );
+}
+
+/// The README's pictures, kept in `screenshots/` and compared like the snapshots; regenerate
+/// them with `UPDATE_SNAPSHOTS=1 cargo test --test ui readme_screenshots`.
+#[test]
+fn readme_screenshots() {
+    let shots = SnapshotOptions::new().output_path("screenshots");
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.snapshot_options("main_window", &shots);
+
+    h.get_by_label("Pin").click();
+    h.run_steps(2);
+    h.state_mut().load_preset("paper-630-ideal").expect("ships");
+    h.run_steps(4);
+    h.snapshot_options("comparison_160_630", &shots);
+
+    h.get_by_label("Start-up 0–60 ms").click();
+    h.run_steps(3);
+    h.snapshot_options("start_up_zoom", &shots);
+}
