@@ -102,6 +102,26 @@ pub fn points(trace: &Trace, signal: Signal) -> Vec<[f64; 2]> {
     out
 }
 
+/// The next step of the 1-2-5 series (… 0.1, 0.2, 0.5, 1, 2, 5 …) at or above `x`.
+fn nice_step(x: f64) -> f64 {
+    let e = 10f64.powf(x.abs().max(f64::MIN_POSITIVE).log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * e)
+        .find(|s| *s >= x.abs() * (1.0 - 1e-9))
+        .unwrap_or(10.0 * e)
+}
+
+/// Grid lines at three consecutive 1-2-5 steps, so labels come every 0.2 s over a 1.5 s run
+/// and every 20 MPa up to 90 MPa (egui_plot's default decades leave such axes with one label).
+fn nice_grid<'a>() -> egui_plot::GridSpacer<'a> {
+    egui_plot::uniform_grid_spacer(|input| {
+        let s0 = nice_step(input.base_step_size);
+        let s1 = nice_step(s0 * 1.5);
+        [s0, s1, nice_step(s1 * 1.5)]
+    })
+}
+
 /// Stage names as the paper describes them (section 6).
 pub const STAGE_NAMES: [&str; 4] = [
     "1 start, valve acts",
@@ -157,7 +177,8 @@ pub fn traces_ui(
             .link_cursor(group, [true, false])
             .y_axis_label(format!("{} [{unit}]", panel.title))
             .y_axis_min_width(56.0)
-            .y_grid_spacer(egui_plot::log_grid_spacer(5))
+            .x_grid_spacer(nice_grid())
+            .y_grid_spacer(nice_grid())
             .legend(Legend::default().position(egui_plot::Corner::RightTop))
             .label_formatter(move |hover| match hover {
                 egui_plot::HoverPosition::NearDataPoint {
@@ -225,5 +246,17 @@ pub fn traces_ui(
                 }
             }
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn steps_follow_one_two_five() {
+        let got: Vec<f64> = [0.07, 0.1, 0.11, 0.3, 4.0, 1300.0]
+            .into_iter()
+            .map(super::nice_step)
+            .collect();
+        assert_eq!(got, [0.1, 0.1, 0.2, 0.5, 5.0, 2000.0]);
     }
 }
