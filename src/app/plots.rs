@@ -114,7 +114,7 @@ fn nice_step(x: f64) -> f64 {
 
 /// Grid lines at three consecutive 1-2-5 steps, so labels come every 0.2 s over a 1.5 s run
 /// and every 20 MPa up to 90 MPa (egui_plot's default decades leave such axes with one label).
-fn nice_grid<'a>() -> egui_plot::GridSpacer<'a> {
+fn nice_grid() -> Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>> {
     egui_plot::uniform_grid_spacer(|input| {
         let s0 = nice_step(input.base_step_size);
         let s1 = nice_step(s0 * 1.5);

@@ -53,8 +53,10 @@ pub fn blueprint(prefixes: &[String]) -> Blueprint {
             .iter()
             .map(|p| format!("+ /{p}{group}/**"))
             .collect();
-        if group == "pressure" {
-            contents.extend(prefixes.iter().map(|p| format!("+ /{p}stages/marks")));
+        match group {
+            "pressure" => contents.extend(prefixes.iter().map(|p| format!("+ /{p}stages/marks"))),
+            "torque" => contents.extend(prefixes.iter().map(|p| format!("+ /{p}load/**"))),
+            _ => {}
         }
         TimeSeriesView::new(title).with_contents(contents).into()
     };
