@@ -43,9 +43,46 @@ fn live_frame(c: &mut Criterion) {
     });
 }
 
+fn recording(c: &mut Criterion) {
+    // What a recording costs next to the solve it records: whole columns per signal.
+    let params = PresetSource::find("paper-160-ideal")
+        .and_then(|s| s.resolve(&[]))
+        .expect("resolves");
+    let sim = Simulation::run(params.clone()).expect("runs");
+    let stages = sim.stages();
+    let dir = std::env::temp_dir().join(format!("hydrodrive-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("run.rrd");
+    let mut group = c.benchmark_group("recording paper-160-ideal");
+    group.bench_function("solve", |b| {
+        b.iter(|| Simulation::run(black_box(params.clone())).expect("runs"))
+    });
+    group.bench_function("write .rrd", |b| {
+        b.iter(|| {
+            let record = [hydrodrive::record::rerun::RunRecord {
+                prefix: String::new(),
+                trace: sim.trace(),
+                stages: Some(&stages),
+                params: sim.params(),
+            }];
+            hydrodrive::record::rerun::write_rrd(&path, "bench", &record).expect("writes")
+        })
+    });
+    group.bench_function("write CSV", |b| {
+        b.iter(|| {
+            hydrodrive::record::write_atomically(&dir.join("run.csv"), |w| {
+                hydrodrive::record::csv::write_trace(w, sim.trace(), &stages)
+            })
+            .expect("writes")
+        })
+    });
+    group.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = start_up, live_frame
+    targets = start_up, live_frame, recording
 }
 criterion_main!(benches);

@@ -107,12 +107,15 @@ impl SweepRun {
     }
 }
 
+/// The keys and values one point of a sweep sets.
+pub type Settings = Vec<(String, String)>;
+
 /// Every combination of the variations, as resolved parameters (checked before anything runs).
 pub fn plan(
     base: &PresetSource,
     sets: &[String],
     vary: &[Variation],
-) -> Result<Vec<(Vec<(String, String)>, Params)>, SweepError> {
+) -> Result<Vec<(Settings, Params)>, SweepError> {
     let total: usize = vary.iter().map(|v| v.values.len()).product();
     if total > MAX_RUNS {
         return Err(SweepError::BadVary {
@@ -165,10 +168,7 @@ pub fn label(settings: &[(String, String)]) -> String {
 }
 
 /// Runs every planned point in parallel; `tick` is called once per finished run.
-pub fn run(
-    planned: Vec<(Vec<(String, String)>, Params)>,
-    tick: &(dyn Fn() + Sync),
-) -> Vec<SweepRun> {
+pub fn run(planned: Vec<(Settings, Params)>, tick: &(dyn Fn() + Sync)) -> Vec<SweepRun> {
     planned
         .into_par_iter()
         .map(|(settings, params)| {

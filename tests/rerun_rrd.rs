@@ -19,11 +19,6 @@ struct Decoded {
     documents: BTreeMap<String, String>,
 }
 
-fn read_scalars(path: &Path) -> (BTreeMap<String, Vec<(f64, f64)>>, Vec<String>) {
-    let d = decode(path);
-    (d.series, d.statics)
-}
-
 fn decode(path: &Path) -> Decoded {
     let scalars = rerun::Scalars::descriptor_scalars().component;
     let text = rerun::TextDocument::descriptor_text().component;
@@ -166,7 +161,7 @@ fn a_sweep_puts_each_run_under_its_own_subtree() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let (series, _) = read_scalars(&path);
+    let series = decode(&path).series;
     // The viewer shows `runs/air_content_pct=2/pressure/p1`; written out, '=' is escaped.
     let p1_of =
         |label: &str| rerun::EntityPath::from(format!("runs/{label}/pressure/p1")).to_string();

@@ -380,10 +380,10 @@ impl ExplorerApp {
                     }
                 }
             });
-            if let Some(name) = chosen {
-                if let Err(e) = self.load_preset(&name) {
-                    self.problem = Some(e);
-                }
+            if let Some(name) = chosen
+                && let Err(e) = self.load_preset(&name)
+            {
+                self.problem = Some(e);
             }
             if ui.button("Open…").on_hover_text("Load a preset TOML file").clicked() {
                 self.dialog = Some(FileDialog { saving: false, path: String::new(), error: None });

@@ -112,13 +112,13 @@ fn nice_step(x: f64) -> f64 {
         .unwrap_or(10.0 * e)
 }
 
-/// Grid lines at three consecutive 1-2-5 steps, so labels come every 0.2 s over a 1.5 s run
-/// and every 20 MPa up to 90 MPa (egui_plot's default decades leave such axes with one label).
+/// Value-axis grid lines at a 1-2-5 step and its 5- and 10-fold, so 0 … 90 MPa is labelled
+/// every 20 (egui_plot's default decades leave such an axis with a single label).
 fn nice_grid() -> Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>> {
     egui_plot::uniform_grid_spacer(|input| {
+        // Nested levels (every coarse line is also a finer one).
         let s0 = nice_step(input.base_step_size);
-        let s1 = nice_step(s0 * 1.5);
-        [s0, s1, nice_step(s1 * 1.5)]
+        [s0, 5.0 * s0, 10.0 * s0]
     })
 }
 
@@ -177,7 +177,6 @@ pub fn traces_ui(
             .link_cursor(group, [true, false])
             .y_axis_label(format!("{} [{unit}]", panel.title))
             .y_axis_min_width(56.0)
-            .x_grid_spacer(nice_grid())
             .y_grid_spacer(nice_grid())
             .legend(Legend::default().position(egui_plot::Corner::RightTop))
             .label_formatter(move |hover| match hover {
@@ -234,15 +233,15 @@ pub fn traces_ui(
                     plot_ui.line(line);
                 }
             }
-            if k == 0 {
-                if let Some(s) = stages {
-                    for t in [s.t_close_s, s.t_steady_s].into_iter().flatten() {
-                        plot_ui.vline(
-                            VLine::new("", t)
-                                .color(Color32::from_gray(140))
-                                .style(LineStyle::dotted_dense()),
-                        );
-                    }
+            if k == 0
+                && let Some(s) = stages
+            {
+                for t in [s.t_close_s, s.t_steady_s].into_iter().flatten() {
+                    plot_ui.vline(
+                        VLine::new("", t)
+                            .color(Color32::from_gray(140))
+                            .style(LineStyle::dotted_dense()),
+                    );
                 }
             }
         });

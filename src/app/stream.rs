@@ -179,10 +179,10 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
             Ok(m) => Some(m),
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => None,
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                if let Some(rec) = current.take() {
-                    if rec.flush_with_timeout(Duration::from_secs(2)).is_err() {
-                        std::mem::forget(rec);
-                    }
+                if let Some(rec) = current.take()
+                    && rec.flush_with_timeout(Duration::from_secs(2)).is_err()
+                {
+                    std::mem::forget(rec);
                 }
                 return;
             }
@@ -211,10 +211,10 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
                         };
                         let logged = rr::log_runs(&rec, std::slice::from_ref(&run))
                             .map_err(|e| e.to_string());
-                        if let Some(old) = current.replace(rec) {
-                            if old.flush_with_timeout(Duration::from_secs(1)).is_err() {
-                                std::mem::forget(old);
-                            }
+                        if let Some(old) = current.replace(rec)
+                            && old.flush_with_timeout(Duration::from_secs(1)).is_err()
+                        {
+                            std::mem::forget(old);
                         }
                         set(state, StreamState::Streaming { recordings });
                         logged
@@ -259,14 +259,14 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
         }
         if last_check.elapsed() >= HEALTH_EVERY {
             last_check = Instant::now();
-            if let Some(rec) = &current {
-                if let Err(e) = rec.flush_with_timeout(rr::VIEWER_TIMEOUT) {
-                    fail(
-                        current.take(),
-                        format!("the viewer at {url} stopped taking data ({e})"),
-                    );
-                    return;
-                }
+            if let Some(rec) = &current
+                && let Err(e) = rec.flush_with_timeout(rr::VIEWER_TIMEOUT)
+            {
+                fail(
+                    current.take(),
+                    format!("the viewer at {url} stopped taking data ({e})"),
+                );
+                return;
             }
         }
     }

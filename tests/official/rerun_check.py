@@ -77,9 +77,12 @@ def main():
             if not worst <= 1e-12:
                 sys.exit(f"FAILED: {entity} differs from CSV column {col} by {worst:.3e} (relative)")
             n_checked += len(values)
+        # The index also holds the stage marks' times (t_close lies between samples): compare the
+        # times of the rows that carry samples.
         times = table.column("sim_time").to_pylist()
+        p1_cells = table.column("/pressure/p1:Scalars:scalars").to_pylist()
         t_csv = [float(r["t_s"]) for r in rows]
-        t_rrd = [t.total_seconds() if hasattr(t, "total_seconds") else t / 1e9 for t in times]
+        t_rrd = [t.total_seconds() if hasattr(t, "total_seconds") else t / 1e9 for t, c in zip(times, p1_cells) if c]
         if len(t_rrd) != len(t_csv) or any(not math.isclose(a, b, abs_tol=1e-9) for a, b in zip(t_rrd, t_csv)):
             sys.exit("FAILED: sim_time does not match the CSV's t_s")
         print(f"{len(COLUMNS)} scalar columns, {n_checked} values: the Python reader equals the CSV")
