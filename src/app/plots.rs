@@ -9,7 +9,7 @@ use eframe::egui::{self, Color32, Id};
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, Span, VLine};
 
 /// Most points drawn per curve; longer traces are thinned to the min and max of each bucket,
-/// so spikes survive.
+/// so spikes survive. The plots ask for two per pixel column of their width, no more.
 const MAX_POINTS: usize = 3000;
 
 /// A run drawn on the plots.
@@ -64,39 +64,63 @@ const PANELS: [Panel; 6] = [
     },
 ];
 
-/// The points of one signal, thinned to at most [`MAX_POINTS`].
-pub fn points(trace: &Trace, signal: Signal) -> Vec<[f64; 2]> {
+/// The rows of `trace` inside `[a, b]` (one more on each side so the curve reaches the edges);
+/// all rows without a range.
+pub fn visible_rows(trace: &Trace, x_range: Option<(f64, f64)>) -> std::ops::Range<usize> {
     let n = trace.len();
-    if n <= MAX_POINTS {
-        return (0..n)
+    match x_range {
+        None => 0..n,
+        Some((a, b)) => {
+            let lo = trace.t_s.partition_point(|&t| t < a).saturating_sub(1);
+            let hi = (trace.t_s.partition_point(|&t| t <= b) + 1).min(n);
+            lo..hi.max(lo)
+        }
+    }
+}
+
+/// The points of one signal over `rows`, thinned to at most [`MAX_POINTS`]: the lowest and
+/// the highest sample of each bucket, in time order.
+pub fn points(trace: &Trace, signal: Signal, rows: std::ops::Range<usize>) -> Vec<[f64; 2]> {
+    points_at_most(trace, signal, rows, MAX_POINTS)
+}
+
+/// [`points`] with a cap of `max_points` (2 … [`MAX_POINTS`]).
+pub fn points_at_most(
+    trace: &Trace,
+    signal: Signal,
+    rows: std::ops::Range<usize>,
+    max_points: usize,
+) -> Vec<[f64; 2]> {
+    let (start, n) = (rows.start, rows.len());
+    let max_points = max_points.clamp(2, MAX_POINTS);
+    if n <= max_points {
+        return rows
             .map(|i| [trace.t_s[i], signal.value(trace, i)])
             .collect();
     }
-    let buckets = MAX_POINTS / 2;
-    let mut out = Vec::with_capacity(MAX_POINTS + 2);
+    let buckets = max_points / 2;
+    let mut out = Vec::with_capacity(max_points + 2);
     for b in 0..buckets {
-        let (lo, hi) = (
-            b * n / buckets,
-            ((b + 1) * n / buckets).max(b * n / buckets + 1),
-        );
-        let (mut i_min, mut i_max) = (lo, lo);
+        let lo = start + b * n / buckets;
+        let hi = (start + (b + 1) * n / buckets).max(lo + 1);
+        let (mut lowest, mut highest) = ((lo, f64::INFINITY), (lo, f64::NEG_INFINITY));
         for i in lo..hi {
             let v = signal.value(trace, i);
-            if v < signal.value(trace, i_min) {
-                i_min = i;
+            if v < lowest.1 {
+                lowest = (i, v);
             }
-            if v > signal.value(trace, i_max) {
-                i_max = i;
+            if v > highest.1 {
+                highest = (i, v);
             }
         }
-        let (a, b) = if i_min <= i_max {
-            (i_min, i_max)
+        let (first, second) = if lowest.0 <= highest.0 {
+            (lowest, highest)
         } else {
-            (i_max, i_min)
+            (highest, lowest)
         };
-        out.push([trace.t_s[a], signal.value(trace, a)]);
-        if b != a {
-            out.push([trace.t_s[b], signal.value(trace, b)]);
+        out.push([trace.t_s[first.0], first.1]);
+        if second.0 != first.0 {
+            out.push([trace.t_s[second.0], second.1]);
         }
     }
     out
@@ -164,6 +188,8 @@ pub fn traces_ui(
 ) {
     let group = Id::unique("hydrodrive-time-axis");
     let height = ((ui.available_height() - 8.0) / PANELS.len() as f32).max(60.0);
+    // Software renderers pay per triangle: two points per pixel column show every extreme.
+    let max_points = (2.0 * ui.available_width()).max(200.0) as usize;
     let t_end = runs
         .first()
         .and_then(|r| r.trace.t_s.last().copied())
@@ -215,11 +241,17 @@ pub fn traces_ui(
                 plot_ui.span(Span::new(label, a..=b).fill(fill).border_width(0.0));
             }
             for (r, run) in runs.iter().enumerate() {
+                let rows = visible_rows(run.trace, x_range);
                 for &signal in panel.signals {
-                    let pts = PlotPoints::from(points(run.trace, signal));
+                    let pts = PlotPoints::from(points_at_most(
+                        run.trace,
+                        signal,
+                        rows.clone(),
+                        max_points,
+                    ));
                     let (c, width) = match run.colour {
-                        None => (colour(signal.rgb()), 1.6),
-                        Some(c) => (c, 1.2),
+                        None => (colour(signal.rgb()), 1.2),
+                        Some(c) => (c, 1.0),
                     };
                     // A pinned run's curves share one legend entry (its label).
                     let name = if r == 0 && run.colour.is_none() {
@@ -250,6 +282,31 @@ pub fn traces_ui(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn only_visible_rows_are_drawn_and_thinning_keeps_spikes() {
+        let mut tr = crate::trace::Trace::default();
+        for i in 0..10_000 {
+            let t = f64::from(i) * 1e-3;
+            let o = crate::model::Outputs {
+                p1_pa: if i == 5_123 { 90e6 } else { 1e6 },
+                ..Default::default()
+            };
+            tr.push(t, &o);
+        }
+        let rows = super::visible_rows(&tr, Some((2.0, 4.0)));
+        assert_eq!((rows.start, rows.end), (1_999, 4_002));
+        let all = super::points(
+            &tr,
+            crate::signals::Signal::P1,
+            super::visible_rows(&tr, None),
+        );
+        assert!(all.len() <= super::MAX_POINTS);
+        assert!(
+            all.iter().any(|p| (p[1] - 90.0).abs() < 1e-9),
+            "the one-sample spike survives thinning"
+        );
+    }
+
     #[test]
     fn steps_follow_one_two_five() {
         let got: Vec<f64> = [0.07, 0.1, 0.11, 0.3, 4.0, 1300.0]
