@@ -212,3 +212,25 @@ fn without_a_display_the_explorer_says_so_in_one_line() {
         );
     }
 }
+
+#[test]
+fn connect_without_a_viewer_fails_at_once_with_one_line() {
+    let started = std::time::Instant::now();
+    let o = hydrodrive(&["run", "--connect", "rerun+http://127.0.0.1:9/proxy"]);
+    assert_eq!(o.status.code(), Some(1));
+    let msg = stderr(&o);
+    assert!(
+        msg.contains("no Rerun viewer is listening at rerun+http://127.0.0.1:9/proxy"),
+        "{msg}"
+    );
+    assert_eq!(msg.trim().lines().count(), 1, "{msg}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(10),
+        "no hang: {:?}",
+        started.elapsed()
+    );
+    assert!(
+        stdout(&o).contains("peak p1"),
+        "the run itself still reports"
+    );
+}

@@ -228,3 +228,33 @@ fn readme_screenshots() {
     h.run_steps(3);
     h.snapshot_options("start_up_zoom", &shots);
 }
+
+#[test]
+fn streaming_to_a_missing_viewer_stops_with_a_status_line_and_the_explorer_goes_on() {
+    use hydrodrive::app::stream::{StreamState, Streamer};
+    // 127.0.0.2 is loopback but not "local" to the streamer, so it never tries to start a viewer.
+    let mut s = Streamer::start("rerun+http://127.0.0.2:9/proxy");
+    let started = std::time::Instant::now();
+    while matches!(s.state(), StreamState::Connecting)
+        && started.elapsed() < std::time::Duration::from_secs(10)
+    {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    match s.state() {
+        StreamState::Stopped(why) => assert!(why.contains("no Rerun viewer answers"), "{why}"),
+        other => panic!("expected a stop, got {other:?}"),
+    }
+    assert!(
+        s.status_text().starts_with("Rerun: stopped"),
+        "{}",
+        s.status_text()
+    );
+    // Sending after the stop neither blocks nor panics.
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    s.send(hydrodrive::app::stream::StreamMsg::Samples(Box::new(
+        h.state().trace().clone(),
+    )));
+    h.get_by_label("Pin").click();
+    h.run_steps(2);
+    assert_eq!(h.state().pins().len(), 1, "the explorer goes on");
+}
