@@ -14,7 +14,9 @@
 //!
 //! How switches keep the error control honest: within a mode the right-hand side is smooth
 //! (each mode's formula is extended smoothly past its boundary). After every accepted step the
-//! event functions are checked at its end; a sign change from `>= 0` to `< 0` is located on the
+//! event functions are checked at its end and at three interior points of its interpolant (so a
+//! function that dips below zero and recovers within one step is caught); the first sign change
+//! from `>= 0` to `< 0` is located on the
 //! step's cubic Hermite interpolant by the Illinois method, the step is cut at the root, the
 //! system's handler switches the mode (and may project the state, e.g. onto a hard stop), and the
 //! method restarts from there. Known kinks in time (breakpoints) are stepped onto exactly. No step

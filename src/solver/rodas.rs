@@ -50,6 +50,9 @@ const C63: f64 = -31.521_594_328_743_71;
 const C64: f64 = 16.319_305_431_231_36;
 const C65: f64 = -6.058_818_238_834_054;
 
+/// Interior points of each step at which the event functions are checked as well.
+const EVENT_PROBES: usize = 3;
+
 /// Step-size controller limits and safety factor.
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 6.0;
@@ -327,13 +330,34 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
     {
         let mut g1 = [0.0; MAX_EVENTS];
         let n = sys.events(seg.mode, seg.t1, &seg.y1, &mut g1);
+        // The event functions at interior points of the step too, so a function that dips below
+        // zero and comes back within one step (a shaft that stops and is pushed on again) is not
+        // missed: the first bracket with a sign change is the one located.
+        let h = seg.t1 - seg.t0;
+        let mut probes = [(0.0, [0.0; MAX_EVENTS]); EVENT_PROBES];
+        for (k, (t, g)) in probes.iter_mut().enumerate() {
+            *t = seg.t0 + h * (k + 1) as f64 / (EVENT_PROBES + 1) as f64;
+            sys.events(seg.mode, *t, &seg.state_at(*t), g);
+        }
         let mut first: Option<(usize, f64)> = None;
-        for (i, (&ga, &gb)) in self.g.iter().zip(&g1).enumerate().take(n.min(self.n_g)) {
-            if ga >= 0.0 && gb < 0.0 {
-                let t_root = locate_root(sys, &seg, i, ga, gb);
-                if first.is_none_or(|(_, tf)| t_root < tf) {
-                    first = Some((i, t_root));
+        for i in 0..n.min(self.n_g) {
+            if self.g[i] < 0.0 {
+                continue;
+            }
+            let (mut ta, mut ga) = (seg.t0, self.g[i]);
+            let points = probes
+                .iter()
+                .map(|(t, g)| (*t, g[i]))
+                .chain(std::iter::once((seg.t1, g1[i])));
+            for (tb, gb) in points {
+                if gb < 0.0 {
+                    let t_root = locate_root(sys, &seg, i, (ta, ga), (tb, gb));
+                    if first.is_none_or(|(_, tf)| t_root < tf) {
+                        first = Some((i, t_root));
+                    }
+                    break;
                 }
+                (ta, ga) = (tb, gb);
             }
         }
         match first {
@@ -370,11 +394,9 @@ fn locate_root<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     seg: &Segment<N, S::Mode>,
     i: usize,
-    g0: f64,
-    g1: f64,
+    (mut a, mut ga): (f64, f64),
+    (mut b, mut gb): (f64, f64),
 ) -> f64 {
-    let (mut a, mut b) = (seg.t0, seg.t1);
-    let (mut ga, mut gb) = (g0, g1);
     let tol = 4.0 * f64::EPSILON * b.abs().max(1e-3);
     let mut side = 0i8;
     let mut g = [0.0; MAX_EVENTS];

@@ -1,0 +1,105 @@
+//! Invariants under random parameters (proptest over the whole preset space, within the ranges
+//! the schema accepts): no panic; a run either reaches its end or stops with a typed error; every
+//! sample is finite; the spool stays within [0, stroke]; a reactive load never turns the shaft
+//! backwards.
+
+use hydrodrive::params::{LoadKind, Params};
+use hydrodrive::sim::{SimError, Simulation};
+use proptest::prelude::*;
+
+/// Parameters drawn from the ranges the schema accepts, wide but physical.
+fn any_params() -> impl Strategy<Value = Params> {
+    (
+        (10.0..300.0f64, 0.0..1.0f64, 20.0..1000.0f64, 0.0..0.1f64),
+        (
+            0.0..3000.0f64,
+            0.0..0.3f64,
+            0.0..500.0f64,
+            0.0..20.0f64,
+            any::<bool>(),
+        ),
+        (
+            20.0..1000.0f64,
+            0.0..5.0f64,
+            0.0..8.0f64,
+            0.5..10.0f64,
+            3.0..20.0f64,
+            0.005..1.0f64,
+            0.0..10_000.0f64,
+        ),
+        (0.0..20.0f64, 1.0..1.4f64, 500.0..3000.0f64),
+        (50.0..700.0f64, 0.3..20.0f64, 0.5..1.0f64),
+    )
+        .prop_map(|(feed, load, valve, fluid, motor)| {
+            let mut p = Params::default();
+            p.run.t_end_s = 0.3;
+            (
+                p.pump.feed_lpm,
+                p.feed_ripple.depth,
+                p.feed_ripple.omega_rad_s,
+                p.feed_ripple.shift_s,
+            ) = feed;
+            let (torque, rise, ripple, ripple_hz, active) = load;
+            (
+                p.load.torque_nm,
+                p.load.rise_time_s,
+                p.load.ripple_nm,
+                p.load.ripple_hz,
+            ) = (torque, rise, ripple, ripple_hz);
+            p.load.kind = if active {
+                LoadKind::Active
+            } else {
+                LoadKind::Reactive
+            };
+            let (rate, preload, overlap, extra_stroke, d, m, b) = valve;
+            p.valve.spring_rate_n_per_mm = rate;
+            p.valve.preload_mm = preload;
+            p.valve.overlap_mm = overlap;
+            p.valve.stroke_mm = overlap + extra_stroke;
+            p.valve.diameter_mm = d;
+            p.valve.mass_kg = m;
+            p.valve.damping_n_s_per_m = b;
+            (
+                p.fluid.air_content_pct,
+                p.fluid.polytropic_index,
+                p.fluid.modulus_mpa,
+            ) = fluid;
+            let (v2, j, eta) = motor;
+            p.motor.displacement_cm3 = v2;
+            p.motor.inactive_volume_cm3 = 0.3 * v2;
+            p.motor.inertia_kg_m2 = j;
+            p.motor.mech_efficiency = eta;
+            p
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_run_stays_physical(p in any_params()) {
+        prop_assert!(p.validate("generated").is_ok(), "the generator stays inside the schema");
+        let mut sim = Simulation::new(p.clone()).expect("valid parameters make a simulation");
+        let outcome = sim.run_to_end();
+        if let Err(e) = &outcome {
+            prop_assert!(matches!(e, SimError::Solver(_)), "only the solver may stop a valid run: {e}");
+            prop_assert!(sim.trace().len() >= 1, "the trace up to the stop is kept");
+        }
+        let tr = sim.trace();
+        let stroke_m = p.valve.stroke_mm * 1e-3;
+        for i in 0..tr.len() {
+            for v in [tr.p1_pa[i], tr.m2_nm[i], tr.omega2_rad_s[i], tr.q1_m3_s[i], tr.q2_m3_s[i], tr.q3_m3_s[i], tr.valve_x_m[i], tr.e_pa[i], tr.mc_nm[i]] {
+                prop_assert!(v.is_finite(), "non-finite sample at t = {}", tr.t_s[i]);
+            }
+            // Samples come from each step's cubic interpolant: allow it a nanometre past a stop.
+            prop_assert!((-1e-9..=stroke_m + 1e-9).contains(&tr.valve_x_m[i]), "x = {} m outside [0, {stroke_m}] at t = {}", tr.valve_x_m[i], tr.t_s[i]);
+            prop_assert!(tr.e_pa[i] > 0.0);
+            if p.load.kind == LoadKind::Reactive {
+                prop_assert!(tr.omega2_rad_s[i] >= -1e-9, "ω2 = {} < 0 under a reactive load at t = {}", tr.omega2_rad_s[i], tr.t_s[i]);
+            }
+        }
+        if outcome.is_ok() {
+            prop_assert!((sim.t_s() - p.run.t_end_s).abs() < 1e-9, "a finished run reaches t_end");
+        }
+    }
+}
