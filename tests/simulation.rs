@@ -117,3 +117,16 @@ fn a_smaller_valve_stroke_mid_run_projects_the_spool_into_it() {
         "and rests on the new stop while the pressure is high"
     );
 }
+
+#[test]
+fn a_start_up_trace_holds_in_a_quarter_megabyte() {
+    // 3001 samples × 10 columns × 8 B = 240 kB, and the buffers are reserved once for the run.
+    let sim = Simulation::run(preset("paper-160-operating")).expect("runs");
+    let bytes = sim.trace().heap_bytes();
+    assert_eq!(sim.trace().len(), 3001);
+    assert!(bytes >= 3001 * 10 * 8, "{bytes} B cannot hold the samples");
+    assert!(
+        bytes <= 3003 * 10 * 8,
+        "{bytes} B: the buffers grew past their reservation"
+    );
+}
