@@ -83,7 +83,7 @@ proptest! {
         let outcome = sim.run_to_end();
         if let Err(e) = &outcome {
             prop_assert!(matches!(e, SimError::Solver(_)), "only the solver may stop a valid run: {e}");
-            prop_assert!(sim.trace().len() >= 1, "the trace up to the stop is kept");
+            prop_assert!(!sim.trace().is_empty(), "the trace up to the stop is kept");
         }
         let tr = sim.trace();
         let stroke_m = p.valve.stroke_mm * 1e-3;
