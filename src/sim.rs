@@ -69,20 +69,7 @@ impl Simulation {
 
     fn reserve_trace(&mut self) {
         let n = (self.params.run.t_end_s / self.params.run.sample_interval_s).ceil() as usize + 2;
-        for c in [
-            &mut self.trace.t_s,
-            &mut self.trace.p1_pa,
-            &mut self.trace.m2_nm,
-            &mut self.trace.omega2_rad_s,
-            &mut self.trace.q1_m3_s,
-            &mut self.trace.q2_m3_s,
-            &mut self.trace.q3_m3_s,
-            &mut self.trace.valve_x_m,
-            &mut self.trace.e_pa,
-            &mut self.trace.mc_nm,
-        ] {
-            c.reserve(n.min(1 << 22));
-        }
+        self.trace.reserve(n.min(1 << 22));
     }
 
     fn push_sample_now(&mut self) {

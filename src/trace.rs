@@ -50,6 +50,28 @@ impl Trace {
         self.mc_nm.push(o.mc_nm);
     }
 
+    /// Reserves room for `n` more samples in every column.
+    pub fn reserve(&mut self, n: usize) {
+        for c in self.columns_mut() {
+            c.reserve(n);
+        }
+    }
+
+    fn columns(&self) -> [&Vec<f64>; 10] {
+        [
+            &self.t_s,
+            &self.p1_pa,
+            &self.m2_nm,
+            &self.omega2_rad_s,
+            &self.q1_m3_s,
+            &self.q2_m3_s,
+            &self.q3_m3_s,
+            &self.valve_x_m,
+            &self.e_pa,
+            &self.mc_nm,
+        ]
+    }
+
     fn columns_mut(&mut self) -> [&mut Vec<f64>; 10] {
         [
             &mut self.t_s,
@@ -84,19 +106,7 @@ impl Trace {
 
     /// Appends every row of `other`.
     pub fn extend(&mut self, other: &Self) {
-        let theirs = [
-            &other.t_s,
-            &other.p1_pa,
-            &other.m2_nm,
-            &other.omega2_rad_s,
-            &other.q1_m3_s,
-            &other.q2_m3_s,
-            &other.q3_m3_s,
-            &other.valve_x_m,
-            &other.e_pa,
-            &other.mc_nm,
-        ];
-        for (mine, theirs) in self.columns_mut().into_iter().zip(theirs) {
+        for (mine, theirs) in self.columns_mut().into_iter().zip(other.columns()) {
             mine.extend_from_slice(theirs);
         }
     }
@@ -111,21 +121,10 @@ impl Trace {
 
     /// Bytes held by the sample buffers (capacity, not length).
     pub fn heap_bytes(&self) -> usize {
-        [
-            &self.t_s,
-            &self.p1_pa,
-            &self.m2_nm,
-            &self.omega2_rad_s,
-            &self.q1_m3_s,
-            &self.q2_m3_s,
-            &self.q3_m3_s,
-            &self.valve_x_m,
-            &self.e_pa,
-            &self.mc_nm,
-        ]
-        .iter()
-        .map(|c| c.capacity() * std::mem::size_of::<f64>())
-        .sum()
+        self.columns()
+            .iter()
+            .map(|c| c.capacity() * std::mem::size_of::<f64>())
+            .sum()
     }
 
     /// Motor speed n2 [rpm] at row i.

@@ -284,12 +284,7 @@ impl ExplorerApp {
 
     /// The current parameters in a few words: the preset and what differs from it.
     fn describe_params(&self) -> String {
-        let Some(base) = Params::shipped(&self.params.name)
-            .and_then(Result::ok)
-            .or_else(|| Some(self.base.clone()))
-        else {
-            return self.params.name.clone();
-        };
+        let base = &self.base;
         let diffs: Vec<String> = Params::numeric_keys()
             .iter()
             .filter_map(|k| {
@@ -342,13 +337,8 @@ impl ExplorerApp {
                     self.trace.drop_front(self.trace.len() - keep);
                 }
             }
-            self.stages = match &self.summary {
-                Some(s) => Some(s.stages),
-                None => Some(Stages::from_trace(
-                    &self.trace,
-                    self.params.valve.overlap_mm * 1e-3,
-                )),
-            };
+            // Stages are shown for a finished start-up, and come with its summary.
+            self.stages = self.summary.as_ref().map(|s| s.stages);
         }
         // A new run goes to Rerun as a recording of its own: at once when live (its samples
         // follow), once the knobs rest when transient.

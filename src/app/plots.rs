@@ -78,14 +78,9 @@ pub fn visible_rows(trace: &Trace, x_range: Option<(f64, f64)>) -> std::ops::Ran
     }
 }
 
-/// The points of one signal over `rows`, thinned to at most [`MAX_POINTS`]: the lowest and
-/// the highest sample of each bucket, in time order.
-pub fn points(trace: &Trace, signal: Signal, rows: std::ops::Range<usize>) -> Vec<[f64; 2]> {
-    points_at_most(trace, signal, rows, MAX_POINTS)
-}
-
-/// [`points`] with a cap of `max_points` (2 … [`MAX_POINTS`]).
-pub fn points_at_most(
+/// The points of one signal over `rows`, thinned to at most `max_points` (2 … [`MAX_POINTS`]):
+/// the lowest and the highest sample of each bucket, in time order.
+pub fn points(
     trace: &Trace,
     signal: Signal,
     rows: std::ops::Range<usize>,
@@ -243,12 +238,7 @@ pub fn traces_ui(
             for (r, run) in runs.iter().enumerate() {
                 let rows = visible_rows(run.trace, x_range);
                 for &signal in panel.signals {
-                    let pts = PlotPoints::from(points_at_most(
-                        run.trace,
-                        signal,
-                        rows.clone(),
-                        max_points,
-                    ));
+                    let pts = PlotPoints::from(points(run.trace, signal, rows.clone(), max_points));
                     let (c, width) = match run.colour {
                         None => (colour(signal.rgb()), 1.2),
                         Some(c) => (c, 1.0),
@@ -299,6 +289,7 @@ mod tests {
             &tr,
             crate::signals::Signal::P1,
             super::visible_rows(&tr, None),
+            super::MAX_POINTS,
         );
         assert!(all.len() <= super::MAX_POINTS);
         assert!(
