@@ -6,12 +6,13 @@
 //! interval from each step's interpolant. There is no wall clock inside: two runs of the same
 //! parameters give the same numbers, bit for bit.
 
+use crate::model::balance::Ledger;
 use crate::model::load::ShaftMode;
 use crate::model::relief_valve::SpoolMode;
 use crate::model::stages::Stages;
 use crate::model::{Drive, Mode, OMEGA2, P1, State, V, X};
 use crate::params::{LoadKind, Params, ParamsError};
-use crate::solver::{Integrator, Options, SolverError, Stats};
+use crate::solver::{Integrator, OdeSystem, Options, SolverError, Stats};
 use crate::trace::Trace;
 
 /// Why a simulation could not go on.
@@ -35,6 +36,8 @@ pub struct Simulation {
     stats_before: Stats,
     /// The highest line pressure since t = 0, located on the solver's steps: (time s, p1 Pa).
     peak_p1: (f64, f64),
+    /// Volumes and energies since t = 0, booked on every step.
+    ledger: Ledger,
 }
 
 fn solver_options(p: &Params) -> Options {
@@ -61,6 +64,7 @@ impl Simulation {
             samples_since_base: 0,
             stats_before: Stats::default(),
             peak_p1: (0.0, f64::NEG_INFINITY),
+            ledger: Ledger::default(),
         };
         me.reserve_trace();
         me.push_sample_now();
@@ -132,6 +136,11 @@ impl Simulation {
         self.peak_p1
     }
 
+    /// Volumes and energies since t = 0 (kept when old samples are dropped).
+    pub fn ledger(&self) -> &Ledger {
+        &self.ledger
+    }
+
     /// The four stages of the trace so far.
     pub fn stages(&self) -> Stages {
         Stages::from_trace(&self.trace, self.drive.valve.overlap_m)
@@ -144,6 +153,9 @@ impl Simulation {
         let tol = dt * 1e-6;
         while self.integ.t() < t_s - tol {
             let seg = self.integ.step(&self.drive, t_s)?;
+            let rtol = self.params.run.rel_tol;
+            let atol_p1 = rtol * self.drive.scale()[P1];
+            self.ledger.add_step(&self.drive, &seg, rtol, atol_p1);
             let (tp, pp) = seg.max_of(P1);
             if pp > self.peak_p1.1 {
                 self.peak_p1 = (tp, pp);
@@ -187,6 +199,7 @@ impl Simulation {
         self.integ = Integrator::new(&self.drive, mode, 0.0, y0, solver_options(&self.params))?;
         self.stats_before = Stats::default();
         self.peak_p1 = (0.0, f64::NEG_INFINITY);
+        self.ledger = Ledger::default();
         self.trace.clear();
         self.sample_base_s = 0.0;
         self.samples_since_base = 0;

@@ -34,10 +34,43 @@ pub struct Summary {
     pub steady_q3_lpm: Steady,
     pub peak_q3_lpm: f64,
     pub cracking_pressure_mpa: f64,
+    /// Energy each element has taken since t = 0 [kJ].
+    pub energy_kj: EnergyKj,
+    /// The node's volume balance since t = 0 [l].
+    pub volume_balance_l: VolumeBalanceL,
     pub samples: usize,
     pub solver: Stats,
     /// Wall time of the solve [s]; filled in by the caller that timed it.
     pub wall_time_s: f64,
+}
+
+/// [`crate::model::balance::Energies`] in kJ.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct EnergyKj {
+    /// Delivered by the pump to the line, ∫p1·q1.
+    pub pump: f64,
+    /// Given by the motor shaft to the load and its inertia, ∫M2·ω2.
+    pub motor_shaft: f64,
+    /// Burnt as heat in the safety valve, ∫p1·Q3.
+    pub valve_loss: f64,
+    /// Burnt as heat in the leakages and flow-overs.
+    pub leakage_loss: f64,
+}
+
+/// [`crate::model::balance::Volumes`] in litres: what the pump fed and where it went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct VolumeBalanceL {
+    pub pump_geometric: f64,
+    pub pump_losses: f64,
+    pub motor_geometric: f64,
+    pub motor_losses: f64,
+    pub valve: f64,
+    pub spool_swept: f64,
+    pub compression: f64,
+    /// Fed minus taken: what the books miss (the solver's error).
+    pub residual: f64,
+    /// The solver's tolerance in the same unit.
+    pub tolerance: f64,
 }
 
 fn steady(t: &[f64], v: impl Iterator<Item = f64>, from: f64) -> Steady {
@@ -84,6 +117,29 @@ impl Summary {
                 .iter()
                 .fold(0.0f64, |a, q| a.max(q * M3_S_TO_LPM)),
             cracking_pressure_mpa: sim.params().cracking_pressure_mpa(),
+            energy_kj: {
+                let e = &sim.ledger().energies;
+                EnergyKj {
+                    pump: e.pump_j * 1e-3,
+                    motor_shaft: e.motor_shaft_j * 1e-3,
+                    valve_loss: e.valve_loss_j * 1e-3,
+                    leakage_loss: e.leakage_loss_j * 1e-3,
+                }
+            },
+            volume_balance_l: {
+                let v = &sim.ledger().volumes;
+                VolumeBalanceL {
+                    pump_geometric: v.pump_geometric_m3 * 1e3,
+                    pump_losses: v.pump_losses_m3 * 1e3,
+                    motor_geometric: v.motor_geometric_m3 * 1e3,
+                    motor_losses: v.motor_losses_m3 * 1e3,
+                    valve: v.valve_m3 * 1e3,
+                    spool_swept: v.spool_swept_m3 * 1e3,
+                    compression: v.compression_m3 * 1e3,
+                    residual: v.residual_m3() * 1e3,
+                    tolerance: v.tolerance_m3 * 1e3,
+                }
+            },
             samples: tr.len(),
             solver: sim.stats(),
             wall_time_s: 0.0,
@@ -140,6 +196,26 @@ impl Summary {
         line(st("M2", &self.steady_m2_nm, "N·m", 1));
         line(st("n2", &self.steady_n2_rpm, "rpm", 1));
         line(st("Q2", &self.steady_q2_lpm, "l/min", 2));
+        let e = &self.energy_kj;
+        line(format!(
+            "energy            pump {:.2} kJ → motor shaft {:.2} kJ, valve heat {:.2} kJ ({:.0} %), leakage heat {:.2} kJ",
+            e.pump,
+            e.motor_shaft,
+            e.valve_loss,
+            100.0 * e.valve_loss / e.pump.max(f64::MIN_POSITIVE),
+            e.leakage_loss
+        ));
+        let vb = &self.volume_balance_l;
+        line(format!(
+            "volume balance    fed {:.4} l = motor {:.4} + valve {:.4} + losses {:.4} + compression {:.5} l; residual {:.1e} l (tolerance {:.1e} l)",
+            vb.pump_geometric,
+            vb.motor_geometric,
+            vb.valve,
+            vb.pump_losses + vb.motor_losses + vb.spool_swept,
+            vb.compression,
+            vb.residual,
+            vb.tolerance
+        ));
         let sv = &self.solver;
         line(format!(
             "solver            {} steps ({} rejected), {} rhs evaluations, {} Jacobians, {} events",

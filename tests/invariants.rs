@@ -1,7 +1,10 @@
 //! Invariants under random parameters (proptest over the whole preset space, within the ranges
 //! the schema accepts): no panic; a run either reaches its end or stops with a typed error; every
 //! sample is finite; the spool stays within [0, stroke]; a reactive load never turns the shaft
-//! backwards.
+//! backwards; the volume balance of the node closes to the solver's tolerance (what the pump fed
+//! equals what the motor, the valve, the leakages and the fluid's compression took, within the
+//! solver's per-step tolerance on p1 turned into volume); and a drive
+//! that has settled turning holds M2 = Mc.
 
 use hydrodrive::params::{LoadKind, Params};
 use hydrodrive::sim::{SimError, Simulation};
@@ -73,6 +76,25 @@ fn any_params() -> impl Strategy<Value = Params> {
         })
 }
 
+/// Over the last 10 % of a finished run: if the shaft has settled turning (speed within ±0.5 %
+/// and J·Δω/Δt under 0.2 % of the load), the mean motor torque and the mean resistance, [N·m].
+fn settled_torques(p: &Params, sim: &Simulation) -> Option<(f64, f64)> {
+    let tr = sim.trace();
+    let n = tr.len();
+    let tail = (n - n / 10)..n;
+    let w = &tr.omega2_rad_s[tail.clone()];
+    let k = w.len() as f64;
+    let w_mean = w.iter().sum::<f64>() / k;
+    let m2 = tr.m2_nm[tail.clone()].iter().sum::<f64>() / k;
+    let mc = tr.mc_nm[tail.clone()].iter().sum::<f64>() / k;
+    let span_s = tr.t_s[n - 1] - tr.t_s[tail.start];
+    let accel_nm = p.motor.inertia_kg_m2 * (w[w.len() - 1] - w[0]) / span_s;
+    let settled = w_mean > 1.0
+        && w.iter().all(|wi| (wi - w_mean).abs() <= 5e-3 * w_mean)
+        && accel_nm.abs() <= 2e-3 * mc;
+    settled.then_some((m2, mc))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
@@ -98,8 +120,30 @@ proptest! {
                 prop_assert!(tr.omega2_rad_s[i] >= -1e-9, "ω2 = {} < 0 under a reactive load at t = {}", tr.omega2_rad_s[i], tr.t_s[i]);
             }
         }
+        // The books close to the solver's tolerance, over whatever part of the run was solved.
+        let v = sim.ledger().volumes;
+        prop_assert!(
+            v.residual_m3().abs() <= v.tolerance_m3,
+            "volume balance off by {:.3e} m³, beyond the solver's tolerance of {:.3e} m³: {v:?}",
+            v.residual_m3(),
+            v.tolerance_m3
+        );
         if outcome.is_ok() {
             prop_assert!((sim.t_s() - p.run.t_end_s).abs() < 1e-9, "a finished run reaches t_end");
+        }
+    }
+
+    /// A reactive load with no ripple in feed or load, run long enough to settle: where the shaft
+    /// has settled turning, M2 = Mc (within 1 %).
+    #[test]
+    fn a_settled_drive_holds_m2_equal_to_mc(mut p in any_params()) {
+        p.run.t_end_s = 1.5;
+        p.load.kind = LoadKind::Reactive;
+        p.load.ripple_nm = 0.0;
+        p.feed_ripple.depth = 0.0;
+        let mut sim = Simulation::new(p.clone()).expect("valid parameters make a simulation");
+        if sim.run_to_end().is_ok() && let Some((m2, mc)) = settled_torques(&p, &sim) {
+            prop_assert!((m2 - mc).abs() <= 0.01 * mc, "settled with M2 = {m2:.2} N·m but Mc = {mc:.2} N·m");
         }
     }
 }

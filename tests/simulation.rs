@@ -130,3 +130,50 @@ fn a_start_up_trace_holds_in_a_quarter_megabyte() {
         "{bytes} B: the buffers grew past their reservation"
     );
 }
+
+/// The node's books: what the pump fed equals what the motor, the valve, the leakages and the
+/// fluid's compression took, to the solver's tolerance; and tighter tolerances close them
+/// tighter (the residual is the integrator's error, not a modelling gap).
+#[test]
+fn the_volume_balance_closes_and_tightens_with_the_tolerance() {
+    for name in ["paper-160-ideal", "paper-160-operating", "paper-630-ideal"] {
+        let mut residuals = Vec::new();
+        for rtol in [1e-4, 1e-6, 1e-8] {
+            let mut p = preset(name);
+            p.run.rel_tol = rtol;
+            let v = Simulation::run(p).expect("runs").ledger().volumes;
+            assert!(
+                v.residual_m3().abs() <= v.tolerance_m3,
+                "{name} at {rtol:e}: {v:?}"
+            );
+            residuals.push(v.residual_m3().abs());
+        }
+        assert!(
+            residuals[2] < residuals[0] * 1e-2,
+            "{name}: residuals {residuals:?} do not shrink with the tolerance"
+        );
+    }
+}
+
+/// The energy books of the paper's two ideal start-ups: the 160 cm³ drive, whose valve stays open
+/// for most of a second, burns far more of the pump's energy in the valve than the 630 cm³ one.
+#[test]
+fn the_small_motor_burns_more_of_its_start_up_in_the_valve() {
+    let share = |name: &str| {
+        let e = Simulation::run(preset(name))
+            .expect("runs")
+            .ledger()
+            .energies;
+        assert!(e.pump_j > 0.0 && e.motor_shaft_j > 0.0 && e.leakage_loss_j > 0.0);
+        assert!(
+            e.motor_shaft_j + e.valve_loss_j + e.leakage_loss_j <= e.pump_j,
+            "{name}: no element takes more than the pump gave: {e:?}"
+        );
+        e.valve_loss_j / e.pump_j
+    };
+    let (small, large) = (share("paper-160-ideal"), share("paper-630-ideal"));
+    assert!(
+        small > 0.2 && large < 0.05,
+        "valve heat share 160 cm³ {small:.3}, 630 cm³ {large:.3}"
+    );
+}

@@ -258,3 +258,64 @@ fn streaming_to_a_missing_viewer_stops_with_a_status_line_and_the_explorer_goes_
     h.run_steps(2);
     assert_eq!(h.state().pins().len(), 1, "the explorer goes on");
 }
+
+/// Open… on a broken file: the dialog says what is wrong (the file, the key, the value, its unit
+/// and range), and the parameters and the run on screen stay as they were. Save as… to a place
+/// that cannot be written says so too, and leaves nothing half-written.
+#[test]
+fn a_broken_preset_file_is_refused_in_the_dialog_and_the_run_is_kept() {
+    let dir = std::env::temp_dir().join(format!("hydrodrive-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out_of_range = dir.join("hot.toml");
+    std::fs::write(&out_of_range, "[fluid]\nair_content_pct = 120.0\n").expect("write");
+    let malformed = dir.join("broken.toml");
+    std::fs::write(&malformed, "[valve\nspring_rate_n_per_mm = 1\n").expect("write");
+    let missing = dir.join("nowhere.toml");
+    let cases = [
+        (&out_of_range, "fluid.air_content_pct = 120"),
+        (&malformed, "broken.toml"),
+        (&missing, "cannot read the file"),
+    ];
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    let before = h.state().params().clone();
+    let peak = h.state().summary().expect("computed").peak_p1_mpa;
+    for (path, expected) in cases {
+        h.get_by_label("Open…").click();
+        h.run_steps(2);
+        h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Path of the TOML file:")
+            .set_text_value_accesskit(path.to_str().expect("utf-8"));
+        h.run_steps(2);
+        h.get_by_label("Open").click();
+        h.run_steps(3);
+        let shown = h.get_by_label_contains(expected);
+        let text = format!("{shown:?}");
+        assert!(
+            text.contains(path.file_name().and_then(|n| n.to_str()).expect("name")),
+            "the message names the file: {text}"
+        );
+        assert_eq!(
+            h.state().params(),
+            &before,
+            "the previous parameters are kept"
+        );
+        let s = h.state().summary().expect("still computed");
+        assert!(
+            (s.peak_p1_mpa - peak).abs() < 1e-12,
+            "the run on screen is kept"
+        );
+        h.get_by_label("Cancel").click();
+        h.run_steps(2);
+    }
+    // Save as… into a folder that does not exist.
+    let nowhere = dir.join("no/such/dir/out.toml");
+    h.get_by_label("Save as…").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, "Path of the TOML file:")
+        .set_text_value_accesskit(nowhere.to_str().expect("utf-8"));
+    h.run_steps(2);
+    h.get_by_label("Save").click();
+    h.run_steps(3);
+    h.get_by_label_contains("out.toml");
+    assert!(!nowhere.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

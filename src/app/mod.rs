@@ -559,8 +559,8 @@ impl ExplorerApp {
             .collapsible(false)
             .resizable(false)
             .show(ctx, |ui| {
-                ui.label("Path of the TOML file:");
-                ui.text_edit_singleline(&mut d.path);
+                let label = ui.label("Path of the TOML file:");
+                ui.text_edit_singleline(&mut d.path).labelled_by(label.id);
                 if let Some(e) = &d.error {
                     ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
                 }

@@ -16,6 +16,7 @@
 //! solver, and the feed ripple's kinks in time, which are breakpoints. Initial state: all zero,
 //! spool seated, shaft at rest (a cold start: the pump is switched on at t = 0).
 
+pub mod balance;
 pub mod feed;
 pub mod fluid;
 pub mod load;
