@@ -234,3 +234,28 @@ fn connect_without_a_viewer_fails_at_once_with_one_line() {
         "the run itself still reports"
     );
 }
+
+/// A "viewer" that takes the connection and never answers: the run still reports, and the
+/// stream gives up with one line after its timeout instead of hanging.
+#[test]
+fn connect_to_a_viewer_that_never_answers_gives_up_with_one_line() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("a free port");
+    let port = listener.local_addr().expect("bound").port();
+    // Accept every connection and hold it open, silent, until the test ends.
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for s in listener.incoming() {
+            held.push(s);
+        }
+    });
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let started = std::time::Instant::now();
+    let o = hydrodrive(&["run", "--connect", &url]);
+    let took = started.elapsed();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let msg = stderr(&o);
+    assert_eq!(msg.trim().lines().count(), 1, "{msg}");
+    assert!(msg.contains(&url), "{msg}");
+    assert!(took < std::time::Duration::from_secs(20), "no hang: {took:?}");
+    assert!(stdout(&o).contains("peak p1"), "the run itself still reports");
+}
