@@ -5,7 +5,7 @@
 use crate::params::{DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS};
 use crate::record::rerun as rerun_io;
 use crate::record::{self, csv};
-use crate::reproduce::{Cases, table_text};
+use crate::reproduce::{Cases, table_text, valve_comparison, valve_table_text};
 use crate::sim::{SimError, Simulation};
 use crate::summary::Summary;
 use crate::sweep::{self as sweeps, Variation};
@@ -35,12 +35,13 @@ pub enum Command {
     },
     /// Many runs with keys varied over lists or ranges, in parallel.
     Sweep(SweepArgs),
-    /// Run the paper's cases, print the reproduction table (exit 1 if a row fails), write figures.
+    /// Run the paper's cases, print the reproduction table (exit 1 if a row fails) and the extra
+    /// direct-against-pilot valve table, write figures.
     Reproduce {
         /// Folder for the figures (PNG); none are written without it.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Print the table as JSON.
+        /// Print both tables as JSON: {"table": [...], "valve_comparison": [...]}.
         #[arg(long)]
         json: bool,
     },
@@ -234,13 +235,17 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
 fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
     let cases = Cases::run().map_err(|e| Failure::Run(e.to_string()))?;
     let rows = cases.table();
+    let valves = valve_comparison().map_err(|e| Failure::Run(e.to_string()))?;
     if json {
+        let doc = serde_json::json!({ "table": rows, "valve_comparison": valves });
         println!(
             "{}",
-            serde_json::to_string_pretty(&rows).map_err(|e| Failure::Run(e.to_string()))?
+            serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))?
         );
     } else {
         print!("{}", table_text(&rows));
+        println!();
+        print!("{}", valve_table_text(&valves));
     }
     if let Some(dir) = out {
         let files = cases.write_figures(&dir).map_err(Failure::Run)?;

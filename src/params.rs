@@ -33,6 +33,18 @@ pub const SHIPPED_PRESETS: &[(&str, &str)] = &[
     ("prg22-400", include_str!("../presets/prg22-400.toml")),
     ("prg22-500", include_str!("../presets/prg22-500.toml")),
     ("prg22-630", include_str!("../presets/prg22-630.toml")),
+    (
+        "paper-160-pilot",
+        include_str!("../presets/paper-160-pilot.toml"),
+    ),
+    (
+        "paper-630-pilot",
+        include_str!("../presets/paper-630-pilot.toml"),
+    ),
+    (
+        "winch-hoist-active",
+        include_str!("../presets/winch-hoist-active.toml"),
+    ),
 ];
 
 /// The preset a run uses when none is named.
@@ -154,6 +166,9 @@ pub struct FeedRipple {
 pub enum ValveKind {
     /// Direct-acting spring-loaded spool.
     Direct,
+    /// Pilot-operated: the keys above describe its main stage; the `pilot_*` and `orifice_*`
+    /// keys its pilot stage, chamber and balancing orifice.
+    Pilot,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -176,8 +191,26 @@ pub struct Valve {
     pub damping_n_s_per_m: f64,
     /// Discharge (flow) coefficient μ.
     pub discharge_coeff: f64,
-    /// Steady flow-force coefficient (cos of the jet angle; 0 = no flow force).
+    /// Steady flow-force coefficient (cos of the jet angle; 0 = no flow force). Direct valve only.
     pub flow_force_coeff: f64,
+    /// Pilot poppet's spring rate kp [N/mm] (pilot valve).
+    pub pilot_spring_rate_n_per_mm: f64,
+    /// Pilot spring preload compression x0p [mm].
+    pub pilot_preload_mm: f64,
+    /// Pilot seat diameter dp [mm].
+    pub pilot_seat_diameter_mm: f64,
+    /// Pilot poppet's stroke limit [mm].
+    pub pilot_stroke_mm: f64,
+    /// Pilot poppet's moving mass [kg].
+    pub pilot_mass_kg: f64,
+    /// Pilot poppet's viscous damping [N·s/m].
+    pub pilot_damping_n_s_per_m: f64,
+    /// Volume of the chamber between the stages, behind the main spool [cm³].
+    pub pilot_chamber_cm3: f64,
+    /// Balancing orifice diameter do, from the inlet into the chamber [mm].
+    pub orifice_diameter_mm: f64,
+    /// Balancing orifice discharge coefficient.
+    pub orifice_discharge_coeff: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -303,6 +336,15 @@ impl Default for Valve {
             damping_n_s_per_m: 2500.0,
             discharge_coeff: 0.65,
             flow_force_coeff: 0.0,
+            pilot_spring_rate_n_per_mm: 50.0,
+            pilot_preload_mm: 2.36264,
+            pilot_seat_diameter_mm: 2.5,
+            pilot_stroke_mm: 1.0,
+            pilot_mass_kg: 0.005,
+            pilot_damping_n_s_per_m: 40.0,
+            pilot_chamber_cm3: 2.0,
+            orifice_diameter_mm: 0.8,
+            orifice_discharge_coeff: 0.7,
         }
     }
 }
@@ -597,6 +639,15 @@ impl Params {
                 "damping_n_s_per_m",
                 "discharge_coeff",
                 "flow_force_coeff",
+                "pilot_spring_rate_n_per_mm",
+                "pilot_preload_mm",
+                "pilot_seat_diameter_mm",
+                "pilot_stroke_mm",
+                "pilot_mass_kg",
+                "pilot_damping_n_s_per_m",
+                "pilot_chamber_cm3",
+                "orifice_diameter_mm",
+                "orifice_discharge_coeff",
             ],
             "fluid" => &[
                 "density_kg_m3",
@@ -698,6 +749,18 @@ impl Params {
             ("valve.damping_n_s_per_m", v.damping_n_s_per_m),
             ("valve.discharge_coeff", v.discharge_coeff),
             ("valve.flow_force_coeff", v.flow_force_coeff),
+            (
+                "valve.pilot_spring_rate_n_per_mm",
+                v.pilot_spring_rate_n_per_mm,
+            ),
+            ("valve.pilot_preload_mm", v.pilot_preload_mm),
+            ("valve.pilot_seat_diameter_mm", v.pilot_seat_diameter_mm),
+            ("valve.pilot_stroke_mm", v.pilot_stroke_mm),
+            ("valve.pilot_mass_kg", v.pilot_mass_kg),
+            ("valve.pilot_damping_n_s_per_m", v.pilot_damping_n_s_per_m),
+            ("valve.pilot_chamber_cm3", v.pilot_chamber_cm3),
+            ("valve.orifice_diameter_mm", v.orifice_diameter_mm),
+            ("valve.orifice_discharge_coeff", v.orifice_discharge_coeff),
             ("fluid.density_kg_m3", fl.density_kg_m3),
             ("fluid.polytropic_index", fl.polytropic_index),
             ("fluid.modulus_slope", fl.modulus_slope),
@@ -760,6 +823,22 @@ impl Params {
             max_open: false,
         },
         closed("valve.flow_force_coeff", "", 0.0, 1.0),
+        positive("valve.pilot_spring_rate_n_per_mm", "N/mm", 1e6),
+        closed("valve.pilot_preload_mm", "mm", 0.0, 1e3),
+        positive("valve.pilot_seat_diameter_mm", "mm", 1e3),
+        positive("valve.pilot_stroke_mm", "mm", 1e3),
+        positive("valve.pilot_mass_kg", "kg", 1e3),
+        closed("valve.pilot_damping_n_s_per_m", "N·s/m", 0.0, 1e8),
+        positive("valve.pilot_chamber_cm3", "cm³", 1e6),
+        positive("valve.orifice_diameter_mm", "mm", 1e3),
+        Rule {
+            key: "valve.orifice_discharge_coeff",
+            unit: "",
+            min: 0.0,
+            min_open: true,
+            max: 1.0,
+            max_open: false,
+        },
         closed("fluid.density_kg_m3", "kg/m³", 100.0, 5000.0),
         closed("fluid.polytropic_index", "", 1.0, 1.4),
         closed("fluid.modulus_slope", "", 0.0, 100.0),
@@ -823,6 +902,15 @@ impl Params {
                 ),
             });
         }
+        if v.kind == ValveKind::Pilot && v.flow_force_coeff != 0.0 {
+            return Err(ParamsError::Inconsistent {
+                source_name: source_name.to_owned(),
+                message: format!(
+                    "valve.flow_force_coeff = {} is for the direct valve; the pilot-operated valve's main stage is modelled without flow force (set it to 0)",
+                    v.flow_force_coeff
+                ),
+            });
+        }
         if self.run.sample_interval_s > self.run.t_end_s {
             return Err(ParamsError::Inconsistent {
                 source_name: source_name.to_owned(),
@@ -848,11 +936,20 @@ impl Params {
         out
     }
 
-    /// p_crack = Cs·(x0 + xz)/S [MPa gauge above the outlet].
+    /// The valve's setting [MPa gauge]: for the direct valve p_crack = Cs·(x0 + xz)/S; for the
+    /// pilot valve the inlet pressure at which its main port starts to open with the pilot
+    /// just cracked, kp·x0p/Ap + km·(x0m + xzm)/Am (`model/pilot_valve.rs`). Both above p2.
     pub fn cracking_pressure_mpa(&self) -> f64 {
         let v = &self.valve;
-        let area_mm2 = std::f64::consts::PI * v.diameter_mm.powi(2) / 4.0;
-        v.spring_rate_n_per_mm * (v.preload_mm + v.overlap_mm) / area_mm2 + self.circuit.outlet_mpa
+        let area = |d_mm: f64| std::f64::consts::PI * d_mm.powi(2) / 4.0;
+        let main = v.spring_rate_n_per_mm * (v.preload_mm + v.overlap_mm) / area(v.diameter_mm);
+        let pilot = match v.kind {
+            ValveKind::Direct => 0.0,
+            ValveKind::Pilot => {
+                v.pilot_spring_rate_n_per_mm * v.pilot_preload_mm / area(v.pilot_seat_diameter_mm)
+            }
+        };
+        main + pilot + self.circuit.outlet_mpa
     }
 
     /// The pressure the steady load needs: p2 + 2π·Mc0/(V2·ηm) [MPa].

@@ -292,6 +292,95 @@ impl Cases {
     }
 }
 
+/// One row of the extra table the paper does not have: the same start-up protected by the
+/// direct valve and by the pilot-operated one of the same setting.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ValveRow {
+    pub motor_cm3: u32,
+    pub valve: &'static str,
+    pub preset: &'static str,
+    pub setting_mpa: f64,
+    pub peak_p1_mpa: f64,
+    pub peak_time_s: f64,
+    /// Peak p1 above the setting, as a share of the setting [%].
+    pub overshoot_pct: f64,
+    /// p1 at 0.4 s [MPa] (the 160 cm³ drive is still relieving there).
+    pub p1_at_0_4_s_mpa: f64,
+    pub t_close_s: Option<f64>,
+    pub t_steady_s: Option<f64>,
+    /// Energy the valve burnt over the run [kJ].
+    pub valve_heat_kj: f64,
+}
+
+/// Direct against pilot-operated, for both paper motors under ideal conditions.
+pub fn valve_comparison() -> Result<Vec<ValveRow>, SimError> {
+    let cases = [
+        (160, "direct", "paper-160-ideal"),
+        (160, "pilot", "paper-160-pilot"),
+        (630, "direct", "paper-630-ideal"),
+        (630, "pilot", "paper-630-pilot"),
+    ];
+    cases
+        .iter()
+        .map(|&(motor_cm3, valve, preset)| {
+            let sim = run_shipped(preset)?;
+            let s = Summary::of(&sim);
+            let tr = sim.trace();
+            let at = tr.index_at(0.4).map_or(f64::NAN, |i| tr.p1_pa[i] * 1e-6);
+            Ok(ValveRow {
+                motor_cm3,
+                valve,
+                preset,
+                setting_mpa: s.cracking_pressure_mpa,
+                peak_p1_mpa: s.peak_p1_mpa,
+                peak_time_s: s.peak_p1_time_s,
+                overshoot_pct: 100.0 * (s.peak_p1_mpa / s.cracking_pressure_mpa - 1.0),
+                p1_at_0_4_s_mpa: at,
+                t_close_s: s.stages.t_close_s,
+                t_steady_s: s.stages.t_steady_s,
+                valve_heat_kj: s.energy_kj.valve_loss,
+            })
+        })
+        .collect()
+}
+
+/// The valve comparison as aligned text.
+pub fn valve_table_text(rows: &[ValveRow]) -> String {
+    let opt = |v: Option<f64>| v.map_or_else(|| "—".to_owned(), |t| format!("{t:.3}"));
+    let mut out = String::from(
+        "Not in the paper: the same ideal start-ups with a pilot-operated safety valve of the same setting\n",
+    );
+    out.push_str(&format!(
+        "{:>5}  {:<7} {:>11} {:>11} {:>9} {:>11} {:>13} {:>10} {:>11} {:>13}\n",
+        "V2",
+        "valve",
+        "setting MPa",
+        "peak p1 MPa",
+        "at s",
+        "overshoot",
+        "p1(0.4 s) MPa",
+        "t_close s",
+        "t_steady s",
+        "valve heat kJ"
+    ));
+    for r in rows {
+        out.push_str(&format!(
+            "{:>5}  {:<7} {:>11.2} {:>11.2} {:>9.4} {:>9.0} % {:>13.2} {:>10} {:>11} {:>13.2}\n",
+            r.motor_cm3,
+            r.valve,
+            r.setting_mpa,
+            r.peak_p1_mpa,
+            r.peak_time_s,
+            r.overshoot_pct,
+            r.p1_at_0_4_s_mpa,
+            opt(r.t_close_s),
+            opt(r.t_steady_s),
+            r.valve_heat_kj
+        ));
+    }
+    out
+}
+
 /// The table as aligned text.
 pub fn table_text(rows: &[Row]) -> String {
     let mut out = format!(

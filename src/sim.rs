@@ -10,7 +10,7 @@ use crate::model::balance::Ledger;
 use crate::model::load::ShaftMode;
 use crate::model::relief_valve::SpoolMode;
 use crate::model::stages::Stages;
-use crate::model::{Drive, Mode, OMEGA2, P1, State, V, X};
+use crate::model::{Drive, Mode, OMEGA2, P1, PC, State, V, VP, X, XP};
 use crate::params::{LoadKind, Params, ParamsError};
 use crate::solver::{Integrator, OdeSystem, Options, SolverError, Stats};
 use crate::trace::Trace;
@@ -27,7 +27,7 @@ pub enum SimError {
 pub struct Simulation {
     params: Params,
     drive: Drive,
-    integ: Integrator<4, Mode>,
+    integ: Integrator<{ crate::model::NSTATE }, Mode>,
     trace: Trace,
     /// Time of the sample the interval counts from, and how many intervals have been sampled.
     sample_base_s: f64,
@@ -211,22 +211,21 @@ impl Simulation {
 /// Makes a mode and state from one drive consistent with another drive's geometry.
 fn reconcile(drive: &Drive, mode: Mode, mut y: State) -> (Mode, State) {
     let v = &drive.valve;
-    let spool = if y[X] <= 0.0 {
-        y[X] = 0.0;
-        if mode.spool == SpoolMode::Seated || y[V] <= 0.0 {
-            y[V] = 0.0;
+    let (mut x, mut vel) = (y[X], y[V]);
+    let spool = project_spool(mode.spool, &mut x, &mut vel, v.overlap_m, v.stroke_m);
+    (y[X], y[V]) = (x, vel);
+    let pilot = match &drive.pilot {
+        // A direct valve has no pilot: its states are held at zero.
+        None => {
+            (y[PC], y[XP], y[VP]) = (0.0, 0.0, 0.0);
             SpoolMode::Seated
-        } else {
-            SpoolMode::Covered
         }
-    } else if y[X] >= v.stroke_m {
-        y[X] = v.stroke_m;
-        y[V] = 0.0;
-        SpoolMode::AtStop
-    } else if y[X] < v.overlap_m {
-        SpoolMode::Covered
-    } else {
-        SpoolMode::Open
+        Some(ps) => {
+            let (mut x, mut vel) = (y[XP], y[VP]);
+            let m = project_spool(mode.pilot, &mut x, &mut vel, 0.0, ps.poppet.stroke_m);
+            (y[XP], y[VP]) = (x, vel);
+            m
+        }
     };
     let shaft = match drive.load.kind {
         LoadKind::Active => ShaftMode::Turning,
@@ -238,5 +237,40 @@ fn reconcile(drive: &Drive, mode: Mode, mut y: State) -> (Mode, State) {
     };
     // A held shaft that now has torque enough to turn is released by the integrator's event
     // check at the instant.
-    (Mode { spool, shaft }, y)
+    (
+        Mode {
+            spool,
+            pilot,
+            shaft,
+        },
+        y,
+    )
+}
+
+/// The mode of a spool at travel `x` within `[0, stroke]` with port overlap `overlap`,
+/// projecting `x` (and stopping it) onto a stop it is past.
+fn project_spool(
+    mode: SpoolMode,
+    x: &mut f64,
+    v: &mut f64,
+    overlap_m: f64,
+    stroke_m: f64,
+) -> SpoolMode {
+    if *x <= 0.0 {
+        *x = 0.0;
+        if mode == SpoolMode::Seated || *v <= 0.0 {
+            *v = 0.0;
+            SpoolMode::Seated
+        } else {
+            SpoolMode::Covered
+        }
+    } else if *x >= stroke_m {
+        *x = stroke_m;
+        *v = 0.0;
+        SpoolMode::AtStop
+    } else if *x < overlap_m {
+        SpoolMode::Covered
+    } else {
+        SpoolMode::Open
+    }
 }

@@ -90,7 +90,10 @@ fn presets_lists_every_shipped_preset() {
     for name in hydrodrive::params::SHIPPED_PRESETS.iter().map(|(n, _)| *n) {
         assert!(text.contains(name), "{name} missing");
     }
-    assert_eq!(text.lines().count(), 11);
+    assert_eq!(
+        text.lines().count(),
+        hydrodrive::params::SHIPPED_PRESETS.len()
+    );
 }
 
 #[test]
@@ -256,6 +259,12 @@ fn connect_to_a_viewer_that_never_answers_gives_up_with_one_line() {
     let msg = stderr(&o);
     assert_eq!(msg.trim().lines().count(), 1, "{msg}");
     assert!(msg.contains(&url), "{msg}");
-    assert!(took < std::time::Duration::from_secs(20), "no hang: {took:?}");
-    assert!(stdout(&o).contains("peak p1"), "the run itself still reports");
+    assert!(
+        took < std::time::Duration::from_secs(20),
+        "no hang: {took:?}"
+    );
+    assert!(
+        stdout(&o).contains("peak p1"),
+        "the run itself still reports"
+    );
 }

@@ -32,8 +32,15 @@ fn any_params() -> impl Strategy<Value = Params> {
         ),
         (0.0..20.0f64, 1.0..1.4f64, 500.0..3000.0f64),
         (50.0..700.0f64, 0.3..20.0f64, 0.5..1.0f64),
+        (
+            any::<bool>(),
+            any::<bool>(),
+            1.0..3.0f64,
+            0.3..1.5f64,
+            3000.0..15_000.0f64,
+        ),
     )
-        .prop_map(|(feed, load, valve, fluid, motor)| {
+        .prop_map(|(feed, load, valve, fluid, motor, pilot)| {
             let mut p = Params::default();
             p.run.t_end_s = 0.3;
             (
@@ -72,6 +79,18 @@ fn any_params() -> impl Strategy<Value = Params> {
             p.motor.inactive_volume_cm3 = 0.3 * v2;
             p.motor.inertia_kg_m2 = j;
             p.motor.mech_efficiency = eta;
+            // A quarter of the cases carry the pilot-operated valve (its main stage and pilot
+            // from the shipped one, with the setting, orifice and main damping drawn).
+            let (a, b, pilot_preload, orifice, main_damping) = pilot;
+            if a && b {
+                let shipped = Params::shipped("paper-160-pilot")
+                    .expect("ships")
+                    .expect("valid");
+                p.valve = shipped.valve;
+                p.valve.pilot_preload_mm = pilot_preload;
+                p.valve.orifice_diameter_mm = orifice;
+                p.valve.damping_n_s_per_m = main_damping;
+            }
             p
         })
 }

@@ -319,3 +319,37 @@ fn a_broken_preset_file_is_refused_in_the_dialog_and_the_run_is_kept() {
     assert!(!nowhere.exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The valve group switches kind: the pilot-operated valve shows its own knobs and its setting,
+/// starts from the shipped pilot valve of the same setting, and the start-up is recomputed with
+/// it (a lower overshoot); switching back restores the direct valve.
+#[test]
+fn the_valve_group_switches_between_direct_and_pilot() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Safety valve").click();
+    h.run_steps(2);
+    let direct_peak = h.state().summary().expect("computed").peak_p1_mpa;
+    h.get_by_label("pilot-operated").click();
+    h.run_steps(4);
+    let app = h.state();
+    assert_eq!(
+        app.params().valve.kind,
+        hydrodrive::params::ValveKind::Pilot
+    );
+    assert!(
+        (app.params().cracking_pressure_mpa() - 25.56).abs() < 0.01,
+        "same setting"
+    );
+    let pilot_peak = app.summary().expect("recomputed").peak_p1_mpa;
+    assert!(
+        pilot_peak < direct_peak - 5.0,
+        "{pilot_peak} vs {direct_peak}"
+    );
+    h.get_by_label("p_set");
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "x0p pilot preload");
+    snapshot(&mut h, "valve_group_pilot");
+    h.get_by_label("direct").click();
+    h.run_steps(4);
+    assert_eq!(h.state().params().valve, preset("paper-160-ideal").valve);
+    assert!((h.state().summary().expect("recomputed").peak_p1_mpa - direct_peak).abs() < 1e-9);
+}

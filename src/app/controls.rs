@@ -3,7 +3,7 @@
 //! model still refuses (a combination) is shown next to the group it concerns.
 
 use crate::model::fluid::Fluid;
-use crate::params::{LoadKind, PRG22_SIZES, Params};
+use crate::params::{LoadKind, PRG22_SIZES, Params, ValveKind};
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints};
 use std::ops::RangeInclusive;
@@ -200,31 +200,98 @@ fn load_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Pr
     changed
 }
 
+/// The valve section of a shipped preset of `kind`: what the kind switch starts from when the
+/// loaded preset has the other kind.
+fn shipped_valve(kind: ValveKind) -> Option<crate::params::Valve> {
+    let name = match kind {
+        ValveKind::Direct => "paper-160-ideal",
+        ValveKind::Pilot => "paper-160-pilot",
+    };
+    Params::shipped(name).and_then(Result::ok).map(|p| p.valve)
+}
+
 fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Problem>) -> bool {
     let changed = group(ui, "Safety valve", false, |ui| {
         let mut c = false;
+        ui.label("kind").on_hover_text("Direct: one spring-loaded spool that both senses the pressure and passes the flow. Pilot-operated: a small pilot poppet sets the pressure and a main spool on a light spring passes the flow, so the pressure rises far less with the flow.");
+        let mut kind = p.valve.kind;
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut kind, ValveKind::Direct, "direct");
+            ui.radio_value(&mut kind, ValveKind::Pilot, "pilot-operated");
+        });
+        ui.end_row();
+        if kind != p.valve.kind {
+            // Start the other kind from a valve of that kind: the loaded preset's if it has one,
+            // else the shipped one (same setting).
+            p.valve = if base.valve.kind == kind {
+                base.valve.clone()
+            } else {
+                shipped_valve(kind).unwrap_or_else(|| {
+                    let mut v = p.valve.clone();
+                    v.kind = kind;
+                    v
+                })
+            };
+            c = true;
+        }
+        let pilot = p.valve.kind == ValveKind::Pilot;
         let v = &mut p.valve;
+        let (sym, what) = if pilot {
+            (
+                [
+                    "km main spring",
+                    "x0m preload",
+                    "xzm overlap",
+                    "main stroke",
+                    "dm main spool",
+                    "mm mass",
+                    "bm damping",
+                ],
+                "main stage",
+            )
+        } else {
+            (
+                [
+                    "Cs spring",
+                    "x0 preload",
+                    "xz overlap",
+                    "xmax stroke",
+                    "d diameter",
+                    "m mass",
+                    "b damping",
+                ],
+                "spool",
+            )
+        };
         c |= knob(
             ui,
             &mut v.spring_rate_n_per_mm,
-            20.0..=1000.0,
-            "Cs spring",
+            5.0..=1000.0,
+            sym[0],
             "N/mm",
-            "Spring rate. A stiffer spring raises the cracking pressure and the pressure the valve holds while it relieves.",
+            if pilot {
+                "Main stage's light spring. With x0m and xzm it sets the pressure difference the pilot flow must make across the main spool to open it (km·(x0m + xzm)/Am); its softness is why the valve's pressure barely rises with the flow."
+            } else {
+                "Spring rate. A stiffer spring raises the cracking pressure and the pressure the valve holds while it relieves."
+            },
         );
         c |= knob(
             ui,
             &mut v.preload_mm,
-            0.0..=10.0,
-            "x0 preload",
+            0.0..=20.0,
+            sym[1],
             "mm",
-            "Spring compression at rest. The spool lifts off its seat when S·p1 exceeds Cs·x0.",
+            if pilot {
+                "Main spring's compression at rest."
+            } else {
+                "Spring compression at rest. The spool lifts off its seat when S·p1 exceeds Cs·x0."
+            },
         );
         c |= knob(
             ui,
             &mut v.overlap_mm,
             0.0..=10.0,
-            "xz overlap",
+            sym[2],
             "mm",
             "Positive overlap: how far the spool travels before the port opens. It is the valve's lag: the pressure overshoots while the spool covers it.",
         );
@@ -232,36 +299,102 @@ fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
             ui,
             &mut v.stroke_mm,
             1.0..=30.0,
-            "xmax stroke",
+            sym[3],
             "mm",
             "Stroke stop. It must be longer than the overlap, or the port could never open.",
         );
         c |= knob(
             ui,
             &mut v.diameter_mm,
-            2.0..=20.0,
-            "d diameter",
+            2.0..=30.0,
+            sym[4],
             "mm",
-            "Seat/ram diameter: the area S = π·d²/4 the pressure pushes on, and the port's width.",
+            "Spool diameter: the area π·d²/4 the pressure pushes on, and the port's width.",
         );
         c |= knob(
             ui,
             &mut v.mass_kg,
             0.005..=1.0,
-            "m mass",
+            sym[5],
             "kg",
-            "Moving mass of spool and spring. Heavier spools react later.",
+            "Moving mass of the spool and its spring. Heavier spools react later.",
         );
         c |= knob(
             ui,
             &mut v.damping_n_s_per_m,
             0.0..=20_000.0,
-            "b damping",
+            sym[6],
             "N·s/m",
-            "Viscous damping of the spool. With the spring it sets the valve's time constant b/Cs and so how far the start-up pressure overshoots.",
+            if pilot {
+                "Viscous damping of the main spool. Too little and the main spool buzzes at its port edge (a limit cycle with the chamber): below about 5000 N·s/m for the shipped valve."
+            } else {
+                "Viscous damping of the spool. With the spring it sets the valve's time constant b/Cs and so how far the start-up pressure overshoots."
+            },
         );
-        ui.label("p_crack").on_hover_text("Cracking pressure Cs·(x0 + xz)/S: where the port starts to pass flow. Derived, not set.");
-        ui.label(RichText::new(format!("{:.2} MPa", p.cracking_pressure_mpa())).strong());
+        if pilot {
+            c |= knob(
+                ui,
+                &mut v.pilot_spring_rate_n_per_mm,
+                5.0..=500.0,
+                "kp pilot spring",
+                "N/mm",
+                "The pilot poppet's spring: with its preload it sets the pressure, kp·x0p/Ap.",
+            );
+            c |= knob(
+                ui,
+                &mut v.pilot_preload_mm,
+                0.0..=10.0,
+                "x0p pilot preload",
+                "mm",
+                "The pilot spring's compression at rest: the knob that sets the valve's pressure.",
+            );
+            c |= knob(
+                ui,
+                &mut v.pilot_seat_diameter_mm,
+                0.5..=10.0,
+                "dp pilot seat",
+                "mm",
+                "The pilot poppet's seat diameter: a small area, so a small spring holds a high pressure.",
+            );
+            c |= knob(
+                ui,
+                &mut v.pilot_damping_n_s_per_m,
+                0.0..=1000.0,
+                "bp pilot damping",
+                "N·s/m",
+                "Viscous damping of the pilot poppet.",
+            );
+            c |= knob(
+                ui,
+                &mut v.orifice_diameter_mm,
+                0.1..=3.0,
+                "do orifice",
+                "mm",
+                "The balancing orifice from the inlet into the chamber behind the main spool. The pilot flow through it makes the pressure difference that opens the main stage.",
+            );
+            c |= knob(
+                ui,
+                &mut v.pilot_chamber_cm3,
+                0.1..=50.0,
+                "Vc chamber",
+                "cm³",
+                "Volume of the chamber between the stages: its compressibility delays the main spool.",
+            );
+        }
+        let (name, hover) = if pilot {
+            (
+                "p_set",
+                "Setting: the inlet pressure where the main port starts to open with the pilot just cracked, kp·x0p/Ap + km·(x0m + xzm)/Am. Derived, not set.",
+            )
+        } else {
+            (
+                "p_crack",
+                "Cracking pressure Cs·(x0 + xz)/S: where the port starts to pass flow. Derived, not set.",
+            )
+        };
+        ui.label(name).on_hover_text(hover);
+        ui.label(RichText::new(format!("{:.2} MPa", p.cracking_pressure_mpa())).strong())
+            .on_hover_text(what);
         ui.end_row();
         if reset_button(ui, "valve") {
             p.valve = base.valve.clone();

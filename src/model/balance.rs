@@ -109,7 +109,13 @@ pub struct Ledger {
 impl Ledger {
     /// Books one accepted step of `drive` (the drive in force on that step), taken with
     /// tolerances `atol_p1_pa + rtol·|p1|` on the pressure.
-    pub fn add_step(&mut self, drive: &Drive, seg: &Segment<4, Mode>, rtol: f64, atol_p1_pa: f64) {
+    pub fn add_step(
+        &mut self,
+        drive: &Drive,
+        seg: &Segment<{ super::NSTATE }, Mode>,
+        rtol: f64,
+        atol_p1_pa: f64,
+    ) {
         let h = seg.t1 - seg.t0;
         if h <= 0.0 {
             return;
@@ -166,9 +172,6 @@ impl Ledger {
 /// fraction of the absolute pressure wide: 1/E changes on the scale of the absolute pressure
 /// (the air's volume goes as 1/pabs^(1/K)), so near p1 = 0 the panels are a few kPa.
 pub fn compliance_integral(drive: &Drive, pa: f64, pb: f64) -> f64 {
-    if pa == pb {
-        return 0.0;
-    }
     let (lo, hi, sign) = if pa < pb {
         (pa, pb, 1.0)
     } else {

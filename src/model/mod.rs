@@ -1,12 +1,20 @@
 //! The universal model of the drive: the elements joined at one pressure node, eqs. (4)/(5).
 //!
 //! ```text
-//! state y = [p1, ω2, x, v]: line pressure [Pa], motor speed [rad/s], spool travel [m], spool velocity [m/s]
+//! state y = [p1, ω2, x, v, pc, xp, vp]: line pressure [Pa], motor speed [rad/s], spool travel [m],
+//!           spool velocity [m/s]; with a pilot-operated valve also its chamber pressure [Pa] and
+//!           the pilot poppet's travel [m] and velocity [m/s] (pilot_valve.rs)
 //! dp1/dt = E(p1)/Vc · [Q10(t) − Q11 − Q12 − Q14 − Q20 − Q21 − Q22 − Q24 − Q3 − S·v]
 //! Vc     = (V1 + V10)/2 + (V2 + V20)/2 + V3 + Vline
 //! dω2/dt = (M2 − Mc(t))/J                 (load.rs: held at rest by a reactive load)
 //! dx/dt = v,  m·dv/dt = …                 (relief_valve.rs: seat, overlap, stroke stop)
 //! ```
+//!
+//! A direct-acting valve uses the first four states and the solver is told so
+//! ([`OdeSystem::dimension`]): it solves exactly the 4-state system. A pilot-operated valve
+//! (`valve.kind = "pilot"`) adds its chamber and pilot poppet; its main stage is the same spool
+//! law seen across p1 − pc, and Q3 in the node is what leaves p1 for the valve (main port plus
+//! balancing orifice), while the output q3 is what reaches the tank (main port plus pilot).
 //!
 //! The outputs (MODEL.md) add the two flows the paper plots:
 //! q1 = Q10 − Q11 − Q12 − Q14 − (V1 + V10)/(2E)·dp1/dt (pump delivery) and
@@ -21,22 +29,27 @@ pub mod feed;
 pub mod fluid;
 pub mod load;
 pub mod motor;
+pub mod pilot_valve;
 pub mod pump;
 pub mod relief_valve;
 pub mod stages;
 
-use crate::params::{LoadKind, Params};
+use crate::params::{LoadKind, Params, ValveKind};
 use crate::solver::{MAX_EVENTS, OdeSystem};
 use feed::FeedRipple;
 use fluid::Fluid;
 use load::{Load, ShaftMode};
 use motor::Motor;
-use nalgebra::Vector4;
+use nalgebra::{SMatrix, SVector};
+use pilot_valve::PilotStage;
 use pump::Pump;
 use relief_valve::{ReliefValve, SpoolMode};
 
-/// The state vector `[p1 Pa, ω2 rad/s, x m, v m/s]`.
-pub type State = Vector4<f64>;
+/// How many states the drive has at most.
+pub const NSTATE: usize = 7;
+
+/// The state vector `[p1 Pa, ω2 rad/s, x m, v m/s, pc Pa, xp m, vp m/s]`.
+pub type State = SVector<f64, NSTATE>;
 
 /// Index of p1 in [`State`].
 pub const P1: usize = 0;
@@ -46,11 +59,20 @@ pub const OMEGA2: usize = 1;
 pub const X: usize = 2;
 /// Index of the spool velocity v.
 pub const V: usize = 3;
+/// Index of the pilot chamber pressure pc.
+pub const PC: usize = 4;
+/// Index of the pilot poppet's travel xp.
+pub const XP: usize = 5;
+/// Index of the pilot poppet's velocity vp.
+pub const VP: usize = 6;
 
 /// The discrete part of the state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Mode {
+    /// The (main) valve spool.
     pub spool: SpoolMode,
+    /// The pilot poppet (stays `Seated` with a direct valve).
+    pub pilot: SpoolMode,
     pub shaft: ShaftMode,
 }
 
@@ -59,7 +81,10 @@ pub struct Mode {
 pub struct Drive {
     pub pump: Pump,
     pub motor: Motor,
+    /// The direct valve, or the main stage of a pilot-operated one.
     pub valve: ReliefValve,
+    /// The pilot stage of a pilot-operated valve.
+    pub pilot: Option<PilotStage>,
     pub fluid: Fluid,
     pub load: Load,
     pub feed: FeedRipple,
@@ -84,7 +109,7 @@ pub struct Outputs {
     pub q1_m3_s: f64,
     /// Flow into the motor q2 [m³/s].
     pub q2_m3_s: f64,
-    /// Valve flow q3 [m³/s].
+    /// Valve flow to the tank q3 [m³/s].
     pub q3_m3_s: f64,
     /// Spool travel x [m].
     pub valve_x_m: f64,
@@ -105,7 +130,10 @@ pub struct Flows {
     pub q21: f64,
     pub q22: f64,
     pub q24: f64,
+    /// What leaves the node for the valve: its port, plus a pilot valve's balancing orifice.
     pub q3: f64,
+    /// What the valve passes to the tank: its port, plus a pilot valve's pilot flow.
+    pub q3_tank: f64,
     /// Volume swept by the spool, S·v.
     pub swept: f64,
     pub modulus_pa: f64,
@@ -168,6 +196,23 @@ impl Drive {
                 discharge_coeff: p.valve.discharge_coeff,
                 flow_force_coeff: p.valve.flow_force_coeff,
             },
+            pilot: (p.valve.kind == ValveKind::Pilot).then(|| PilotStage {
+                poppet: ReliefValve {
+                    spring_rate_n_per_m: p.valve.pilot_spring_rate_n_per_mm * 1e3,
+                    preload_m: p.valve.pilot_preload_mm * MM,
+                    overlap_m: 0.0,
+                    stroke_m: p.valve.pilot_stroke_mm * MM,
+                    diameter_m: p.valve.pilot_seat_diameter_mm * MM,
+                    mass_kg: p.valve.pilot_mass_kg,
+                    damping_n_s_per_m: p.valve.pilot_damping_n_s_per_m,
+                    discharge_coeff: p.valve.discharge_coeff,
+                    flow_force_coeff: 0.0,
+                },
+                orifice_gain: p.valve.orifice_discharge_coeff * std::f64::consts::PI / 4.0
+                    * (p.valve.orifice_diameter_mm * MM).powi(2)
+                    * (2.0 / p.fluid.density_kg_m3).sqrt(),
+                chamber_volume_m3: p.valve.pilot_chamber_cm3 * CM3,
+            }),
             fluid: Fluid {
                 density_kg_m3: p.fluid.density_kg_m3,
                 polytropic_index: p.fluid.polytropic_index,
@@ -199,15 +244,54 @@ impl Drive {
         self.pump.node_volume_m3() + self.motor.node_volume_m3() + self.line_volume_m3
     }
 
-    /// The cold start: everything at rest, spool seated.
+    /// The cold start: everything at rest, spool (and pilot) seated.
     pub fn initial(&self) -> (Mode, State) {
         (
             Mode {
                 spool: SpoolMode::Seated,
+                pilot: SpoolMode::Seated,
                 shaft: self.load.initial_mode(),
             },
             State::zeros(),
         )
+    }
+
+    /// The valve's setting above p2 [Pa]: p_crack of the direct valve, or where a pilot
+    /// valve's main port starts to open.
+    pub fn valve_setting_pa(&self) -> f64 {
+        match &self.pilot {
+            None => self.valve.cracking_pressure_pa(),
+            Some(ps) => ps.setting_pa(&self.valve),
+        }
+    }
+
+    /// The pressure difference across the (main) spool: p1 − p2, or p1 − pc behind a pilot.
+    fn spool_dp(&self, y: &State) -> f64 {
+        match self.pilot {
+            None => y[P1] - self.outlet_pa,
+            Some(_) => y[P1] - y[PC],
+        }
+    }
+
+    /// A pilot valve's chamber: dpc/dt [Pa/s], with the orifice and pilot flows [m³/s].
+    fn chamber(&self, ps: &PilotStage, mode: Mode, y: &State) -> (f64, f64, f64) {
+        let rho = self.fluid.density_kg_m3;
+        let q_o = ps.orifice_flow(y[P1] - y[PC]);
+        let q_p = ps.pilot_flow(mode.pilot, y[XP], y[PC] - self.outlet_pa, rho);
+        let moving = |m: SpoolMode| matches!(m, SpoolMode::Covered | SpoolMode::Open);
+        let main_swept = if moving(mode.spool) {
+            self.valve.area_m2() * y[V]
+        } else {
+            0.0
+        };
+        let pilot_swept = if moving(mode.pilot) {
+            ps.poppet.area_m2() * y[VP]
+        } else {
+            0.0
+        };
+        let e = self.fluid.bulk_modulus_pa(y[PC]);
+        let rate = e / ps.chamber_volume_m3 * (q_o + main_swept - q_p - pilot_swept);
+        (rate, q_o, q_p)
     }
 
     /// Every flow of the node at `(t, y)` in `mode`.
@@ -217,6 +301,14 @@ impl Drive {
         let e = self.fluid.bulk_modulus_pa(p1);
         let h = self.valve.opening_m(mode.spool, x);
         let moving = matches!(mode.spool, SpoolMode::Covered | SpoolMode::Open);
+        let q3_port = self.valve.flow(h, dp, self.fluid.density_kg_m3);
+        let (q_orifice, q_pilot) = match &self.pilot {
+            None => (0.0, 0.0),
+            Some(ps) => {
+                let (_, q_o, q_p) = self.chamber(ps, mode, y);
+                (q_o, q_p)
+            }
+        };
         Flows {
             q10: self.pump.geometric_feed(self.feed.factor(t_s)),
             q11: self.pump.leakage(p1, self.drain_pa),
@@ -226,7 +318,8 @@ impl Drive {
             q21: self.motor.leakage(p1, self.drain_pa),
             q22: self.motor.flow_over(dp),
             q24: self.motor.compression_flow(omega2, dp, e),
-            q3: self.valve.flow(h, dp, self.fluid.density_kg_m3),
+            q3: q3_port + q_orifice,
+            q3_tank: q3_port + q_pilot,
             swept: if moving {
                 self.valve.area_m2() * v
             } else {
@@ -254,7 +347,7 @@ impl Drive {
             omega2_rad_s: y[OMEGA2],
             q1_m3_s: f.q10 - f.q11 - f.q12 - f.q14 - self.pump.node_volume_m3() / e * dp1_dt,
             q2_m3_s: f.q20 + f.q21 + f.q22 + f.q24 + self.motor.node_volume_m3() / e * dp1_dt,
-            q3_m3_s: f.q3,
+            q3_m3_s: f.q3_tank,
             valve_x_m: y[X],
             e_pa: e,
             mc_nm: f.mc_nm,
@@ -263,30 +356,60 @@ impl Drive {
 
     /// A scale for each state: the absolute tolerance is `rtol` times this.
     fn state_scale(&self) -> State {
-        let p_scale = self.valve.cracking_pressure_pa().max(1e6);
-        Vector4::new(
+        let p_scale = self.valve_setting_pa().max(1e6);
+        let pilot_stroke = self.pilot.map_or(1.0, |ps| ps.poppet.stroke_m);
+        State::from_column_slice(&[
             p_scale * 0.01,
             1.0,
             self.valve.stroke_m * 0.01,
             self.valve.stroke_m,
-        )
+            p_scale * 0.01,
+            pilot_stroke * 0.01,
+            pilot_stroke,
+        ])
     }
 }
 
-impl OdeSystem<4> for Drive {
+impl OdeSystem<NSTATE> for Drive {
     type Mode = Mode;
 
     fn rhs(&self, mode: Mode, t: f64, y: &State) -> State {
         let f = self.flows(mode, t, y);
-        let dp = y[P1] - self.outlet_pa;
-        let (dx, dv) = self.valve.motion(mode.spool, y[X], y[V], dp);
+        let (dx, dv) = self.valve.motion(mode.spool, y[X], y[V], self.spool_dp(y));
         let domega = self
             .load
             .acceleration(mode.shaft, self.motor.inertia_kg_m2, f.m2_nm, f.mc_nm);
-        Vector4::new(self.pressure_rate(&f), domega, dx, dv)
+        let mut dy = State::zeros();
+        dy[P1] = self.pressure_rate(&f);
+        dy[OMEGA2] = domega;
+        dy[X] = dx;
+        dy[V] = dv;
+        if let Some(ps) = &self.pilot {
+            let (dpc, _, _) = self.chamber(ps, mode, y);
+            let (dxp, dvp) = ps
+                .poppet
+                .motion(mode.pilot, y[XP], y[VP], y[PC] - self.outlet_pa);
+            dy[PC] = dpc;
+            dy[XP] = dxp;
+            dy[VP] = dvp;
+        }
+        dy
     }
 
-    fn jacobian(&self, mode: Mode, t: f64, y: &State) -> Option<(nalgebra::Matrix4<f64>, State)> {
+    fn dimension(&self) -> usize {
+        if self.pilot.is_some() { NSTATE } else { 4 }
+    }
+
+    /// Analytic for the direct valve; a pilot valve's Jacobian is left to forward differences.
+    fn jacobian(
+        &self,
+        mode: Mode,
+        t: f64,
+        y: &State,
+    ) -> Option<(SMatrix<f64, NSTATE, NSTATE>, State)> {
+        if self.pilot.is_some() {
+            return None;
+        }
         let (p1, omega2, x) = (y[P1], y[OMEGA2], y[X]);
         let dp = p1 - self.outlet_pa;
         let (e, e_p) = self.fluid.bulk_modulus_and_slope(p1);
@@ -311,7 +434,7 @@ impl OdeSystem<4> for Drive {
         let net_x = if flowing { -q3_h } else { 0.0 };
         let net_v = if moving { -self.valve.area_m2() } else { 0.0 };
         let k = e / vc;
-        let mut jac = nalgebra::Matrix4::zeros();
+        let mut jac = SMatrix::<f64, NSTATE, NSTATE>::zeros();
         jac[(0, 0)] = e_p / vc * net + k * net_p;
         jac[(0, 1)] = k * net_w;
         jac[(0, 2)] = k * net_x;
@@ -334,7 +457,10 @@ impl OdeSystem<4> for Drive {
         } else {
             0.0
         };
-        Some((jac, Vector4::new(k * q10_t, omega_t, 0.0, 0.0)))
+        let mut f_t = State::zeros();
+        f_t[P1] = k * q10_t;
+        f_t[OMEGA2] = omega_t;
+        Some((jac, f_t))
     }
 
     fn scale(&self) -> State {
@@ -343,7 +469,14 @@ impl OdeSystem<4> for Drive {
 
     fn events(&self, mode: Mode, t: f64, y: &State, g: &mut [f64; MAX_EVENTS]) -> usize {
         let dp = y[P1] - self.outlet_pa;
-        let n = self.valve.events(mode.spool, y[X], dp, &mut g[..]);
+        let mut n = self
+            .valve
+            .events(mode.spool, y[X], self.spool_dp(y), &mut g[..]);
+        if let Some(ps) = &self.pilot {
+            n += ps
+                .poppet
+                .events(mode.pilot, y[XP], y[PC] - self.outlet_pa, &mut g[n..]);
+        }
         if self.load.kind == LoadKind::Reactive {
             let m2 = self.motor.torque(dp);
             let mc = self.load.resistance_nm(t);
@@ -356,15 +489,29 @@ impl OdeSystem<4> for Drive {
     }
 
     fn on_event(&self, index: usize, mode: &mut Mode, _t: f64, y: &mut State) {
-        let n_valve = match mode.spool {
+        let count = |m: SpoolMode| match m {
             SpoolMode::Seated | SpoolMode::AtStop => 1,
             SpoolMode::Covered | SpoolMode::Open => 2,
+        };
+        let n_valve = count(mode.spool);
+        let n_pilot = if self.pilot.is_some() {
+            count(mode.pilot)
+        } else {
+            0
         };
         if index < n_valve {
             let (mut x, mut v) = (y[X], y[V]);
             self.valve.on_event(index, &mut mode.spool, &mut x, &mut v);
             y[X] = x;
             y[V] = v;
+        } else if index < n_valve + n_pilot {
+            if let Some(ps) = &self.pilot {
+                let (mut x, mut v) = (y[XP], y[VP]);
+                ps.poppet
+                    .on_event(index - n_valve, &mut mode.pilot, &mut x, &mut v);
+                y[XP] = x;
+                y[VP] = v;
+            }
         } else {
             let mut omega = y[OMEGA2];
             self.load.on_event(&mut mode.shaft, &mut omega);
@@ -391,11 +538,12 @@ mod tests {
             .expect("valid");
         p.valve.flow_force_coeff = 0.4;
         let drive = Drive::from_params(&p);
+        let s = |p, w, x, v| State::from_column_slice(&[p, w, x, v, 0.0, 0.0, 0.0]);
         let states = [
-            Vector4::new(3e6, 0.5, 0.0, 0.0),
-            Vector4::new(20e6, 5.0, 2e-3, 0.3),
-            Vector4::new(60e6, 10.0, 7e-3, -0.2),
-            Vector4::new(80e6, 12.0, 12e-3, 0.0),
+            s(3e6, 0.5, 0.0, 0.0),
+            s(20e6, 5.0, 2e-3, 0.3),
+            s(60e6, 10.0, 7e-3, -0.2),
+            s(80e6, 12.0, 12e-3, 0.0),
         ];
         let spools = [
             SpoolMode::Seated,
@@ -405,10 +553,14 @@ mod tests {
         ];
         for (y, spool) in states.iter().zip(spools) {
             for shaft in [ShaftMode::Stuck, ShaftMode::Turning] {
-                let mode = Mode { spool, shaft };
+                let mode = Mode {
+                    spool,
+                    pilot: SpoolMode::Seated,
+                    shaft,
+                };
                 let t = 0.0123;
                 let (jac, f_t) = drive.jacobian(mode, t, y).expect("analytic");
-                let scale = Vector4::new(1e3, 1e-4, 1e-8, 1e-6);
+                let scale = [1e3, 1e-4, 1e-8, 1e-6];
                 for j in 0..4 {
                     let mut yp = *y;
                     let mut ym = *y;
