@@ -1,6 +1,11 @@
-//! End-to-end solver benchmarks: a whole start-up of the paper presets, as `hydrodrive run`
-//! does it (validation, solve, sampling into the trace), at the shipped tolerance and one
-//! decade looser. `cargo bench --bench solver`.
+//! End-to-end benchmarks, `cargo bench --bench solver`:
+//! - a whole start-up of the paper presets, as `hydrodrive run` does it (validation, solve,
+//!   sampling into the trace), at the shipped tolerance and one decade tighter;
+//! - the explorer's frame budgets: a live frame (1/60 s of simulated time at 1×), and a transient
+//!   recompute for every shipped preset together with the plot data the UI thread builds for the
+//!   new run and three pinned runs (target: both inside one 16 ms frame);
+//! - a sweep of the 7 PRG-22 sizes × 21 air contents (147 runs, target under 1 s on 2 cores);
+//! - what a recording costs next to the solve.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hydrodrive::params::PresetSource;
@@ -14,6 +19,7 @@ fn start_up(c: &mut Criterion) {
         "paper-160-operating",
         "paper-630-ideal",
         "paper-630-operating",
+        "paper-160-pilot",
     ] {
         for rtol in [1e-6, 1e-5] {
             let params = PresetSource::find(preset)
@@ -41,6 +47,64 @@ fn live_frame(c: &mut Criterion) {
             sim.step_to(black_box(t)).expect("runs");
         })
     });
+}
+
+fn transient_frame(c: &mut Criterion) {
+    // After a slider move in transient mode: the whole start-up again (on the engine's thread)
+    // and the plot data of that run and three pins for a 1000-pixel-wide plot (on the UI
+    // thread), for every shipped preset.
+    use hydrodrive::app::plots::{points, visible_rows};
+    use hydrodrive::signals::Signal;
+    let mut group = c.benchmark_group("transient frame");
+    for (name, _) in hydrodrive::params::SHIPPED_PRESETS {
+        let params = PresetSource::find(name)
+            .and_then(|s| s.resolve(&[]))
+            .expect("resolves");
+        let pins: Vec<_> = ["paper-630-ideal", "paper-160-operating", "paper-160-pilot"]
+            .iter()
+            .map(|n| {
+                let p = PresetSource::find(n)
+                    .and_then(|s| s.resolve(&[]))
+                    .expect("resolves");
+                Simulation::run(p).expect("runs").trace().clone()
+            })
+            .collect();
+        group.bench_function(format!("{name} + 3 pins"), |b| {
+            b.iter(|| {
+                let sim = Simulation::run(black_box(params.clone())).expect("runs");
+                let mut n = 0;
+                for tr in std::iter::once(sim.trace()).chain(pins.iter()) {
+                    let rows = visible_rows(tr, None);
+                    for s in Signal::ALL {
+                        n += points(tr, s, rows.clone(), 2000).len();
+                    }
+                }
+                black_box(n)
+            })
+        });
+    }
+    group.finish();
+}
+
+fn sweep(c: &mut Criterion) {
+    // The 7 PRG-22 sizes × 21 air contents, on all cores, as `hydrodrive sweep` runs it.
+    use hydrodrive::sweep::{Variation, plan, run};
+    let vary = [
+        Variation::parse(
+            "preset=prg22-160,prg22-200,prg22-250,prg22-320,prg22-400,prg22-500,prg22-630",
+        )
+        .expect("parses"),
+        Variation::parse("fluid.air_content_pct=0:20:21").expect("parses"),
+    ];
+    let base = PresetSource::find("paper-160-ideal").expect("ships");
+    let planned = plan(&base, &[], &vary).expect("plans");
+    assert_eq!(planned.len(), 147);
+    let mut group = c.benchmark_group("sweep");
+    group.sample_size(10);
+    group.bench_function("7 sizes x 21 air contents (147 runs)", |b| {
+        b.iter(|| run(black_box(planned.clone()), &|| {}))
+    });
+    group.finish();
 }
 
 fn recording(c: &mut Criterion) {
@@ -83,6 +147,6 @@ fn recording(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = start_up, live_frame, recording
+    targets = start_up, live_frame, transient_frame, sweep, recording
 }
 criterion_main!(benches);

@@ -137,8 +137,8 @@ impl Simulation {
     }
 
     /// Volumes and energies since t = 0 (kept when old samples are dropped).
-    pub fn ledger(&self) -> &Ledger {
-        &self.ledger
+    pub fn ledger(&self) -> Ledger {
+        self.ledger.with_open_epoch(&self.drive, self.integ.y()[P1])
     }
 
     /// The four stages of the trace so far.
@@ -180,6 +180,7 @@ impl Simulation {
         params.validate(&format!("preset '{}'", params.name))?;
         let drive = Drive::from_params(&params);
         let t = self.integ.t();
+        self.ledger.close_epoch(&self.drive, self.integ.y()[P1]);
         let (mode, y) = reconcile(&drive, self.integ.mode(), self.integ.y());
         self.stats_before += self.integ.stats();
         if (params.run.sample_interval_s - self.params.run.sample_interval_s).abs() > 0.0 {

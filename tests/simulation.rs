@@ -177,3 +177,22 @@ fn the_small_motor_burns_more_of_its_start_up_in_the_valve() {
         "valve heat share 160 cm³ {small:.3}, 630 cm³ {large:.3}"
     );
 }
+
+/// The books stay closed across parameter changes mid-run (a bigger motor changes the node's
+/// volume, more air its compliance): each stretch's compression is taken with its own drive.
+#[test]
+fn the_volume_balance_closes_across_parameter_changes() {
+    let mut sim = Simulation::new(preset("paper-160-ideal")).expect("valid");
+    sim.step_to(0.3).expect("runs");
+    let mut p = sim.params().clone();
+    p.motor.displacement_cm3 = 400.0;
+    p.motor.inactive_volume_cm3 = 120.0;
+    sim.set_params(p.clone()).expect("valid");
+    sim.step_to(0.8).expect("runs");
+    p.fluid.air_content_pct = 5.0;
+    sim.set_params(p).expect("valid");
+    sim.step_to(1.5).expect("runs");
+    let v = sim.ledger().volumes;
+    assert!(v.residual_m3().abs() <= v.tolerance_m3, "{v:?}");
+    assert!(v.residual_m3().abs() < 1e-6 * v.turnover_m3(), "{v:?}");
+}

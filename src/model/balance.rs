@@ -18,8 +18,8 @@
 //!
 //! Quadrature: three-point Gauss–Legendre on each step's interpolant (the mode is constant on a
 //! step and the feed ripple's kinks are step ends, so the integrands are smooth there); the
-//! compression term by composite Gauss–Legendre in p1 over the pressure each step moved, on
-//! panels 5 % of the absolute pressure wide.
+//! compression term by composite Gauss–Legendre in p1, on panels 5 % of the absolute pressure
+//! wide, once per stretch of the run with one set of parameters.
 
 use super::fluid::{P_ABS_MIN_PA, P_ATM_PA};
 use super::{Drive, Mode, State};
@@ -100,10 +100,18 @@ pub struct Energies {
 }
 
 /// Flow integrals and energies of a run, kept by [`crate::sim::Simulation`].
+///
+/// The compression term depends on the pressure alone, so it is not summed step by step: it is
+/// taken once per stretch of the run with one drive (an epoch, ended by a parameter change),
+/// from the pressure at the epoch's start to the pressure at its end; [`Ledger::with_open_epoch`]
+/// adds the running one.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Ledger {
     pub volumes: Volumes,
     pub energies: Energies,
+    /// p1 where the open epoch started [Pa].
+    #[serde(skip)]
+    epoch_p1_pa: f64,
 }
 
 impl Ledger {
@@ -122,34 +130,32 @@ impl Ledger {
         }
         let mut v = Volumes::default();
         let mut e = Energies::default();
-        let mut e_min = drive
-            .fluid
-            .bulk_modulus_pa(seg.y0[super::P1])
-            .min(drive.fluid.bulk_modulus_pa(seg.y1[super::P1]));
+        let mut e_min = f64::INFINITY;
+        let pump_share = drive.pump.node_volume_m3() / drive.node_volume_m3();
         for (s, w) in GL3 {
             let t = seg.t0 + s * h;
             let y: State = seg.state_at(t);
             let f = drive.flows(seg.mode, t, &y);
-            let o = drive.outputs(seg.mode, t, &y);
             let wh = w * h;
             let p1 = y[super::P1];
             e_min = e_min.min(f.modulus_pa);
+            // q1 (MODEL.md): the pump's flows less what its own volume takes, (V1 + V10)/2/E ·
+            // dp1/dt = (V1 + V10)/2 / Vc · net.
+            let q1 = f.q10 - f.q11 - f.q12 - f.q14 - pump_share * f.net();
             v.pump_geometric_m3 += wh * f.q10;
             v.pump_losses_m3 += wh * (f.q11 + f.q12 + f.q14);
             v.motor_geometric_m3 += wh * f.q20;
             v.motor_losses_m3 += wh * (f.q21 + f.q22 + f.q24);
             v.valve_m3 += wh * f.q3;
             v.spool_swept_m3 += wh * f.swept;
-            e.pump_j += wh * p1 * o.q1_m3_s;
-            e.motor_shaft_j += wh * o.m2_nm * o.omega2_rad_s;
+            e.pump_j += wh * p1 * q1;
+            e.motor_shaft_j += wh * f.m2_nm * y[super::OMEGA2];
             e.valve_loss_j += wh * (p1 - drive.outlet_pa) * f.q3;
             e.leakage_loss_j += wh
                 * ((p1 - drive.drain_pa) * (f.q11 + f.q21)
                     + (p1 - drive.suction_pa) * f.q12
                     + (p1 - drive.outlet_pa) * f.q22);
         }
-        v.compression_m3 = drive.node_volume_m3()
-            * compliance_integral(drive, seg.y0[super::P1], seg.y1[super::P1]);
         let p_big = seg.y0[super::P1].abs().max(seg.y1[super::P1].abs());
         v.tolerance_m3 = drive.node_volume_m3() / e_min * 2.0 * (atol_p1_pa + rtol * p_big);
         let (tv, te) = (&mut self.volumes, &mut self.energies);
@@ -159,12 +165,26 @@ impl Ledger {
         tv.motor_losses_m3 += v.motor_losses_m3;
         tv.valve_m3 += v.valve_m3;
         tv.spool_swept_m3 += v.spool_swept_m3;
-        tv.compression_m3 += v.compression_m3;
         tv.tolerance_m3 += v.tolerance_m3;
         te.pump_j += e.pump_j;
         te.motor_shaft_j += e.motor_shaft_j;
         te.valve_loss_j += e.valve_loss_j;
         te.leakage_loss_j += e.leakage_loss_j;
+    }
+
+    /// Ends the epoch of `drive` at pressure `p1_pa`: books its compression, Vc·∫dp/E from the
+    /// epoch's start, and starts the next epoch there.
+    pub fn close_epoch(&mut self, drive: &Drive, p1_pa: f64) {
+        self.volumes.compression_m3 +=
+            drive.node_volume_m3() * compliance_integral(drive, self.epoch_p1_pa, p1_pa);
+        self.epoch_p1_pa = p1_pa;
+    }
+
+    /// The books with the open epoch of `drive` closed at the current pressure `p1_pa`.
+    pub fn with_open_epoch(&self, drive: &Drive, p1_pa: f64) -> Self {
+        let mut books = *self;
+        books.close_epoch(drive, p1_pa);
+        books
     }
 }
 

@@ -1,0 +1,333 @@
+#!/usr/bin/env python3
+"""hydrodrive against its peers: scipy solve_ivp (LSODA, Radau) and SUNDIALS CVODE.
+
+Runs hydrodrive and every peer (bench/peers/) on the same presets, in the same run, over the
+same tolerances, and prints per run: wall time, right-hand-side evaluations, located events,
+and the errors in peak p1, t_close and the p1 trace (RMS over hydrodrive's 0.5 ms grid) against
+a reference, hydrodrive at rel_tol 1e-11. Then the time ratio at equal accuracy, and a
+work-precision picture (error against wall time, log-log, one panel per preset).
+
+Timing: hydrodrive's own `wall_time_s` (the in-process solve, sampling included, no process
+start), the minimum over several invocations; the peers' solve loop (integration, sampling,
+peak; not the imports or the preset read), the best of a few repeats where a run is short.
+Every run uses rtol as given and atol = rtol * (a size per state), hydrodrive's rule.
+
+Equal accuracy (the rule): E* is hydrodrive's RMS p1 error at its default rel_tol (the preset's
+run.rel_tol, 1e-5). For each peer, its runs are reduced to their work-precision front (sorted by
+time, each run kept only if it is more accurate than every faster one); the peer's time at E* is
+interpolated linearly in log(time) against log(error) between the two front runs that bracket
+E*. If even the peer's fastest run is more accurate than E*, its time is an upper bound ("<=");
+if no run reaches E*, its most accurate run's time is a lower bound (">="). The ratio printed is
+peer time at E* / hydrodrive time at its default tolerance.
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, os.path.join(HERE, "peers"))
+
+PRESETS = ["paper-160-ideal", "paper-160-operating"]
+TOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
+TOLS_QUICK = [1e-3, 1e-5, 1e-7]
+REF_TOL = 1e-11
+PEERS = ["scipy LSODA", "scipy Radau", "CVODE"]
+
+
+def check_imports():
+    missing = []
+    for mod, pip in [("numpy", "numpy"), ("scipy", "scipy"), ("matplotlib", "matplotlib"),
+                     ("scikits_odes_sundials", "scikits-odes-sundials==3.0.0")]:
+        try:
+            __import__(mod)
+        except ImportError:
+            missing.append(pip)
+    if missing:
+        sys.exit(
+            "missing Python packages: " + ", ".join(missing) + "\n"
+            "install: apt-get install -y libsundials-dev   (SUNDIALS 6.x, for scikits-odes-sundials)\n"
+            "         pip install -r bench/peers/requirements.txt"
+        )
+
+
+def log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+# ---- hydrodrive ------------------------------------------------------------------------------
+
+def hd_run(hd, preset, tol, csv=None):
+    cmd = [hd, "run", "--preset", preset, "--set", f"run.rel_tol={tol:g}", "--json"]
+    if csv:
+        cmd += ["--csv", csv]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def read_csv(path):
+    import numpy as np
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=range(len(header) - 1))
+    return {name: data[:, i] for i, name in enumerate(header[:-1])}
+
+
+def hd_case(hd, preset, tol, repeats, tmp):
+    csv = os.path.join(tmp, f"{preset}-{tol:g}.csv")
+    first = hd_run(hd, preset, tol, csv)
+    walls = [first["wall_time_s"]] + [hd_run(hd, preset, tol)["wall_time_s"] for _ in range(repeats - 1)]
+    trace = read_csv(csv)
+    return {
+        "solver": "hydrodrive",
+        "rtol": tol,
+        "wall_s": min(walls),
+        "rhs_evals": first["solver"]["rhs_evals"],
+        "events": first["solver"]["events"],
+        "peak_p1_mpa": first["peak_p1_mpa"],
+        "t_close_s": first["stages"]["t_close_s"],
+        "p1_mpa": trace["p1_mpa"],
+        "trace": trace,
+    }
+
+
+# ---- peers -----------------------------------------------------------------------------------
+
+def peer_case(name, drive, tol, max_repeats):
+    import cvode_peer
+    import scipy_peer
+
+    def once():
+        if name == "CVODE":
+            return cvode_peer.solve(drive, tol)
+        return scipy_peer.solve(drive, name.split()[1], tol)
+
+    try:
+        best = once()
+    except RuntimeError as e:
+        log(f"    {name} rtol {tol:g} failed: {e}")
+        return {"solver": name, "rtol": tol, "failed": str(e)}
+    spent = best["wall_s"]
+    for _ in range(max_repeats - 1):
+        if spent > 1.5:
+            break
+        r = once()
+        spent += r["wall_s"]
+        if r["wall_s"] < best["wall_s"]:
+            best = r
+    return best
+
+
+# ---- errors and the equal-accuracy rule ------------------------------------------------------
+
+def add_errors(run, ref):
+    import numpy as np
+    if "failed" in run:
+        return run
+    d = np.asarray(run["p1_mpa"]) - ref["p1_mpa"]
+    run["err_rms_mpa"] = float(np.sqrt(np.mean(d * d)))
+    run["err_peak_mpa"] = abs(run["peak_p1_mpa"] - ref["peak_p1_mpa"])
+    tc, tr = run["t_close_s"], ref["t_close_s"]
+    run["err_t_close_s"] = abs(tc - tr) if tc is not None and tr is not None else float("nan")
+    return run
+
+
+def cost_at_error(runs, target, key="wall_s"):
+    """(cost, bound) of a solver at RMS error `target`, by the rule in the header; the cost is
+    `key` of its runs (wall time, or RHS evaluations), bound is '=', '<=' or '>='."""
+    ok = sorted((r[key], r["err_rms_mpa"]) for r in runs if "failed" not in r)
+    front = []
+    for t, e in ok:
+        if not front or e < front[-1][1]:
+            front.append((t, e))
+    if not front:
+        return float("nan"), "?"
+    if front[0][1] <= target:
+        return front[0][0], "<="
+    for (t0, e0), (t1, e1) in zip(front, front[1:]):
+        if e1 <= target < e0:
+            s = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
+            return math.exp(math.log(t0) + s * (math.log(t1) - math.log(t0))), "="
+    return front[-1][0], ">="
+
+
+# ---- output ----------------------------------------------------------------------------------
+
+def fmt_e(x):
+    return "     nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:8.1e}"
+
+
+def print_table(preset, ref, runs_by_solver, hd_by_tol):
+    print(f"\n## {preset}   reference: hydrodrive rel_tol {REF_TOL:g}: peak p1 "
+          f"{ref['peak_p1_mpa']:.6f} MPa, t_close {ref['t_close_s']:.6f} s")
+    print(f"{'solver':<12} {'rtol':>6} {'wall ms':>9} {'RHS evals':>10} {'events':>6} "
+          f"{'peak err':>9} {'t_close':>9} {'p1 RMS':>9} {'peer/hd':>8}")
+    print(f"{'':<12} {'':>6} {'':>9} {'':>10} {'':>6} {'MPa':>9} {'err s':>9} {'err MPa':>9} "
+          f"{'time':>8}")
+    for solver, runs in runs_by_solver.items():
+        for r in runs:
+            if "failed" in r:
+                print(f"{solver:<12} {r['rtol']:>6.0e}   failed: {r['failed'][:60]}")
+                continue
+            hd = hd_by_tol.get(r["rtol"])
+            ratio = "" if solver == "hydrodrive" or hd is None else f"{r['wall_s'] / hd['wall_s']:8.0f}"
+            print(f"{solver:<12} {r['rtol']:>6.0e} {r['wall_s'] * 1e3:9.3f} {r['rhs_evals']:10d} "
+                  f"{r['events']:6d}  {fmt_e(r['err_peak_mpa'])} {fmt_e(r['err_t_close_s'])} "
+                  f"{fmt_e(r['err_rms_mpa'])} {ratio:>8}")
+
+
+def plot(results, path, default_tol):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    style = {"hydrodrive": ("C3", "o"), "scipy LSODA": ("C0", "s"),
+             "scipy Radau": ("C2", "^"), "CVODE": ("C1", "D")}
+    fig, axes = plt.subplots(1, len(results), figsize=(10, 4.2), dpi=80)
+    for ax, (preset, res) in zip(axes, results.items()):
+        for solver, runs in res["runs"].items():
+            pts = [(r["wall_s"], r["err_rms_mpa"], r["rtol"]) for r in runs if "failed" not in r]
+            if not pts:
+                continue
+            c, m = style[solver]
+            ax.loglog([p[0] for p in pts], [p[1] for p in pts], marker=m, color=c, ms=4,
+                      lw=1.2, label=solver)
+            if solver == "hydrodrive":
+                for t, e, tol in pts:
+                    ax.annotate(f"{tol:.0e}", (t, e), textcoords="offset points", xytext=(4, 3),
+                                fontsize=6, color=c)
+                star = [p for p in pts if p[2] == default_tol]
+                if star:
+                    ax.axhline(star[0][1], color=c, ls=":", lw=0.8)
+                    ax.plot(star[0][0], star[0][1], marker="*", color=c, ms=11, zorder=5)
+        ax.set_title(preset, fontsize=10)
+        ax.set_xlabel("wall time per run [s]")
+        ax.set_ylabel("RMS error of the p1 trace [MPa]")
+        ax.grid(True, which="major", lw=0.4, alpha=0.6)
+        ax.tick_params(labelsize=8)
+    axes[0].legend(fontsize=8, loc="upper right")
+    fig.suptitle("Work-precision: rtol 1e-3 ... 1e-9, reference hydrodrive rtol 1e-11 "
+                 "(star, dotted: hydrodrive at its default 1e-5)", fontsize=9)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=80, pil_kwargs={"optimize": True})
+    log(f"wrote {path} ({os.path.getsize(path) // 1024} kB)")
+
+
+# ---- main ------------------------------------------------------------------------------------
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="three tolerances, fewer repeats")
+    ap.add_argument("--hydrodrive", default=os.environ.get("HYDRODRIVE",
+                    os.path.join(ROOT, "target", "release", "hydrodrive")))
+    ap.add_argument("--png", default=os.path.join(ROOT, "screenshots", "work_precision.png"))
+    ap.add_argument("--json", help="also write every number (not the traces) to this file")
+    args = ap.parse_args()
+    check_imports()
+    import numpy as np
+    from model import Drive, load_preset, t_close
+
+    hd = args.hydrodrive
+    tols = TOLS_QUICK if args.quick else TOLS
+    hd_repeats = 3 if args.quick else 7
+    peer_repeats = 1 if args.quick else 5
+    started = time.perf_counter()
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for preset in PRESETS:
+            drive = Drive(load_preset(preset, hd))
+            default_tol = load_preset(preset, hd)["run"]["rel_tol"]
+            log(f"{preset}: reference (hydrodrive rel_tol {REF_TOL:g})")
+            ref = hd_case(hd, preset, REF_TOL, 1, tmp)
+            # the peers' t_close is the Python port of stages.rs: check it on hydrodrive's trace
+            tr = ref["trace"]
+            tc_port = t_close(tr["t_s"].tolist(), (tr["valve_x_mm"] * 1e-3).tolist(),
+                              (tr["q3_lpm"] / 60_000.0).tolist(), drive.xz)
+            if tc_port is None or abs(tc_port - ref["t_close_s"]) > 1e-9:
+                log(f"WARNING: t_close port gives {tc_port}, hydrodrive {ref['t_close_s']}")
+            runs = {"hydrodrive": []}
+            for tol in tols:
+                log(f"  hydrodrive rtol {tol:g}")
+                runs["hydrodrive"].append(add_errors(hd_case(hd, preset, tol, hd_repeats, tmp), ref))
+            for name in PEERS:
+                runs[name] = []
+                for tol in tols:
+                    t0 = time.perf_counter()
+                    r = add_errors(peer_case(name, drive, tol, peer_repeats), ref)
+                    log(f"  {name} rtol {tol:g}: {time.perf_counter() - t0:.1f} s")
+                    runs[name].append(r)
+            results[preset] = {"ref": ref, "runs": runs, "default_tol": default_tol}
+
+    for preset, res in results.items():
+        hd_by_tol = {r["rtol"]: r for r in res["runs"]["hydrodrive"]}
+        print_table(preset, res["ref"], res["runs"], hd_by_tol)
+
+    print("\n## Time at equal accuracy (rule: bench/compare.py header; E* = hydrodrive's RMS p1 "
+          "error at its default rel_tol)")
+    print(f"{'preset':<20} {'E* MPa':>8} {'hd ms':>7}  " + "  ".join(f"{p:>22}" for p in PEERS))
+    summary = {}
+    for preset, res in results.items():
+        hd_def = next(r for r in res["runs"]["hydrodrive"] if r["rtol"] == res["default_tol"])
+        target = hd_def["err_rms_mpa"]
+        cells = []
+        summary[preset] = {"target_err_mpa": target, "hydrodrive_s": hd_def["wall_s"]}
+        for p in PEERS:
+            t, bound = cost_at_error(res["runs"][p], target)
+            n, nbound = cost_at_error(res["runs"][p], target, "rhs_evals")
+            ratio = t / hd_def["wall_s"]
+            summary[preset][p] = {"time_s": t, "bound": bound, "ratio": ratio,
+                                  "rhs_evals": n, "rhs_bound": nbound}
+            b = "" if bound == "=" else bound
+            cells.append(f"{t * 1e3:8.1f} ms  {b:>2}{ratio:6.0f}x")
+        print(f"{preset:<20} {target:8.1e} {hd_def['wall_s'] * 1e3:7.3f}  " + "  ".join(f"{c:>22}" for c in cells))
+    print("(each peer cell: the peer's time at E*, and peer time / hydrodrive time; '<=' an upper, "
+          "'>=' a lower bound)")
+    print("RHS evaluations at E* (the same rule on evaluations; the language-neutral view):")
+    for preset, res in results.items():
+        hd_def = next(r for r in res["runs"]["hydrodrive"] if r["rtol"] == res["default_tol"])
+        cells = []
+        for p in PEERS:
+            s = summary[preset][p]
+            b = "" if s["rhs_bound"] == "=" else s["rhs_bound"]
+            cells.append(f"{b}{s['rhs_evals']:.0f} ({s['rhs_evals'] / hd_def['rhs_evals']:.2f}x)")
+        print(f"  {preset:<20} hydrodrive {hd_def['rhs_evals']}   " + "   ".join(
+            f"{p} {c}" for p, c in zip(PEERS, cells)))
+    print("targets: >= 100x scipy LSODA, > 1x CVODE:")
+    for preset, s in summary.items():
+        lsoda, cv = s["scipy LSODA"], s["CVODE"]
+        print(f"  {preset:<20} LSODA {lsoda['bound'] if lsoda['bound'] != '=' else ''}{lsoda['ratio']:.0f}x "
+              f"({'met' if lsoda['ratio'] >= 100 else 'NOT met'}),  CVODE "
+              f"{cv['bound'] if cv['bound'] != '=' else ''}{cv['ratio']:.0f}x "
+              f"({'met' if cv['ratio'] > 1 else 'NOT met'})")
+
+    print("\n## Cross-check: the peers at their tightest rtol against the reference")
+    for preset, res in results.items():
+        ref = res["ref"]
+        for p in PEERS:
+            r = res["runs"][p][-1]
+            if "failed" in r:
+                continue
+            print(f"  {preset:<20} {p:<12} rtol {r['rtol']:.0e}: peak p1 {r['peak_p1_mpa']:.7f} MPa "
+                  f"(rel {r['err_peak_mpa'] / ref['peak_p1_mpa']:.1e}), t_close {r['t_close_s']:.7f} s, "
+                  f"p1 RMS {r['err_rms_mpa']:.1e} MPa (rel to peak {r['err_rms_mpa'] / ref['peak_p1_mpa']:.1e}), "
+                  f"events {r['events']} (hydrodrive {ref['events']})")
+
+    plot(results, args.png, results[PRESETS[0]]["default_tol"])
+    if args.json:
+        strip = lambda r: {k: v for k, v in r.items() if k not in ("p1_mpa", "trace")}
+        out = {p: {"ref": strip(res["ref"]), "runs": {s: [strip(r) for r in rs] for s, rs in res["runs"].items()},
+                   "equal_accuracy": summary[p]} for p, res in results.items()}
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1, default=float)
+    print(f"\ntotal {time.perf_counter() - started:.0f} s; hydrodrive {hd}")
+
+
+if __name__ == "__main__":
+    main()
