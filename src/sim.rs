@@ -10,9 +10,9 @@ use crate::model::balance::Ledger;
 use crate::model::load::ShaftMode;
 use crate::model::relief_valve::SpoolMode;
 use crate::model::stages::Stages;
-use crate::model::{Drive, Mode, OMEGA2, P1, PC, State, V, VP, X, XP};
+use crate::model::{Drive, Mode, NSTATE, OMEGA2, P1, PC, State, V, VP, X, XP, pad, shrink};
 use crate::params::{LoadKind, Params, ParamsError};
-use crate::solver::{Integrator, OdeSystem, Options, SolverError, Stats};
+use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
 use crate::trace::Trace;
 
 /// Why a simulation could not go on.
@@ -27,7 +27,7 @@ pub enum SimError {
 pub struct Simulation {
     params: Params,
     drive: Drive,
-    integ: Integrator<{ crate::model::NSTATE }, Mode>,
+    integ: Integ,
     trace: Trace,
     /// Time of the sample the interval counts from, and how many intervals have been sampled.
     sample_base_s: f64,
@@ -54,7 +54,7 @@ impl Simulation {
         params.validate(&format!("preset '{}'", params.name))?;
         let drive = Drive::from_params(&params);
         let (mode, y0) = drive.initial();
-        let integ = Integrator::new(&drive, mode, 0.0, y0, solver_options(&params))?;
+        let integ = Integ::new(&drive, mode, 0.0, y0, solver_options(&params))?;
         let mut me = Self {
             params,
             drive,
@@ -154,7 +154,7 @@ impl Simulation {
         while self.integ.t() < t_s - tol {
             let seg = self.integ.step(&self.drive, t_s)?;
             let rtol = self.params.run.rel_tol;
-            let atol_p1 = rtol * self.drive.scale()[P1];
+            let atol_p1 = rtol * self.drive.state_scale()[P1];
             self.ledger.add_step(&self.drive, &seg, rtol, atol_p1);
             let (tp, pp) = seg.max_of(P1);
             if pp > self.peak_p1.1 {
@@ -187,7 +187,7 @@ impl Simulation {
             self.sample_base_s = self.trace.t_s.last().copied().unwrap_or(0.0);
             self.samples_since_base = 0;
         }
-        let mut integ = Integrator::new(&drive, mode, t, y, solver_options(&params))?;
+        let mut integ = Integ::new(&drive, mode, t, y, solver_options(&params))?;
         std::mem::swap(&mut self.integ, &mut integ);
         self.params = params;
         self.drive = drive;
@@ -197,7 +197,7 @@ impl Simulation {
     /// Back to t = 0 with the current parameters; the trace starts again.
     pub fn restart(&mut self) -> Result<(), SimError> {
         let (mode, y0) = self.drive.initial();
-        self.integ = Integrator::new(&self.drive, mode, 0.0, y0, solver_options(&self.params))?;
+        self.integ = Integ::new(&self.drive, mode, 0.0, y0, solver_options(&self.params))?;
         self.stats_before = Stats::default();
         self.peak_p1 = (0.0, f64::NEG_INFINITY);
         self.ledger = Ledger::default();
@@ -206,6 +206,70 @@ impl Simulation {
         self.samples_since_base = 0;
         self.push_sample_now();
         Ok(())
+    }
+}
+
+/// The integrator, sized to the drive's valve: four states for the direct valve (with its
+/// analytic Jacobian), seven for the pilot-operated one. Both hand back full-state segments.
+enum Integ {
+    Direct(Integrator<4, Mode>),
+    Pilot(Integrator<NSTATE, Mode>),
+}
+
+impl Integ {
+    fn new(
+        drive: &Drive,
+        mode: Mode,
+        t: f64,
+        y: State,
+        opts: Options,
+    ) -> Result<Self, SolverError> {
+        Ok(if drive.pilot.is_some() {
+            Self::Pilot(Integrator::new(drive, mode, t, y, opts)?)
+        } else {
+            Self::Direct(Integrator::new(drive, mode, t, shrink::<4>(&y), opts)?)
+        })
+    }
+    fn t(&self) -> f64 {
+        match self {
+            Self::Direct(i) => i.t(),
+            Self::Pilot(i) => i.t(),
+        }
+    }
+    fn y(&self) -> State {
+        match self {
+            Self::Direct(i) => pad(&i.y()),
+            Self::Pilot(i) => i.y(),
+        }
+    }
+    fn mode(&self) -> Mode {
+        match self {
+            Self::Direct(i) => i.mode(),
+            Self::Pilot(i) => i.mode(),
+        }
+    }
+    fn stats(&self) -> Stats {
+        match self {
+            Self::Direct(i) => i.stats(),
+            Self::Pilot(i) => i.stats(),
+        }
+    }
+    fn step(&mut self, drive: &Drive, t_limit: f64) -> Result<Segment<NSTATE, Mode>, SolverError> {
+        match self {
+            Self::Direct(i) => {
+                let s = i.step(drive, t_limit)?;
+                Ok(Segment {
+                    t0: s.t0,
+                    t1: s.t1,
+                    y0: pad(&s.y0),
+                    y1: pad(&s.y1),
+                    f0: pad(&s.f0),
+                    f1: pad(&s.f1),
+                    mode: s.mode,
+                })
+            }
+            Self::Pilot(i) => i.step(drive, t_limit),
+        }
     }
 }
 

@@ -16,7 +16,7 @@
 //! Vc/E times as much, which is large where E is small (a cavitating line holds a lot of air).
 //! [`Volumes::tolerance_m3`] sums it over the steps; the invariant tests hold the residual to it.
 //!
-//! Quadrature: three-point Gauss–Legendre on each step's interpolant (the mode is constant on a
+//! Quadrature: two-point Gauss–Legendre on each step's interpolant (the mode is constant on a
 //! step and the feed ripple's kinks are step ends, so the integrands are smooth there); the
 //! compression term by composite Gauss–Legendre in p1, on panels 5 % of the absolute pressure
 //! wide, once per stretch of the run with one set of parameters.
@@ -24,6 +24,13 @@
 use super::fluid::{P_ABS_MIN_PA, P_ATM_PA};
 use super::{Drive, Mode, State};
 use crate::solver::Segment;
+
+/// Gauss–Legendre nodes and weights on [0, 1], two points (exact for degree 3, as the step's
+/// cubic interpolant is): what the flows are integrated with, at two flow evaluations a step.
+const GL2: [(f64, f64); 2] = [
+    (0.211_324_865_405_187_1, 0.5),
+    (0.788_675_134_594_812_9, 0.5),
+];
 
 /// Gauss–Legendre nodes and weights on [0, 1], three points (exact for degree 5).
 const GL3: [(f64, f64); 3] = [
@@ -132,7 +139,7 @@ impl Ledger {
         let mut e = Energies::default();
         let mut e_min = f64::INFINITY;
         let pump_share = drive.pump.node_volume_m3() / drive.node_volume_m3();
-        for (s, w) in GL3 {
+        for (s, w) in GL2 {
             let t = seg.t0 + s * h;
             let y: State = seg.state_at(t);
             let f = drive.flows(seg.mode, t, &y);

@@ -10,8 +10,10 @@
 //! dx/dt = v,  m·dv/dt = …                 (relief_valve.rs: seat, overlap, stroke stop)
 //! ```
 //!
-//! A direct-acting valve uses the first four states and the solver is told so
-//! ([`OdeSystem::dimension`]): it solves exactly the 4-state system. A pilot-operated valve
+//! The model's code works on the full 7-state vector; the solver gets the drive sized to its
+//! valve (`OdeSystem<4>` for the direct valve, whose Jacobian is analytic, `OdeSystem<7>` for
+//! the pilot-operated one, whose Jacobian is by differences), so a direct valve costs what a
+//! 4-state system costs. A pilot-operated valve
 //! (`valve.kind = "pilot"`) adds its chamber and pilot poppet; its main stage is the same spool
 //! law seen across p1 − pc, and Q3 in the node is what leaves p1 for the valve (main port plus
 //! balancing orifice), while the output q3 is what reaches the tank (main port plus pilot).
@@ -40,7 +42,7 @@ use feed::FeedRipple;
 use fluid::Fluid;
 use load::{Load, ShaftMode};
 use motor::Motor;
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Matrix4, SVector, Vector4};
 use pilot_valve::PilotStage;
 use pump::Pump;
 use relief_valve::{ReliefValve, SpoolMode};
@@ -355,7 +357,7 @@ impl Drive {
     }
 
     /// A scale for each state: the absolute tolerance is `rtol` times this.
-    fn state_scale(&self) -> State {
+    pub fn state_scale(&self) -> State {
         let p_scale = self.valve_setting_pa().max(1e6);
         let pilot_stroke = self.pilot.map_or(1.0, |ps| ps.poppet.stroke_m);
         State::from_column_slice(&[
@@ -370,10 +372,10 @@ impl Drive {
     }
 }
 
-impl OdeSystem<NSTATE> for Drive {
-    type Mode = Mode;
-
-    fn rhs(&self, mode: Mode, t: f64, y: &State) -> State {
+/// The model on the full state, shared by both sizes the solver sees.
+impl Drive {
+    /// dy/dt on the full state (zero in the pilot states with a direct valve).
+    pub fn rhs_full(&self, mode: Mode, t: f64, y: &State) -> State {
         let f = self.flows(mode, t, y);
         let (dx, dv) = self.valve.motion(mode.spool, y[X], y[V], self.spool_dp(y));
         let domega = self
@@ -396,20 +398,8 @@ impl OdeSystem<NSTATE> for Drive {
         dy
     }
 
-    fn dimension(&self) -> usize {
-        if self.pilot.is_some() { NSTATE } else { 4 }
-    }
-
-    /// Analytic for the direct valve; a pilot valve's Jacobian is left to forward differences.
-    fn jacobian(
-        &self,
-        mode: Mode,
-        t: f64,
-        y: &State,
-    ) -> Option<(SMatrix<f64, NSTATE, NSTATE>, State)> {
-        if self.pilot.is_some() {
-            return None;
-        }
+    /// The analytic Jacobian ∂f/∂y and ∂f/∂t of the direct valve's four states.
+    fn jacobian_direct(&self, mode: Mode, t: f64, y: &State) -> (Matrix4<f64>, Vector4<f64>) {
         let (p1, omega2, x) = (y[P1], y[OMEGA2], y[X]);
         let dp = p1 - self.outlet_pa;
         let (e, e_p) = self.fluid.bulk_modulus_and_slope(p1);
@@ -434,7 +424,7 @@ impl OdeSystem<NSTATE> for Drive {
         let net_x = if flowing { -q3_h } else { 0.0 };
         let net_v = if moving { -self.valve.area_m2() } else { 0.0 };
         let k = e / vc;
-        let mut jac = SMatrix::<f64, NSTATE, NSTATE>::zeros();
+        let mut jac = Matrix4::zeros();
         jac[(0, 0)] = e_p / vc * net + k * net_p;
         jac[(0, 1)] = k * net_w;
         jac[(0, 2)] = k * net_x;
@@ -457,17 +447,11 @@ impl OdeSystem<NSTATE> for Drive {
         } else {
             0.0
         };
-        let mut f_t = State::zeros();
-        f_t[P1] = k * q10_t;
-        f_t[OMEGA2] = omega_t;
-        Some((jac, f_t))
+        (jac, Vector4::new(k * q10_t, omega_t, 0.0, 0.0))
     }
 
-    fn scale(&self) -> State {
-        self.state_scale()
-    }
-
-    fn events(&self, mode: Mode, t: f64, y: &State, g: &mut [f64; MAX_EVENTS]) -> usize {
+    /// The event functions of the mode on the full state.
+    fn events_full(&self, mode: Mode, t: f64, y: &State, g: &mut [f64; MAX_EVENTS]) -> usize {
         let dp = y[P1] - self.outlet_pa;
         let mut n = self
             .valve
@@ -488,7 +472,8 @@ impl OdeSystem<NSTATE> for Drive {
         n
     }
 
-    fn on_event(&self, index: usize, mode: &mut Mode, _t: f64, y: &mut State) {
+    /// Handles event `index` on the full state.
+    fn on_event_full(&self, index: usize, mode: &mut Mode, y: &mut State) {
         let count = |m: SpoolMode| match m {
             SpoolMode::Seated | SpoolMode::AtStop => 1,
             SpoolMode::Covered | SpoolMode::Open => 2,
@@ -518,6 +503,82 @@ impl OdeSystem<NSTATE> for Drive {
             y[OMEGA2] = omega;
         }
     }
+}
+
+/// The full state from the first `N` components (the rest zero).
+pub fn pad<const N: usize>(y: &SVector<f64, N>) -> State {
+    let mut full = State::zeros();
+    for i in 0..N.min(NSTATE) {
+        full[i] = y[i];
+    }
+    full
+}
+
+/// The first `N` components of the full state.
+pub fn shrink<const N: usize>(full: &State) -> SVector<f64, N> {
+    let mut y = SVector::<f64, N>::zeros();
+    for i in 0..N.min(NSTATE) {
+        y[i] = full[i];
+    }
+    y
+}
+
+/// The drive with a direct valve, as the solver sees it: four states, analytic Jacobian.
+impl OdeSystem<4> for Drive {
+    type Mode = Mode;
+
+    fn rhs(&self, mode: Mode, t: f64, y: &Vector4<f64>) -> Vector4<f64> {
+        shrink(&self.rhs_full(mode, t, &pad(y)))
+    }
+
+    fn jacobian(
+        &self,
+        mode: Mode,
+        t: f64,
+        y: &Vector4<f64>,
+    ) -> Option<(Matrix4<f64>, Vector4<f64>)> {
+        debug_assert!(self.pilot.is_none(), "a pilot valve needs all seven states");
+        Some(self.jacobian_direct(mode, t, &pad(y)))
+    }
+
+    fn scale(&self) -> Vector4<f64> {
+        shrink(&self.state_scale())
+    }
+
+    fn events(&self, mode: Mode, t: f64, y: &Vector4<f64>, g: &mut [f64; MAX_EVENTS]) -> usize {
+        self.events_full(mode, t, &pad(y), g)
+    }
+
+    fn on_event(&self, index: usize, mode: &mut Mode, _t: f64, y: &mut Vector4<f64>) {
+        let mut full = pad(y);
+        self.on_event_full(index, mode, &mut full);
+        *y = shrink(&full);
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.feed.next_kink(t)
+    }
+}
+
+/// The drive with a pilot-operated valve: all seven states; the Jacobian by differences.
+impl OdeSystem<NSTATE> for Drive {
+    type Mode = Mode;
+
+    fn rhs(&self, mode: Mode, t: f64, y: &State) -> State {
+        self.rhs_full(mode, t, y)
+    }
+
+    fn scale(&self) -> State {
+        self.state_scale()
+    }
+
+    fn events(&self, mode: Mode, t: f64, y: &State, g: &mut [f64; MAX_EVENTS]) -> usize {
+        self.events_full(mode, t, y, g)
+    }
+
+    fn on_event(&self, index: usize, mode: &mut Mode, _t: f64, y: &mut State) {
+        self.on_event_full(index, mode, y);
+    }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.feed.next_kink(t)
@@ -538,13 +599,13 @@ mod tests {
             .expect("valid");
         p.valve.flow_force_coeff = 0.4;
         let drive = Drive::from_params(&p);
-        let s = |p, w, x, v| State::from_column_slice(&[p, w, x, v, 0.0, 0.0, 0.0]);
         let states = [
-            s(3e6, 0.5, 0.0, 0.0),
-            s(20e6, 5.0, 2e-3, 0.3),
-            s(60e6, 10.0, 7e-3, -0.2),
-            s(80e6, 12.0, 12e-3, 0.0),
+            Vector4::new(3e6, 0.5, 0.0, 0.0),
+            Vector4::new(20e6, 5.0, 2e-3, 0.3),
+            Vector4::new(60e6, 10.0, 7e-3, -0.2),
+            Vector4::new(80e6, 12.0, 12e-3, 0.0),
         ];
+        let rhs = |mode, t, y: &Vector4<f64>| OdeSystem::<4>::rhs(&drive, mode, t, y);
         let spools = [
             SpoolMode::Seated,
             SpoolMode::Covered,
@@ -559,15 +620,14 @@ mod tests {
                     shaft,
                 };
                 let t = 0.0123;
-                let (jac, f_t) = drive.jacobian(mode, t, y).expect("analytic");
+                let (jac, f_t) = OdeSystem::<4>::jacobian(&drive, mode, t, y).expect("analytic");
                 let scale = [1e3, 1e-4, 1e-8, 1e-6];
                 for j in 0..4 {
                     let mut yp = *y;
                     let mut ym = *y;
                     yp[j] += scale[j];
                     ym[j] -= scale[j];
-                    let col =
-                        (drive.rhs(mode, t, &yp) - drive.rhs(mode, t, &ym)) / (2.0 * scale[j]);
+                    let col = (rhs(mode, t, &yp) - rhs(mode, t, &ym)) / (2.0 * scale[j]);
                     for i in 0..4 {
                         let tol = 1e-5 * col[i].abs().max(jac[(i, j)].abs()) + 1e-9;
                         assert!(
@@ -579,7 +639,7 @@ mod tests {
                     }
                 }
                 let dt = 1e-8;
-                let ft = (drive.rhs(mode, t + dt, y) - drive.rhs(mode, t - dt, y)) / (2.0 * dt);
+                let ft = (rhs(mode, t + dt, y) - rhs(mode, t - dt, y)) / (2.0 * dt);
                 for i in 0..4 {
                     assert!(
                         (f_t[i] - ft[i]).abs() <= 1e-4 * ft[i].abs() + 1e-6,

@@ -54,14 +54,6 @@ pub trait OdeSystem<const N: usize> {
     /// Absolute size of each component, so that the absolute tolerance is `rtol * scale`.
     fn scale(&self) -> SVector<f64, N>;
 
-    /// How many leading components are in use (at most `N`). The rest are held at zero: the
-    /// system's right-hand side and Jacobian must be zero there, and the integrator leaves them
-    /// out of its linear algebra and its error norm, so a system sized for its largest variant
-    /// solves a smaller one exactly as if it were declared with the smaller `N`.
-    fn dimension(&self) -> usize {
-        N
-    }
-
     /// Writes the mode's event functions into `g` and returns how many there are. An event
     /// fires when its function goes from `>= 0` to `< 0`.
     fn events(

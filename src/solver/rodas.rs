@@ -197,7 +197,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         let sqrt_eps = f64::EPSILON.sqrt();
         let mut jac = SMatrix::<f64, N, N>::zeros();
         let scale = sys.scale();
-        for j in 0..sys.dimension().min(N) {
+        for j in 0..N {
             let delta = sqrt_eps * self.y[j].abs().max(scale[j]);
             let mut yp = self.y;
             yp[j] += delta;
@@ -207,7 +207,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         }
         let dt = sqrt_eps * self.t.abs().max(1e-3);
         let f_t = (sys.rhs(self.mode, self.t + dt, &self.y) - self.f) / dt;
-        self.stats.rhs_evals += sys.dimension().min(N) as u64 + 1;
+        self.stats.rhs_evals += N as u64 + 1;
         Linearisation { jac, f_t }
     }
 
@@ -223,8 +223,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         S: OdeSystem<N, Mode = M>,
     {
         let w = SMatrix::<f64, N, N>::identity() / (GAMMA * h) - lin.jac;
-        let n = sys.dimension().min(N);
-        let lu = Lu::leading(w, n)?;
+        let lu = Lu::new(w)?;
         let (t, y, m) = (self.t, self.y, self.mode);
         let ft = lin.f_t * h;
         let k1 = lu.solve(&(self.f + ft * D1));
@@ -243,11 +242,11 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         self.stats.rhs_evals += 5;
         let y_new = y + dy6 + k6;
         let mut sum = 0.0;
-        for i in 0..n {
+        for i in 0..N {
             let sc = self.atol[i] + self.opts.rtol * y[i].abs().max(y_new[i].abs());
             sum += (k6[i] / sc).powi(2);
         }
-        Some((y_new, (sum / n as f64).sqrt()))
+        Some((y_new, (sum / N as f64).sqrt()))
     }
 
     /// Takes one accepted step that ends no later than `t_limit`, at the next breakpoint, or at
