@@ -29,6 +29,9 @@ struct Panel {
     title: &'static str,
     unit: &'static str,
     signals: &'static [Signal],
+    /// The least height the y axis shows, in the unit: a settled signal is drawn flat, not
+    /// its round-off (1e-12 MPa) blown up to the full height of the plot.
+    min_span: f64,
 }
 
 const PANELS: [Panel; 6] = [
@@ -36,31 +39,37 @@ const PANELS: [Panel; 6] = [
         title: "p1",
         unit: "MPa",
         signals: &[Signal::P1],
+        min_span: 1.0,
     },
     Panel {
         title: "M2, Mc",
         unit: "N·m",
         signals: &[Signal::M2, Signal::Mc],
+        min_span: 20.0,
     },
     Panel {
         title: "n2",
         unit: "rpm",
         signals: &[Signal::N2],
+        min_span: 10.0,
     },
     Panel {
         title: "Q1 Q2 Q3",
         unit: "l/min",
         signals: &[Signal::Q1, Signal::Q2, Signal::Q3],
+        min_span: 5.0,
     },
     Panel {
         title: "x",
         unit: "mm",
         signals: &[Signal::ValveX],
+        min_span: 0.5,
     },
     Panel {
         title: "E",
         unit: "MPa",
         signals: &[Signal::E],
+        min_span: 100.0,
     },
 ];
 
@@ -235,10 +244,15 @@ pub fn traces_ui(
                 let label = if k == 0 { STAGE_NAMES[stage] } else { "" };
                 plot_ui.span(Span::new(label, a..=b).fill(fill).border_width(0.0));
             }
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for (r, run) in runs.iter().enumerate() {
                 let rows = visible_rows(run.trace, x_range);
                 for &signal in panel.signals {
-                    let pts = PlotPoints::from(points(run.trace, signal, rows.clone(), max_points));
+                    let pts = points(run.trace, signal, rows.clone(), max_points);
+                    for p in &pts {
+                        (lo, hi) = (lo.min(p[1]), hi.max(p[1]));
+                    }
+                    let pts = PlotPoints::from(pts);
                     let (c, width) = match run.colour {
                         None => (colour(signal.rgb()), 1.2),
                         Some(c) => (c, 1.0),
@@ -254,6 +268,11 @@ pub fn traces_ui(
                         .width(if signal == Signal::Mc { 1.0 } else { width });
                     plot_ui.line(line);
                 }
+            }
+            // Never narrower than the panel's least span, centred on what is drawn.
+            if lo.is_finite() && hi - lo < panel.min_span {
+                let mid = 0.5 * (lo + hi);
+                plot_ui.set_plot_bounds_y(mid - 0.5 * panel.min_span..=mid + 0.5 * panel.min_span);
             }
             if k == 0
                 && let Some(s) = stages
