@@ -17,7 +17,9 @@
 //! - [`reproduce`]: the paper's table and figures.
 //! - [`app`]: the explorer (eframe/egui), which only reads traces.
 //! - [`signals`]: names, units, colours and Rerun paths of the outputs.
+//! - [`analysis`]: the drive linearised at its operating point, and the steady spectra.
 
+pub mod analysis;
 pub mod app;
 pub mod cli;
 pub mod model;

@@ -38,6 +38,10 @@ pub struct Summary {
     pub energy_kj: EnergyKj,
     /// The node's volume balance since t = 0 [l].
     pub volume_balance_l: VolumeBalanceL,
+    /// The drive linearised where the run ended: eigenvalues, natural frequency, damping.
+    pub linearised: crate::analysis::Linearisation,
+    /// Where the steady spectra of p1 and M2 peak, and the ripples that may cause it.
+    pub spectrum: SpectrumPeaks,
     pub samples: usize,
     pub solver: Stats,
     /// Wall time of the solve [s]; filled in by the caller that timed it.
@@ -71,6 +75,17 @@ pub struct VolumeBalanceL {
     pub residual: f64,
     /// The solver's tolerance in the same unit.
     pub tolerance: f64,
+}
+
+/// The peaks of the steady spectra (above the first bin) [Hz].
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SpectrumPeaks {
+    pub p1_peak_hz: Option<f64>,
+    pub m2_peak_hz: Option<f64>,
+    /// The spectra's resolution [Hz].
+    pub resolution_hz: f64,
+    pub feed_ripple_hz: Option<f64>,
+    pub load_ripple_hz: Option<f64>,
 }
 
 fn steady(t: &[f64], v: impl Iterator<Item = f64>, from: f64) -> Steady {
@@ -138,6 +153,18 @@ impl Summary {
                     compression: v.compression_m3 * 1e3,
                     residual: v.residual_m3() * 1e3,
                     tolerance: v.tolerance_m3 * 1e3,
+                }
+            },
+            linearised: crate::analysis::linearise_now(sim),
+            spectrum: {
+                let sp = crate::analysis::SteadySpectra::of(sim);
+                let bin = sp.p1_mpa.frequency_hz.get(1).copied().unwrap_or(0.0);
+                SpectrumPeaks {
+                    p1_peak_hz: sp.p1_mpa.peak_hz(bin),
+                    m2_peak_hz: sp.m2_nm.peak_hz(bin),
+                    resolution_hz: bin,
+                    feed_ripple_hz: sp.feed_ripple_hz,
+                    load_ripple_hz: sp.load_ripple_hz,
                 }
             },
             samples: tr.len(),
@@ -215,6 +242,23 @@ impl Summary {
             vb.compression,
             vb.residual,
             vb.tolerance
+        ));
+        let l = &self.linearised;
+        if let (Some(f), Some(z)) = (l.natural_frequency_hz, l.damping_ratio) {
+            line(format!(
+                "natural frequency {f:.2} Hz, damping ratio {z:.3} (linearised at t = {:.4} s)",
+                l.at_s
+            ));
+        }
+        let hz = |v: Option<f64>| v.map_or_else(|| "none".to_owned(), |f| format!("{f:.1} Hz"));
+        let sp = &self.spectrum;
+        line(format!(
+            "spectrum peaks    p1 {}, M2 {} (± {:.1} Hz; feed ripple {}, load ripple {})",
+            hz(sp.p1_peak_hz),
+            hz(sp.m2_peak_hz),
+            sp.resolution_hz,
+            hz(sp.feed_ripple_hz),
+            hz(sp.load_ripple_hz)
         ));
         let sv = &self.solver;
         line(format!(

@@ -227,6 +227,22 @@ fn readme_screenshots() {
     h.get_by_label("Start-up 0–60 ms").click();
     h.run_steps(3);
     h.snapshot_options("start_up_zoom", &shots);
+
+    // One harness for all the pictures (kittest merges a test's snapshot results per harness).
+    h.get_by_label("Whole run").click();
+    h.state_mut().load_preset("paper-160-ideal").expect("ships");
+    h.run_steps(4);
+    h.get_by_label("Energy").click();
+    h.run_steps(3);
+    h.snapshot_options("energy_view", &shots);
+
+    h.state_mut()
+        .load_preset("paper-160-operating")
+        .expect("ships");
+    h.run_steps(4);
+    h.get_by_label("Spectrum").click();
+    h.run_steps(3);
+    h.snapshot_options("spectrum_view", &shots);
 }
 
 #[test]
@@ -352,4 +368,33 @@ fn the_valve_group_switches_between_direct_and_pilot() {
     h.run_steps(4);
     assert_eq!(h.state().params().valve, preset("paper-160-ideal").valve);
     assert!((h.state().summary().expect("recomputed").peak_p1_mpa - direct_peak).abs() < 1e-9);
+}
+
+/// The energy view: power traces and the run's books, opened from the toolbar.
+#[test]
+fn the_energy_view_shows_where_the_start_up_energy_goes() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Energy").click();
+    h.run_steps(3);
+    let e = h.state().summary().expect("computed").energy_kj;
+    assert!(
+        e.valve_loss > 0.2 * e.pump,
+        "the 160 cm³ start-up burns a lot in the valve"
+    );
+    h.get_by_label_contains("valve heat 15.50 kJ");
+    h.get_by_label_contains("Volume balance");
+    snapshot(&mut h, "energy_view");
+}
+
+/// The spectrum view: the steady p1 and M2 spectra with the ripple frequencies marked.
+#[test]
+fn the_spectrum_view_marks_the_ripples() {
+    let mut h = harness("paper-160-operating", RunMode::Transient);
+    h.get_by_label("Spectrum").click();
+    h.run_steps(3);
+    h.get_by_label_contains("Ωf/π = 39.8 Hz");
+    h.get_by_label_contains("load ripple = 2.0 Hz");
+    let s = h.state().summary().expect("computed").spectrum;
+    assert!((s.p1_peak_hz.expect("a peak") - 39.8).abs() <= s.resolution_hz);
+    snapshot(&mut h, "spectrum_view");
 }

@@ -9,6 +9,7 @@ pub mod controls;
 pub mod engine;
 pub mod plots;
 pub mod stream;
+pub mod views;
 
 use crate::model::stages::Stages;
 use crate::params::{DEFAULT_PRESET, Params, PresetSource, SHIPPED_PRESETS};
@@ -89,6 +90,8 @@ pub struct ExplorerApp {
     stream_pending: Option<Instant>,
     /// Transient mode: show only the first 60 ms (the overshoot and the valve's lag).
     zoom_start_up: bool,
+    /// Traces, energy or spectrum in the central panel.
+    view: views::View,
     /// Smoothed frames per second of the UI.
     fps: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
@@ -169,12 +172,17 @@ impl ExplorerApp {
             streamer: None,
             stream_pending: None,
             zoom_start_up: false,
+            view: views::View::Traces,
             fps: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
         }
     }
 
     /// Shows only the first 60 ms of a transient (or the whole run again).
+    pub fn set_view(&mut self, view: views::View) {
+        self.view = view;
+    }
+
     pub fn set_zoom_start_up(&mut self, on: bool) {
         self.zoom_start_up = on;
     }
@@ -415,6 +423,13 @@ impl ExplorerApp {
                 ui.selectable_value(&mut self.zoom_start_up, true, "Start-up 0–60 ms")
                     .on_hover_text("The first 60 ms: the pressure overshoot while the valve's spool still covers its port");
             }
+            ui.separator();
+            ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
+            ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
+                .on_hover_text("Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run");
+            ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
+                .on_hover_text("Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked");
+            ui.separator();
             if ui.button("Restart").on_hover_text("Back to t = 0 with the current knobs").clicked() {
                 self.backend.send(Command::Restart);
             }
@@ -453,7 +468,11 @@ impl ExplorerApp {
                     item(ui, "M2", format!("{:.0} N·m", s.steady_m2_nm.mean), "Steady motor torque.");
                     item(ui, "n2", format!("{:.1} rpm", s.steady_n2_rpm.mean), "Steady motor speed.");
                     item(ui, "Q2", format!("{:.1} l/min", s.steady_q2_lpm.mean), "Steady flow into the motor.");
-                    item(ui, "p_crack", format!("{:.1} MPa", s.cracking_pressure_mpa), "The valve's cracking pressure.");
+                    item(ui, "p_crack", format!("{:.1} MPa", s.cracking_pressure_mpa), "The valve's cracking pressure (a pilot valve's setting).");
+                    if let (Some(f), Some(z)) = (s.linearised.natural_frequency_hz, s.linearised.damping_ratio) {
+                        item(ui, "f_n", format!("{f:.1} Hz ζ {z:.2}"), "Hydraulic natural frequency and damping ratio: the line's fluid spring (E/Vc) against the motor's inertia, from the drive linearised where the run ends. Less air or a bigger motor raise it; leakage and the valve damp it.");
+                    }
+                    item(ui, "valve heat", format!("{:.1} kJ of {:.1}", s.energy_kj.valve_loss, s.energy_kj.pump), "Energy the safety valve burnt over the run, of what the pump delivered.");
                 }
                 _ => {
                     let i = self.trace.len().saturating_sub(1);
@@ -645,14 +664,20 @@ impl ExplorerApp {
                 RunMode::Transient if self.zoom_start_up => Some((0.0, START_UP_VIEW_S)),
                 RunMode::Transient => None,
             };
-            plots::traces_ui(
-                ui,
-                &runs,
-                self.stages
-                    .as_ref()
-                    .filter(|_| self.run_mode == RunMode::Transient),
-                x_range,
-            );
+            match self.view {
+                views::View::Traces => plots::traces_ui(
+                    ui,
+                    &runs,
+                    self.stages
+                        .as_ref()
+                        .filter(|_| self.run_mode == RunMode::Transient),
+                    x_range,
+                ),
+                views::View::Energy => {
+                    views::energy_ui(ui, &self.trace, &self.params, self.summary.as_ref())
+                }
+                views::View::Spectrum => views::spectrum_ui(ui, &self.trace, &self.params),
+            }
         });
         self.dialog_ui(&ctx);
         if self.run_mode == RunMode::Live && !self.paused {

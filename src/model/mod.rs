@@ -399,7 +399,7 @@ impl Drive {
     }
 
     /// The analytic Jacobian ∂f/∂y and ∂f/∂t of the direct valve's four states.
-    fn jacobian_direct(&self, mode: Mode, t: f64, y: &State) -> (Matrix4<f64>, Vector4<f64>) {
+    pub fn jacobian_direct(&self, mode: Mode, t: f64, y: &State) -> (Matrix4<f64>, Vector4<f64>) {
         let (p1, omega2, x) = (y[P1], y[OMEGA2], y[X]);
         let dp = p1 - self.outlet_pa;
         let (e, e_p) = self.fluid.bulk_modulus_and_slope(p1);

@@ -1,0 +1,145 @@
+//! The explorer's other views of the current run: where the energy goes, and the spectrum of
+//! the steady running.
+
+use super::plots::colour;
+use crate::analysis::SteadySpectra;
+use crate::model::Drive;
+use crate::params::Params;
+use crate::summary::Summary;
+use crate::trace::Trace;
+use eframe::egui::{self, Color32, RichText};
+use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, VLine};
+
+/// Which view the central panel shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum View {
+    Traces,
+    Energy,
+    Spectrum,
+}
+
+/// Power of the pump, the motor shaft, the valve and the leakages at each sample [kW].
+pub fn power_traces(trace: &Trace, params: &Params) -> [Vec<[f64; 2]>; 4] {
+    let drive = Drive::from_params(params);
+    let (m, pm) = (&drive.motor, &drive.pump);
+    let mut out: [Vec<[f64; 2]>; 4] = Default::default();
+    for i in 0..trace.len() {
+        let (t, p1) = (trace.t_s[i], trace.p1_pa[i]);
+        // (p1 − p0')(Q11 + Q21) + (p1 − p0)·Q12 + (p1 − p2)·Q22, as in the run's books.
+        let leak = (p1 - drive.drain_pa)
+            * (pm.leakage(p1, drive.drain_pa) + m.leakage(p1, drive.drain_pa))
+            + (p1 - drive.suction_pa) * pm.flow_over(p1, drive.suction_pa)
+            + (p1 - drive.outlet_pa) * m.flow_over(p1 - drive.outlet_pa);
+        let kw = 1e-3;
+        out[0].push([t, p1 * trace.q1_m3_s[i] * kw]);
+        out[1].push([t, trace.m2_nm[i] * trace.omega2_rad_s[i] * kw]);
+        out[2].push([t, (p1 - drive.outlet_pa) * trace.q3_m3_s[i] * kw]);
+        out[3].push([t, leak * kw]);
+    }
+    out
+}
+
+const POWER_NAMES: [(&str, [u8; 3]); 4] = [
+    ("pump p1·Q1", [31, 119, 180]),
+    ("motor shaft M2·ω2", [255, 127, 14]),
+    ("valve heat p1·Q3", [214, 39, 40]),
+    ("leakage heat", [148, 103, 189]),
+];
+
+/// Power traces and the energy books of the run.
+pub fn energy_ui(ui: &mut egui::Ui, trace: &Trace, params: &Params, summary: Option<&Summary>) {
+    if let Some(s) = summary {
+        let e = &s.energy_kj;
+        let share = |v: f64| 100.0 * v / e.pump.max(f64::MIN_POSITIVE);
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new("Energy over the run").strong());
+            ui.label(format!("pump {:.2} kJ", e.pump));
+            ui.label(format!("motor shaft {:.2} kJ ({:.0} %)", e.motor_shaft, share(e.motor_shaft)));
+            ui.label(
+                RichText::new(format!("valve heat {:.2} kJ ({:.0} %)", e.valve_loss, share(e.valve_loss)))
+                    .color(Color32::from_rgb(214, 39, 40)),
+            )
+            .on_hover_text("What the safety valve burns while it relieves the start-up: the pump's flow it spills, at the pressure it holds.");
+            ui.label(format!("leakage heat {:.2} kJ ({:.0} %)", e.leakage_loss, share(e.leakage_loss)));
+        });
+        let v = &s.volume_balance_l;
+        ui.label(format!(
+            "Volume balance: fed {:.4} l = motor {:.4} + valve {:.4} + losses {:.4} + compression {:.5} l; residual {:.1e} l (solver tolerance {:.1e} l)",
+            v.pump_geometric, v.motor_geometric, v.valve, v.pump_losses + v.motor_losses + v.spool_swept, v.compression, v.residual, v.tolerance
+        ));
+    }
+    let traces = power_traces(trace, params);
+    Plot::new("power")
+        .legend(Legend::default().position(egui_plot::Corner::RightTop))
+        .x_axis_label("t [s]")
+        .y_axis_label("power [kW]")
+        .allow_scroll(false)
+        .show(ui, |plot_ui| {
+            for ((name, rgb), pts) in POWER_NAMES.iter().zip(traces) {
+                plot_ui.line(
+                    Line::new(*name, PlotPoints::from(pts))
+                        .color(colour(*rgb))
+                        .width(1.2),
+                );
+            }
+        });
+}
+
+/// Spectra of steady p1 and M2 with the feed and load ripple frequencies marked.
+pub fn spectrum_ui(ui: &mut egui::Ui, trace: &Trace, params: &Params) {
+    let s = SteadySpectra::of_trace(trace, params);
+    let bin = s.p1_mpa.frequency_hz.get(1).copied().unwrap_or(0.0);
+    ui.label(format!(
+        "Amplitude spectra over the last third of the run (resolution {bin:.1} Hz). Marked: the feed ripple's fundamental Ωf/π{} and the load ripple{}.",
+        s.feed_ripple_hz.map_or(" (off)".to_owned(), |f| format!(" = {f:.1} Hz")),
+        s.load_ripple_hz.map_or(" (off)".to_owned(), |f| format!(" = {f:.1} Hz")),
+    ));
+    let height = (ui.available_height() - 8.0) / 2.0;
+    for (k, (title, unit, spectrum, rgb)) in [
+        ("p1", "MPa", &s.p1_mpa, [31, 119, 180]),
+        ("M2", "N·m", &s.m2_nm, [255, 127, 14]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let pts: Vec<[f64; 2]> = spectrum
+            .frequency_hz
+            .iter()
+            .zip(&spectrum.amplitude)
+            .skip(1)
+            .map(|(f, a)| [*f, *a])
+            .collect();
+        // 0 … 200 Hz holds the ripples and their first harmonics; zoom out for the rest.
+        let mut plot = Plot::new(("spectrum", k))
+            .height(height.max(80.0))
+            .default_x_bounds(0.0, 200.0)
+            .link_axis(egui::Id::unique("spectrum-frequency"), [true, false])
+            .legend(Legend::default().position(egui_plot::Corner::RightTop))
+            .y_axis_label(format!("{title} [{unit}]"))
+            .allow_scroll(false);
+        if k == 1 {
+            plot = plot.x_axis_label("f [Hz]");
+        }
+        plot.show(ui, |plot_ui| {
+            plot_ui.line(
+                Line::new(format!("{title} amplitude"), PlotPoints::from(pts))
+                    .color(colour(rgb))
+                    .width(1.2),
+            );
+            if let Some(f) = s.feed_ripple_hz {
+                plot_ui.vline(
+                    VLine::new("feed ripple Ωf/π", f)
+                        .color(Color32::from_rgb(44, 160, 44))
+                        .style(LineStyle::dashed_dense()),
+                );
+            }
+            if let Some(f) = s.load_ripple_hz {
+                plot_ui.vline(
+                    VLine::new("load ripple", f)
+                        .color(Color32::from_rgb(148, 103, 189))
+                        .style(LineStyle::dashed_dense()),
+                );
+            }
+        });
+    }
+}
