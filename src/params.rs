@@ -45,6 +45,22 @@ pub const SHIPPED_PRESETS: &[(&str, &str)] = &[
         "winch-hoist-active",
         include_str!("../presets/winch-hoist-active.toml"),
     ),
+    (
+        "lesson-overshoot-and-valve-lag",
+        include_str!("../presets/lesson-overshoot-and-valve-lag.toml"),
+    ),
+    (
+        "lesson-air-and-stiffness",
+        include_str!("../presets/lesson-air-and-stiffness.toml"),
+    ),
+    (
+        "lesson-motor-size-and-stages",
+        include_str!("../presets/lesson-motor-size-and-stages.toml"),
+    ),
+    (
+        "lesson-feed-ripple",
+        include_str!("../presets/lesson-feed-ripple.toml"),
+    ),
 ];
 
 /// The preset a run uses when none is named.
@@ -68,6 +84,10 @@ pub const PRG22_SIZES: [(f64, f64); 7] = [
 pub struct Params {
     pub name: String,
     pub description: String,
+    /// A short lesson (markdown: what to look at, what to try, what happens and why), shown
+    /// by the explorer beside the knobs; empty for most presets.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub lesson: String,
     pub run: Run,
     pub pump: Pump,
     pub motor: Motor,
@@ -251,6 +271,7 @@ impl Default for Params {
             name: DEFAULT_PRESET.to_owned(),
             description: "The paper's 160 cm³ PRG-22 motor under ideal conditions (Figs. 7-11)"
                 .to_owned(),
+            lesson: String::new(),
             run: Run::default(),
             pump: Pump::default(),
             motor: Motor::default(),
@@ -528,7 +549,7 @@ fn apply_override(table: &mut toml::Table, text: &str) -> Result<(), ParamsError
     };
     let parts: Vec<&str> = key.split('.').collect();
     match parts.as_slice() {
-        [top] if matches!(*top, "name" | "description") => {
+        [top] if matches!(*top, "name" | "description" | "lesson") => {
             table.insert((*top).to_owned(), value);
         }
         [section, field] if !section.is_empty() && !field.is_empty() => {

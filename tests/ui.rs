@@ -398,3 +398,12 @@ fn the_spectrum_view_marks_the_ripples() {
     assert!((s.p1_peak_hz.expect("a peak") - 39.8).abs() <= s.resolution_hz);
     snapshot(&mut h, "spectrum_view");
 }
+
+/// A preset with a lesson shows it beside the knobs.
+#[test]
+fn a_lesson_preset_shows_its_lesson() {
+    let mut h = harness("lesson-overshoot-and-valve-lag", RunMode::Transient);
+    h.get_by_label_contains("The start-up overshoot and the valve's lag");
+    h.get_by_label_contains("the valve's lag, not its setting");
+    snapshot(&mut h, "lesson");
+}

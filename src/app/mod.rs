@@ -631,6 +631,12 @@ impl ExplorerApp {
             .default_size(330.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
+                    if !self.params.lesson.is_empty() {
+                        egui::CollapsingHeader::new("Lesson")
+                            .default_open(true)
+                            .show(ui, |ui| views::lesson_ui(ui, &self.params.lesson));
+                        ui.separator();
+                    }
                     self.pins_ui(ui);
                     let mut p = self.params.clone();
                     let problem = self.problem.clone();

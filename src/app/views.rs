@@ -143,3 +143,72 @@ pub fn spectrum_ui(ui: &mut egui::Ui, trace: &Trace, params: &Params) {
         });
     }
 }
+
+/// A preset's lesson, from its small markdown: `## ` headings, `- ` bullets, `**strong**` and
+/// `*emphasis*` within a paragraph; paragraphs are separated by blank lines.
+pub fn lesson_ui(ui: &mut egui::Ui, lesson: &str) {
+    let mut paragraph = String::new();
+    let flush = |ui: &mut egui::Ui, text: &mut String| {
+        if !text.trim().is_empty() {
+            ui.label(inline_markdown(ui, text.trim()));
+        }
+        text.clear();
+    };
+    for line in lesson.lines() {
+        let l = line.trim_end();
+        if let Some(h) = l.strip_prefix("## ") {
+            flush(ui, &mut paragraph);
+            ui.label(RichText::new(h).strong().size(15.0));
+        } else if let Some(b) = l.strip_prefix("- ") {
+            flush(ui, &mut paragraph);
+            paragraph.push_str("• ");
+            paragraph.push_str(b);
+            flush(ui, &mut paragraph);
+        } else if l.is_empty() {
+            flush(ui, &mut paragraph);
+        } else {
+            if !paragraph.is_empty() {
+                paragraph.push(' ');
+            }
+            paragraph.push_str(l.trim_start());
+        }
+    }
+    flush(ui, &mut paragraph);
+}
+
+/// One paragraph with `**strong**` and `*emphasis*` as a layout job.
+fn inline_markdown(ui: &egui::Ui, text: &str) -> egui::text::LayoutJob {
+    use egui::text::{LayoutJob, TextFormat};
+    let style = ui.style();
+    let font = egui::TextStyle::Body.resolve(style);
+    let normal = ui.visuals().text_color();
+    let strong = ui.visuals().strong_text_color();
+    let mut job = LayoutJob::default();
+    job.wrap.max_width = ui.available_width();
+    let (mut bold, mut italic) = (false, false);
+    let mut rest = text;
+    while !rest.is_empty() {
+        let next = rest.find('*').unwrap_or(rest.len());
+        if next > 0 {
+            job.append(
+                &rest[..next],
+                0.0,
+                TextFormat {
+                    font_id: font.clone(),
+                    color: if bold { strong } else { normal },
+                    italics: italic,
+                    ..Default::default()
+                },
+            );
+        }
+        rest = &rest[next..];
+        if let Some(r) = rest.strip_prefix("**") {
+            bold = !bold;
+            rest = r;
+        } else if let Some(r) = rest.strip_prefix('*') {
+            italic = !italic;
+            rest = r;
+        }
+    }
+    job
+}
