@@ -236,6 +236,13 @@ fn readme_screenshots() {
     h.run_steps(3);
     h.snapshot_options("energy_view", &shots);
 
+    h.get_by_label("Schematic").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "scrub time")
+        .set_value_accesskit(0.012);
+    h.run_steps(3);
+    h.snapshot_options("schematic", &shots);
+
     h.state_mut()
         .load_preset("paper-160-operating")
         .expect("ships");
@@ -406,4 +413,37 @@ fn a_lesson_preset_shows_its_lesson() {
     h.get_by_label_contains("The start-up overshoot and the valve's lag");
     h.get_by_label_contains("the valve's lag, not its setting");
     snapshot(&mut h, "lesson");
+}
+
+/// The schematic follows the scrub time on a finished run: at the start-up peak the line is at
+/// its hottest colour and the valve's port is open; at the end the port is shut.
+#[test]
+fn the_schematic_shows_the_instant_the_user_scrubs_to() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Schematic").click();
+    h.run_steps(3);
+    h.get_by_label_contains("port shut");
+    let peak_t = h.state().summary().expect("computed").peak_p1_time_s;
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "scrub time")
+        .set_value_accesskit(0.012);
+    h.run_steps(3);
+    let got = h.state().scrub_t();
+    assert!(
+        got.is_some_and(|t| (t - 0.012).abs() < 1e-9),
+        "scrubbed to {got:?}"
+    );
+    assert!(peak_t < 0.012);
+    h.get_by_label_contains("port open");
+    snapshot(&mut h, "schematic");
+}
+
+/// Live, the schematic follows the newest sample: its shaft angle moves with the run.
+#[test]
+fn the_schematic_follows_a_live_run() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Live").click();
+    h.get_by_label("Schematic").click();
+    h.run_steps(40);
+    let t = h.state().trace().t_s.last().copied().expect("samples");
+    h.get_by_label_contains(&format!("at t = {t:.4} s"));
 }

@@ -8,6 +8,7 @@
 pub mod controls;
 pub mod engine;
 pub mod plots;
+pub mod schematic;
 pub mod stream;
 pub mod views;
 
@@ -90,8 +91,10 @@ pub struct ExplorerApp {
     stream_pending: Option<Instant>,
     /// Transient mode: show only the first 60 ms (the overshoot and the valve's lag).
     zoom_start_up: bool,
-    /// Traces, energy or spectrum in the central panel.
+    /// Traces, schematic, energy or spectrum in the central panel.
     view: views::View,
+    /// The instant the schematic shows on a finished run [s] (`None`: its end).
+    scrub_t: Option<f64>,
     /// Smoothed frames per second of the UI.
     fps: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
@@ -173,6 +176,7 @@ impl ExplorerApp {
             stream_pending: None,
             zoom_start_up: false,
             view: views::View::Traces,
+            scrub_t: None,
             fps: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
         }
@@ -181,6 +185,11 @@ impl ExplorerApp {
     /// Shows only the first 60 ms of a transient (or the whole run again).
     pub fn set_view(&mut self, view: views::View) {
         self.view = view;
+    }
+
+    /// The instant the schematic shows on a finished run [s].
+    pub fn scrub_t(&self) -> Option<f64> {
+        self.scrub_t
     }
 
     pub fn set_zoom_start_up(&mut self, on: bool) {
@@ -425,6 +434,8 @@ impl ExplorerApp {
             }
             ui.separator();
             ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
+            ui.selectable_value(&mut self.view, views::View::Schematic, "Schematic")
+                .on_hover_text("The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning");
             ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
                 .on_hover_text("Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run");
             ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
@@ -678,6 +689,13 @@ impl ExplorerApp {
                         .as_ref()
                         .filter(|_| self.run_mode == RunMode::Transient),
                     x_range,
+                ),
+                views::View::Schematic => schematic::schematic_view_ui(
+                    ui,
+                    &self.trace,
+                    &self.params,
+                    self.run_mode == RunMode::Live,
+                    &mut self.scrub_t,
                 ),
                 views::View::Energy => {
                     views::energy_ui(ui, &self.trace, &self.params, self.summary.as_ref())

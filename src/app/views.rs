@@ -14,6 +14,7 @@ use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, VLine};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum View {
     Traces,
+    Schematic,
     Energy,
     Spectrum,
 }
