@@ -250,6 +250,21 @@ fn readme_screenshots() {
     h.get_by_label("Spectrum").click();
     h.run_steps(3);
     h.snapshot_options("spectrum_view", &shots);
+
+    h.state_mut().load_preset("paper-160-ideal").expect("ships");
+    h.run_steps(4);
+    h.get_by_label("Sweep").click();
+    h.run_steps(2);
+    h.get_by_label("Run sweep (33 runs)").click();
+    for _ in 0..600 {
+        h.run_steps(1);
+        if !h.state_mut().sweep_panel().running() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    h.run_steps(3);
+    h.snapshot_options("sweep_view", &shots);
 }
 
 #[test]
@@ -446,4 +461,77 @@ fn the_schematic_follows_a_live_run() {
     h.run_steps(40);
     let t = h.state().trace().t_s.last().copied().expect("samples");
     h.get_by_label_contains(&format!("at t = {t:.4} s"));
+}
+
+/// The sweep view: air content × motor size from the current parameters, run in the background
+/// with progress, shown as a curve family; each point is the run the CLI would make.
+#[test]
+fn a_sweep_runs_in_the_background_and_draws_a_curve_family() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Sweep").click();
+    h.run_steps(2);
+    h.get_by_label("Run sweep (33 runs)").click();
+    h.run_steps(1);
+    assert!(
+        h.state_mut().sweep_panel().running(),
+        "it runs in the background"
+    );
+    for _ in 0..600 {
+        if !h.state_mut().sweep_panel().running() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    let panel = h.state_mut().sweep_panel();
+    assert!(
+        !panel.running() && panel.error.is_none(),
+        "{:?}",
+        panel.error
+    );
+    assert_eq!(panel.points.len(), 33);
+    // A point is the same run as made directly: 5 % air on the 630 cm³ motor.
+    let p = panel
+        .points
+        .iter()
+        .find(|p| (p.x - 6.0).abs() < 1e-9 && (p.series - 630.0).abs() < 1e-9)
+        .expect("the point");
+    let direct = hydrodrive::sim::Simulation::run(p.params.clone()).expect("runs");
+    let s = p.summary.as_ref().expect("ran");
+    assert!((s.peak_p1_time_s - direct.peak_p1().0).abs() < 1e-12);
+    h.get_by_label_contains("Click a point");
+    snapshot(&mut h, "sweep_view");
+
+    // Click that point on the plot: its run is loaded into the explorer.
+    let panel = h.state_mut().sweep_panel();
+    let p = panel
+        .points
+        .iter()
+        .find(|p| (p.x - 6.0).abs() < 1e-9 && (p.series - 630.0).abs() < 1e-9)
+        .expect("the point");
+    let y = panel.metric_of(p).expect("a value");
+    let at = panel
+        .transform
+        .as_ref()
+        .expect("drawn")
+        .position_from_point(&egui_plot::PlotPoint::new(p.x, y));
+    h.hover_at(at);
+    h.run_steps(1);
+    h.drag_at(at);
+    h.run_steps(1);
+    h.drop_at(at);
+    h.run_steps(4);
+    let app = h.state();
+    assert!(
+        (app.params().fluid.air_content_pct - 6.0).abs() < 1e-9,
+        "air {}",
+        app.params().fluid.air_content_pct
+    );
+    assert!((app.params().motor.displacement_cm3 - 630.0).abs() < 1e-9);
+    let s = app.summary().expect("recomputed");
+    assert!(
+        (s.peak_p1_time_s - direct.peak_p1().0).abs() < 1e-12,
+        "the clicked run is on the plots"
+    );
 }

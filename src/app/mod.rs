@@ -10,6 +10,7 @@ pub mod engine;
 pub mod plots;
 pub mod schematic;
 pub mod stream;
+pub mod sweep_view;
 pub mod views;
 
 use crate::model::stages::Stages;
@@ -95,6 +96,8 @@ pub struct ExplorerApp {
     view: views::View,
     /// The instant the schematic shows on a finished run [s] (`None`: its end).
     scrub_t: Option<f64>,
+    /// The sweep view's setup, job and result.
+    sweep: sweep_view::SweepPanel,
     /// Smoothed frames per second of the UI.
     fps: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
@@ -177,6 +180,7 @@ impl ExplorerApp {
             zoom_start_up: false,
             view: views::View::Traces,
             scrub_t: None,
+            sweep: sweep_view::SweepPanel::default(),
             fps: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
         }
@@ -185,6 +189,11 @@ impl ExplorerApp {
     /// Shows only the first 60 ms of a transient (or the whole run again).
     pub fn set_view(&mut self, view: views::View) {
         self.view = view;
+    }
+
+    /// The sweep view's state.
+    pub fn sweep_panel(&mut self) -> &mut sweep_view::SweepPanel {
+        &mut self.sweep
     }
 
     /// The instant the schematic shows on a finished run [s].
@@ -438,6 +447,8 @@ impl ExplorerApp {
                 .on_hover_text("The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning");
             ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
                 .on_hover_text("Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run");
+            ui.selectable_value(&mut self.view, views::View::Sweep, "Sweep")
+                .on_hover_text("Vary one or two parameters over ranges, in the background, and compare the runs");
             ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
                 .on_hover_text("Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked");
             ui.separator();
@@ -701,6 +712,12 @@ impl ExplorerApp {
                     views::energy_ui(ui, &self.trace, &self.params, self.summary.as_ref())
                 }
                 views::View::Spectrum => views::spectrum_ui(ui, &self.trace, &self.params),
+                views::View::Sweep => {
+                    if let Some(p) = self.sweep.ui(ui, &self.params) {
+                        self.apply_params(p);
+                        self.view = views::View::Traces;
+                    }
+                }
             }
         });
         self.dialog_ui(&ctx);

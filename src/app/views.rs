@@ -17,6 +17,7 @@ pub enum View {
     Schematic,
     Energy,
     Spectrum,
+    Sweep,
 }
 
 /// Power of the pump, the motor shaft, the valve and the leakages at each sample [kW].
