@@ -535,3 +535,16 @@ fn a_sweep_runs_in_the_background_and_draws_a_curve_family() {
         "the clicked run is on the plots"
     );
 }
+
+/// The schematic draws the pilot-operated valve with its pilot stage.
+#[test]
+fn the_schematic_draws_the_pilot_valve() {
+    let mut h = harness("paper-160-pilot", RunMode::Transient);
+    h.get_by_label("Schematic").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "scrub time")
+        .set_value_accesskit(0.02);
+    h.run_steps(3);
+    h.get_by_label_contains("port open");
+    snapshot(&mut h, "schematic_pilot");
+}

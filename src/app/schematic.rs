@@ -241,8 +241,54 @@ pub fn schematic_ui(
     }
     let kind = match params.valve.kind {
         ValveKind::Direct => "direct-acting safety valve",
-        ValveKind::Pilot => "pilot-operated safety valve (main stage)",
+        ValveKind::Pilot => "pilot-operated safety valve",
     };
+    if params.valve.kind == ValveKind::Pilot {
+        // The pilot stage: a small poppet on its stiff spring above the main stage's spring
+        // chamber, fed through the balancing orifice (the dashed line) and draining to the tank.
+        let pilot = Rect::from_center_size(body.center_top() + vec2(0.0, -30.0), vec2(34.0, 26.0));
+        p.rect_stroke(pilot, 2.0, Stroke::new(2.0, text), StrokeKind::Inside);
+        p.add(egui::Shape::convex_polygon(
+            vec![
+                pilot.center_bottom() + vec2(0.0, -2.0),
+                pilot.center() + vec2(-6.0, 0.0),
+                pilot.center() + vec2(6.0, 0.0),
+            ],
+            line_c,
+            Stroke::NONE,
+        ));
+        for k in 0..3 {
+            let y = pilot.top() + 3.0 + k as f32 * 3.0;
+            p.line_segment(
+                [
+                    pos2(pilot.center().x - 8.0, y),
+                    pos2(pilot.center().x + 8.0, y + 2.0),
+                ],
+                Stroke::new(1.0, text),
+            );
+        }
+        p.add(egui::Shape::dashed_line(
+            &[
+                body.left_bottom() + vec2(-6.0, -4.0),
+                body.left_top() + vec2(-6.0, 0.0),
+                pilot.left_center(),
+            ],
+            Stroke::new(1.5, dim),
+            4.0,
+            3.0,
+        ));
+        p.line_segment(
+            [pilot.right_center(), pilot.right_center() + vec2(20.0, 0.0)],
+            ret,
+        );
+        p.text(
+            pilot.right_top() + vec2(6.0, -4.0),
+            Align2::LEFT_BOTTOM,
+            "pilot",
+            font.clone(),
+            dim,
+        );
+    }
     p.text(
         body.left_top() + vec2(-8.0, 0.0),
         Align2::RIGHT_TOP,
