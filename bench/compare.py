@@ -8,7 +8,7 @@ a reference, hydrodrive at rel_tol 1e-11. Then the time ratio at equal accuracy,
 work-precision picture (error against wall time, log-log, one panel per preset).
 
 Timing: hydrodrive's own `wall_time_s` (the in-process solve, sampling included, no process
-start), the minimum over several invocations; the peers' solve loop (integration, sampling,
+start), the best of several solves in one process (`run --repeat N`); the peers' solve loop (integration, sampling,
 peak; not the imports or the preset read), the best of a few repeats where a run is short.
 Every run uses rtol as given and atol = rtol * (a size per state), hydrodrive's rule.
 
@@ -63,8 +63,9 @@ def log(msg):
 
 # ---- hydrodrive ------------------------------------------------------------------------------
 
-def hd_run(hd, preset, tol, csv=None):
-    cmd = [hd, "run", "--preset", preset, "--set", f"run.rel_tol={tol:g}", "--json"]
+def hd_run(hd, preset, tol, csv=None, repeat=1):
+    cmd = [hd, "run", "--preset", preset, "--set", f"run.rel_tol={tol:g}", "--json",
+           "--repeat", str(repeat)]
     if csv:
         cmd += ["--csv", csv]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -81,8 +82,9 @@ def read_csv(path):
 
 def hd_case(hd, preset, tol, repeats, tmp):
     csv = os.path.join(tmp, f"{preset}-{tol:g}.csv")
-    first = hd_run(hd, preset, tol, csv)
-    walls = [first["wall_time_s"]] + [hd_run(hd, preset, tol)["wall_time_s"] for _ in range(repeats - 1)]
+    # Timed warm, as the peers are: the best of `repeats` solves in one process.
+    first = hd_run(hd, preset, tol, csv, repeat=repeats)
+    walls = [first["wall_time_s"]]
     trace = read_csv(csv)
     return {
         "solver": "hydrodrive",

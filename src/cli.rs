@@ -76,6 +76,10 @@ pub struct RunArgs {
     /// Print the summary as one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Solve N times in this process and report the fastest wall time (for benchmarks: timed
+    /// warm, as the Python peers of bench/compare.sh are); the outputs are those of the last run
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
 }
 
 #[derive(clap::Args, Debug)]
@@ -187,10 +191,19 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
     for w in params.warnings() {
         eprintln!("warning: {w}");
     }
-    let started = std::time::Instant::now();
-    let mut sim = Simulation::new(params).map_err(|e| Failure::Input(e.to_string()))?;
-    let failure = sim.run_to_end().err();
-    let wall = started.elapsed().as_secs_f64();
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..args.repeat {
+        let started = std::time::Instant::now();
+        let mut sim = Simulation::new(params.clone()).map_err(|e| Failure::Input(e.to_string()))?;
+        let failure = sim.run_to_end().err();
+        best = best.min(started.elapsed().as_secs_f64());
+        last = Some((sim, failure));
+    }
+    let Some((sim, failure)) = last else {
+        return Err(Failure::Input("--repeat must be at least 1".to_owned()));
+    };
+    let wall = best;
     let mut summary = Summary::of(&sim);
     summary.wall_time_s = wall;
     if let Some(path) = &args.csv {

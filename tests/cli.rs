@@ -268,3 +268,19 @@ fn connect_to_a_viewer_that_never_answers_gives_up_with_one_line() {
         "the run itself still reports"
     );
 }
+
+/// `--repeat N` solves N times and reports the fastest; the figures are the same run's, and a
+/// repeat of 0 is refused as bad input.
+#[test]
+fn repeat_reports_the_same_run_and_refuses_zero() {
+    let once = hydrodrive(&["run", "--json"]);
+    let many = hydrodrive(&["run", "--json", "--repeat", "3"]);
+    assert!(once.status.success() && many.status.success());
+    let a: serde_json::Value = serde_json::from_str(stdout(&once).trim()).expect("json");
+    let b: serde_json::Value = serde_json::from_str(stdout(&many).trim()).expect("json");
+    assert_eq!(a["peak_p1_mpa"], b["peak_p1_mpa"]);
+    assert_eq!(a["solver"], b["solver"]);
+    assert!(b["wall_time_s"].as_f64().expect("a time") > 0.0);
+    let zero = hydrodrive(&["run", "--repeat", "0"]);
+    assert_eq!(zero.status.code(), Some(2), "{}", stderr(&zero));
+}
