@@ -36,13 +36,12 @@ pub struct Linearisation {
 
 /// J = ∂f/∂y of the drive at `(t, y)` in `mode`, over the states it uses (4 or 7).
 pub fn jacobian(drive: &Drive, mode: Mode, t: f64, y: &State) -> DMatrix<f64> {
-    let n = if drive.pilot.is_some() { NSTATE } else { 4 };
     if drive.pilot.is_none() {
         let (j, _) = drive.jacobian_direct(mode, t, y);
         return DMatrix::from_fn(4, 4, |r, c| j[(r, c)]);
     }
     let scale = drive.state_scale();
-    DMatrix::from_fn(n, n, |r, c| {
+    DMatrix::from_fn(NSTATE, NSTATE, |r, c| {
         let h = 1e-6 * y[c].abs().max(scale[c]);
         let (mut yp, mut ym) = (*y, *y);
         yp[c] += h;
@@ -125,7 +124,7 @@ impl Spectrum {
     }
 }
 
-/// The steady window of a trace (the summary's: the last third) as `(values, dt)` of a signal.
+/// The rows of a trace's steady window (the summary's: the last third).
 fn steady_rows(trace: &Trace) -> std::ops::Range<usize> {
     let n = trace.len();
     n - ((n as f64 * STEADY_WINDOW_FRACTION) as usize).min(n)..n

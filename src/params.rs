@@ -961,16 +961,7 @@ impl Params {
     /// pilot valve the inlet pressure at which its main port starts to open with the pilot
     /// just cracked, kp·x0p/Ap + km·(x0m + xzm)/Am (`model/pilot_valve.rs`). Both above p2.
     pub fn cracking_pressure_mpa(&self) -> f64 {
-        let v = &self.valve;
-        let area = |d_mm: f64| std::f64::consts::PI * d_mm.powi(2) / 4.0;
-        let main = v.spring_rate_n_per_mm * (v.preload_mm + v.overlap_mm) / area(v.diameter_mm);
-        let pilot = match v.kind {
-            ValveKind::Direct => 0.0,
-            ValveKind::Pilot => {
-                v.pilot_spring_rate_n_per_mm * v.pilot_preload_mm / area(v.pilot_seat_diameter_mm)
-            }
-        };
-        main + pilot + self.circuit.outlet_mpa
+        crate::model::Drive::from_params(self).valve_setting_pa() * 1e-6 + self.circuit.outlet_mpa
     }
 
     /// The pressure the steady load needs: p2 + 2π·Mc0/(V2·ηm) [MPa].

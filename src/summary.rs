@@ -115,6 +115,7 @@ impl Summary {
         let t0 = tr.t_s.first().copied().unwrap_or(0.0);
         let from = t_end - STEADY_WINDOW_FRACTION * (t_end - t0);
         let (peak_time, peak) = sim.peak_p1();
+        let books = sim.ledger();
         Self {
             preset: sim.params().name.clone(),
             t_end_s: sim.t_s(),
@@ -133,7 +134,7 @@ impl Summary {
                 .fold(0.0f64, |a, q| a.max(q * M3_S_TO_LPM)),
             cracking_pressure_mpa: sim.params().cracking_pressure_mpa(),
             energy_kj: {
-                let e = &sim.ledger().energies;
+                let e = &books.energies;
                 EnergyKj {
                     pump: e.pump_j * 1e-3,
                     motor_shaft: e.motor_shaft_j * 1e-3,
@@ -142,7 +143,7 @@ impl Summary {
                 }
             },
             volume_balance_l: {
-                let v = &sim.ledger().volumes;
+                let v = &books.volumes;
                 VolumeBalanceL {
                     pump_geometric: v.pump_geometric_m3 * 1e3,
                     pump_losses: v.pump_losses_m3 * 1e3,

@@ -181,14 +181,9 @@ fn any_override() -> impl Strategy<Value = String> {
     ]
 }
 
-/// Inputs accepted and refused so far, over all generators (reported in a time-bounded run).
-static ACCEPTED: AtomicU64 = AtomicU64::new(0);
-static REFUSED: AtomicU64 = AtomicU64::new(0);
-
-/// What every outcome must satisfy.
-fn check(outcome: Result<Params, ParamsError>, origin: &str) -> Result<(), TestCaseError> {
-    let counter = if outcome.is_ok() { &ACCEPTED } else { &REFUSED };
-    counter.fetch_add(1, Ordering::Relaxed);
+/// What every outcome must satisfy; `Ok(true)` if the input was accepted.
+fn check(outcome: Result<Params, ParamsError>, origin: &str) -> Result<bool, TestCaseError> {
+    let accepted = outcome.is_ok();
     match outcome {
         Ok(p) => {
             for key in Params::numeric_keys() {
@@ -209,7 +204,7 @@ fn check(outcome: Result<Params, ParamsError>, origin: &str) -> Result<(), TestC
             );
         }
     }
-    Ok(())
+    Ok(accepted)
 }
 
 fn source(text: String) -> PresetSource {
@@ -220,9 +215,13 @@ fn source(text: String) -> PresetSource {
 }
 
 /// Runs `test` on cases from `strategy`: [`CASES`] of them, or for `HYDRODRIVE_FUZZ_SECS / 4`
-/// seconds when that is set.
-fn fuzz<S: Strategy>(name: &str, strategy: S, test: impl Fn(S::Value) -> Result<(), TestCaseError>)
-where
+/// seconds when that is set. Both outcomes must occur (a generator whose inputs are all
+/// refused, or all accepted, would leave half of `check` untested).
+fn fuzz<S: Strategy>(
+    name: &str,
+    strategy: S,
+    test: impl Fn(S::Value) -> Result<bool, TestCaseError>,
+) where
     S::Value: std::fmt::Debug,
 {
     let budget = std::env::var("HYDRODRIVE_FUZZ_SECS")
@@ -237,9 +236,15 @@ where
     };
     let start = Instant::now();
     let mut tried = 0u64;
+    let (accepted, refused) = (AtomicU64::new(0), AtomicU64::new(0));
+    let counted = |v: S::Value| {
+        let counter = if test(v)? { &accepted } else { &refused };
+        counter.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    };
     loop {
         // A runner runs its cases once; each batch gets a fresh one, with fresh random inputs.
-        if let Err(e) = TestRunner::new(config.clone()).run(&strategy, &test) {
+        if let Err(e) = TestRunner::new(config.clone()).run(&strategy, counted) {
             panic!("{name}: {e}");
         }
         tried += u64::from(batch);
@@ -248,19 +253,24 @@ where
             _ => break,
         }
     }
+    let (accepted, refused) = (accepted.into_inner(), refused.into_inner());
     if budget.is_some() {
         println!(
-            "{name}: {tried} cases in {:.1} s, no failure (so far over all generators: {} accepted, {} refused)",
-            start.elapsed().as_secs_f64(),
-            ACCEPTED.load(Ordering::Relaxed),
-            REFUSED.load(Ordering::Relaxed)
+            "{name}: {tried} cases in {:.1} s, no failure ({accepted} accepted, {refused} refused)",
+            start.elapsed().as_secs_f64()
         );
     }
+    assert!(
+        accepted > 0 && refused > 0,
+        "{name}: {accepted} accepted, {refused} refused: one outcome went untested"
+    );
 }
 
 #[test]
 fn arbitrary_text_as_a_preset() {
-    fuzz("arbitrary text", any::<String>(), |text| {
+    // Now and then the empty file, which is a valid preset (every key has its default).
+    let text = prop_oneof![1 => Just(String::new()), 15 => any::<String>()];
+    fuzz("arbitrary text", text, |text| {
         check(source(text).resolve(&[]), LABEL)
     });
 }

@@ -152,17 +152,42 @@ proptest! {
         }
     }
 
-    /// A reactive load with no ripple in feed or load, run long enough to settle: where the shaft
-    /// has settled turning, M2 = Mc (within 1 %).
-    #[test]
-    fn a_settled_drive_holds_m2_equal_to_mc(mut p in any_params()) {
+}
+
+/// A reactive load with no ripple in feed or load, run long enough to settle: where the shaft
+/// has settled turning, M2 = Mc (within 1 %). The property must be tested, not skipped: a
+/// fair share of the cases (18 of 48 when written) has to settle.
+#[test]
+fn a_settled_drive_holds_m2_equal_to_mc() {
+    use proptest::test_runner::{Config, TestRunner};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let settled = AtomicUsize::new(0);
+    let cases = 48;
+    TestRunner::new(Config {
+        cases,
+        ..Config::default()
+    })
+    .run(&any_params(), |mut p| {
         p.run.t_end_s = 1.5;
         p.load.kind = LoadKind::Reactive;
         p.load.ripple_nm = 0.0;
         p.feed_ripple.depth = 0.0;
         let mut sim = Simulation::new(p.clone()).expect("valid parameters make a simulation");
-        if sim.run_to_end().is_ok() && let Some((m2, mc)) = settled_torques(&p, &sim) {
-            prop_assert!((m2 - mc).abs() <= 0.01 * mc, "settled with M2 = {m2:.2} N·m but Mc = {mc:.2} N·m");
+        if sim.run_to_end().is_ok()
+            && let Some((m2, mc)) = settled_torques(&p, &sim)
+        {
+            settled.fetch_add(1, Ordering::Relaxed);
+            prop_assert!(
+                (m2 - mc).abs() <= 0.01 * mc,
+                "settled with M2 = {m2:.2} N·m but Mc = {mc:.2} N·m"
+            );
         }
-    }
+        Ok(())
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let n = settled.load(Ordering::Relaxed);
+    assert!(
+        n >= cases as usize / 6,
+        "only {n} of {cases} cases settled: the property went untested"
+    );
 }

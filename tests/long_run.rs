@@ -11,7 +11,7 @@
 //! cargo test --release --test long_run -- --ignored
 //! ```
 
-use hydrodrive::app::engine::{Command, Engine, LIVE_WINDOW_S, Rate, RunMode};
+use hydrodrive::app::engine::{Command, Engine, LIVE_WINDOW_S, MAX_CHUNK_S, Rate, RunMode};
 use hydrodrive::params::{Params, PresetSource};
 use hydrodrive::trace::Trace;
 
@@ -56,7 +56,7 @@ fn live_run(name: &str, t_end_s: f64) -> (WindowStats, WindowStats) {
     engine.handle(Command::SetRate(Rate::AsFastAsPossible), &mut out);
     let (mut early, mut heap_max, mut rows_max) = (None, 0usize, 0usize);
     // The worker's chunk at full speed.
-    let chunk_s: f64 = 0.05;
+    let chunk_s = MAX_CHUNK_S;
     while engine.simulation().t_s() < t_end_s - 1e-9 {
         out.clear();
         engine.advance(chunk_s.min(t_end_s - engine.simulation().t_s()), &mut out);

@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 /// Simulated time kept in the live trace [s].
 pub const LIVE_WINDOW_S: f64 = 20.0;
 /// Longest stretch of simulated time one live advance takes at "as fast as possible" [s].
-const MAX_CHUNK_S: f64 = 0.05;
+pub const MAX_CHUNK_S: f64 = 0.05;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum RunMode {

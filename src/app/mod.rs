@@ -187,10 +187,6 @@ impl ExplorerApp {
     }
 
     /// Shows only the first 60 ms of a transient (or the whole run again).
-    pub fn set_view(&mut self, view: views::View) {
-        self.view = view;
-    }
-
     /// The sweep view's state.
     pub fn sweep_panel(&mut self) -> &mut sweep_view::SweepPanel {
         &mut self.sweep

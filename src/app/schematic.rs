@@ -32,18 +32,14 @@ pub fn pressure_colour(p_mpa: f64) -> Color32 {
     Color32::from_rgb(mix(0), mix(1), mix(2))
 }
 
-/// The shaft angle at each row [rad]: the trapezoidal integral of ω2 from the trace's start.
-pub fn shaft_angles(trace: &Trace) -> Vec<f64> {
-    let mut out = Vec::with_capacity(trace.len());
-    let mut theta = 0.0;
-    for i in 0..trace.len() {
-        if i > 0 {
-            let dt = trace.t_s[i] - trace.t_s[i - 1];
-            theta += 0.5 * dt * (trace.omega2_rad_s[i] + trace.omega2_rad_s[i - 1]);
-        }
-        out.push(theta);
-    }
-    out
+/// The shaft angle at row `i` [rad]: the trapezoidal integral of ω2 from the trace's start.
+pub fn shaft_angle(trace: &Trace, i: usize) -> f64 {
+    (1..=i.min(trace.len().saturating_sub(1)))
+        .map(|k| {
+            0.5 * (trace.t_s[k] - trace.t_s[k - 1])
+                * (trace.omega2_rad_s[k] + trace.omega2_rad_s[k - 1])
+        })
+        .sum()
 }
 
 fn arrow(p: &egui::Painter, from: Pos2, dir: Vec2, len: f32, c: Color32) {
@@ -387,10 +383,9 @@ pub fn schematic_view_ui(
     } else {
         scrub_t.and_then(|t| trace.index_at(t)).unwrap_or(n - 1)
     };
-    let angles = shaft_angles(trace);
     let h = (ui.available_height() * 0.58).max(240.0);
     let (rect, resp) = ui.allocate_exact_size(vec2(ui.available_width(), h), egui::Sense::hover());
-    schematic_ui(ui, rect, trace, params, i, angles[i]);
+    schematic_ui(ui, rect, trace, params, i, shaft_angle(trace, i));
     // What the picture shows, in words: for screen readers and the UI tests.
     let x_mm = trace.valve_x_m[i] * 1e3;
     let port = if x_mm > params.valve.overlap_mm {

@@ -79,7 +79,7 @@ pub struct Point {
 }
 
 struct Job {
-    handle: JoinHandle<Result<Vec<Point>, String>>,
+    handle: JoinHandle<Vec<Point>>,
     done: Arc<AtomicUsize>,
     total: usize,
 }
@@ -178,8 +178,7 @@ impl SweepPanel {
             let runs = run(planned, &|| {
                 counter.fetch_add(1, Ordering::Relaxed);
             });
-            Ok(runs
-                .into_iter()
+            runs.into_iter()
                 .map(|r| {
                     let x = r.params.value(k1).unwrap_or(f64::NAN);
                     let series = k2.and_then(|k| r.params.value(k)).unwrap_or(0.0);
@@ -190,7 +189,7 @@ impl SweepPanel {
                         params: r.params,
                     }
                 })
-                .collect())
+                .collect()
         });
         self.points.clear();
         self.job = Some(Job {
@@ -208,8 +207,7 @@ impl SweepPanel {
         }
         if let Some(job) = self.job.take() {
             match job.handle.join() {
-                Ok(Ok(points)) => self.points = points,
-                Ok(Err(e)) => self.error = Some(e),
+                Ok(points) => self.points = points,
                 Err(_) => self.error = Some("the sweep's thread failed".to_owned()),
             }
         }

@@ -23,20 +23,14 @@ pub enum View {
 /// Power of the pump, the motor shaft, the valve and the leakages at each sample [kW].
 pub fn power_traces(trace: &Trace, params: &Params) -> [Vec<[f64; 2]>; 4] {
     let drive = Drive::from_params(params);
-    let (m, pm) = (&drive.motor, &drive.pump);
     let mut out: [Vec<[f64; 2]>; 4] = Default::default();
+    let kw = 1e-3;
     for i in 0..trace.len() {
         let (t, p1) = (trace.t_s[i], trace.p1_pa[i]);
-        // (p1 − p0')(Q11 + Q21) + (p1 − p0)·Q12 + (p1 − p2)·Q22, as in the run's books.
-        let leak = (p1 - drive.drain_pa)
-            * (pm.leakage(p1, drive.drain_pa) + m.leakage(p1, drive.drain_pa))
-            + (p1 - drive.suction_pa) * pm.flow_over(p1, drive.suction_pa)
-            + (p1 - drive.outlet_pa) * m.flow_over(p1 - drive.outlet_pa);
-        let kw = 1e-3;
         out[0].push([t, p1 * trace.q1_m3_s[i] * kw]);
         out[1].push([t, trace.m2_nm[i] * trace.omega2_rad_s[i] * kw]);
         out[2].push([t, (p1 - drive.outlet_pa) * trace.q3_m3_s[i] * kw]);
-        out[3].push([t, leak * kw]);
+        out[3].push([t, drive.leakage_power_w(p1) * kw]);
     }
     out
 }

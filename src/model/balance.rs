@@ -138,7 +138,6 @@ impl Ledger {
         let mut v = Volumes::default();
         let mut e = Energies::default();
         let mut e_min = f64::INFINITY;
-        let pump_share = drive.pump.node_volume_m3() / drive.node_volume_m3();
         for (s, w) in GL2 {
             let t = seg.t0 + s * h;
             let y: State = seg.state_at(t);
@@ -146,22 +145,17 @@ impl Ledger {
             let wh = w * h;
             let p1 = y[super::P1];
             e_min = e_min.min(f.modulus_pa);
-            // q1 (MODEL.md): the pump's flows less what its own volume takes, (V1 + V10)/2/E ·
-            // dp1/dt = (V1 + V10)/2 / Vc · net.
-            let q1 = f.q10 - f.q11 - f.q12 - f.q14 - pump_share * f.net();
+            let o = drive.outputs_from(&f, &y);
             v.pump_geometric_m3 += wh * f.q10;
             v.pump_losses_m3 += wh * (f.q11 + f.q12 + f.q14);
             v.motor_geometric_m3 += wh * f.q20;
             v.motor_losses_m3 += wh * (f.q21 + f.q22 + f.q24);
             v.valve_m3 += wh * f.q3;
             v.spool_swept_m3 += wh * f.swept;
-            e.pump_j += wh * p1 * q1;
-            e.motor_shaft_j += wh * f.m2_nm * y[super::OMEGA2];
+            e.pump_j += wh * p1 * o.q1_m3_s;
+            e.motor_shaft_j += wh * o.m2_nm * o.omega2_rad_s;
             e.valve_loss_j += wh * (p1 - drive.outlet_pa) * f.q3;
-            e.leakage_loss_j += wh
-                * ((p1 - drive.drain_pa) * (f.q11 + f.q21)
-                    + (p1 - drive.suction_pa) * f.q12
-                    + (p1 - drive.outlet_pa) * f.q22);
+            e.leakage_loss_j += wh * drive.leakage_power_w(p1);
         }
         let p_big = seg.y0[super::P1].abs().max(seg.y1[super::P1].abs());
         v.tolerance_m3 = drive.node_volume_m3() / e_min * 2.0 * (atol_p1_pa + rtol * p_big);

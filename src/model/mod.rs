@@ -340,8 +340,13 @@ impl Drive {
 
     /// The outputs of MODEL.md at `(t, y)` in `mode`.
     pub fn outputs(&self, mode: Mode, t_s: f64, y: &State) -> Outputs {
-        let f = self.flows(mode, t_s, y);
-        let dp1_dt = self.pressure_rate(&f);
+        self.outputs_from(&self.flows(mode, t_s, y), y)
+    }
+
+    /// The outputs from the node's flows `f` at state `y` (what [`Self::outputs`] computes,
+    /// for a caller that has the flows already).
+    pub fn outputs_from(&self, f: &Flows, y: &State) -> Outputs {
+        let dp1_dt = self.pressure_rate(f);
         let e = f.modulus_pa;
         Outputs {
             p1_pa: y[P1],
@@ -354,6 +359,16 @@ impl Drive {
             e_pa: e,
             mc_nm: f.mc_nm,
         }
+    }
+
+    /// Power lost in the leakages and flow-overs of pump and motor at line pressure `p1` [W]:
+    /// (p1 − p0')(Q11 + Q21) + (p1 − p0)·Q12 + (p1 − p2)·Q22.
+    pub fn leakage_power_w(&self, p1_pa: f64) -> f64 {
+        let (pm, m) = (&self.pump, &self.motor);
+        (p1_pa - self.drain_pa)
+            * (pm.leakage(p1_pa, self.drain_pa) + m.leakage(p1_pa, self.drain_pa))
+            + (p1_pa - self.suction_pa) * pm.flow_over(p1_pa, self.suction_pa)
+            + (p1_pa - self.outlet_pa) * m.flow_over(p1_pa - self.outlet_pa)
     }
 
     /// A scale for each state: the absolute tolerance is `rtol` times this.
