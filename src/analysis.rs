@@ -115,12 +115,17 @@ impl Spectrum {
 
     /// The frequency of the highest bin above `min_hz` [Hz].
     pub fn peak_hz(&self, min_hz: f64) -> Option<f64> {
+        self.peak(min_hz).map(|(f, _)| f)
+    }
+
+    /// The highest bin above `min_hz`: its frequency [Hz] and amplitude (the signal's unit).
+    pub fn peak(&self, min_hz: f64) -> Option<(f64, f64)> {
         self.frequency_hz
             .iter()
             .zip(&self.amplitude)
             .filter(|(f, _)| **f >= min_hz)
             .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(f, _)| *f)
+            .map(|(f, a)| (*f, *a))
     }
 }
 

@@ -81,7 +81,11 @@ pub struct VolumeBalanceL {
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SpectrumPeaks {
     pub p1_peak_hz: Option<f64>,
+    /// The p1 peak's amplitude [MPa]: tiny where the run holds steady and only settles.
+    pub p1_peak_amplitude_mpa: Option<f64>,
     pub m2_peak_hz: Option<f64>,
+    /// The M2 peak's amplitude [N·m].
+    pub m2_peak_amplitude_nm: Option<f64>,
     /// The spectra's resolution [Hz].
     pub resolution_hz: f64,
     pub feed_ripple_hz: Option<f64>,
@@ -161,8 +165,10 @@ impl Summary {
                 let sp = crate::analysis::SteadySpectra::of(sim);
                 let bin = sp.p1_mpa.frequency_hz.get(1).copied().unwrap_or(0.0);
                 SpectrumPeaks {
-                    p1_peak_hz: sp.p1_mpa.peak_hz(bin),
-                    m2_peak_hz: sp.m2_nm.peak_hz(bin),
+                    p1_peak_hz: sp.p1_mpa.peak(bin).map(|p| p.0),
+                    p1_peak_amplitude_mpa: sp.p1_mpa.peak(bin).map(|p| p.1),
+                    m2_peak_hz: sp.m2_nm.peak(bin).map(|p| p.0),
+                    m2_peak_amplitude_nm: sp.m2_nm.peak(bin).map(|p| p.1),
                     resolution_hz: bin,
                     feed_ripple_hz: sp.feed_ripple_hz,
                     load_ripple_hz: sp.load_ripple_hz,
@@ -253,10 +259,14 @@ impl Summary {
         }
         let hz = |v: Option<f64>| v.map_or_else(|| "none".to_owned(), |f| format!("{f:.1} Hz"));
         let sp = &self.spectrum;
+        let at = |f: Option<f64>, a: Option<f64>, unit: &str| match (f, a) {
+            (Some(f), Some(a)) => format!("{f:.1} Hz ({a:.2e} {unit})"),
+            _ => "none".to_owned(),
+        };
         line(format!(
             "spectrum peaks    p1 {}, M2 {} (± {:.1} Hz; feed ripple {}, load ripple {})",
-            hz(sp.p1_peak_hz),
-            hz(sp.m2_peak_hz),
+            at(sp.p1_peak_hz, sp.p1_peak_amplitude_mpa, "MPa"),
+            at(sp.m2_peak_hz, sp.m2_peak_amplitude_nm, "N·m"),
             sp.resolution_hz,
             hz(sp.feed_ripple_hz),
             hz(sp.load_ripple_hz)
