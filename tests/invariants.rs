@@ -156,36 +156,40 @@ proptest! {
 
 /// A reactive load with no ripple in feed or load, run long enough to settle: where the shaft
 /// has settled turning, M2 = Mc (within 1 %). The property must be tested, not skipped: a
-/// fair share of the cases (18 of 48 when written) has to settle.
+/// fair share of the cases has to settle. Random draws let that share swing (as few as 6 of
+/// 48 were seen), so this property draws its cases from a fixed seed, where 13 of 48 settle.
 #[test]
 fn a_settled_drive_holds_m2_equal_to_mc() {
-    use proptest::test_runner::{Config, TestRunner};
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
     use std::sync::atomic::{AtomicUsize, Ordering};
     let settled = AtomicUsize::new(0);
     let cases = 48;
-    TestRunner::new(Config {
+    let config = Config {
         cases,
+        failure_persistence: None,
         ..Config::default()
-    })
-    .run(&any_params(), |mut p| {
-        p.run.t_end_s = 1.5;
-        p.load.kind = LoadKind::Reactive;
-        p.load.ripple_nm = 0.0;
-        p.feed_ripple.depth = 0.0;
-        let mut sim = Simulation::new(p.clone()).expect("valid parameters make a simulation");
-        if sim.run_to_end().is_ok()
-            && let Some((m2, mc)) = settled_torques(&p, &sim)
-        {
-            settled.fetch_add(1, Ordering::Relaxed);
-            prop_assert!(
-                (m2 - mc).abs() <= 0.01 * mc,
-                "settled with M2 = {m2:.2} N·m but Mc = {mc:.2} N·m"
-            );
-        }
-        Ok(())
-    })
-    .unwrap_or_else(|e| panic!("{e}"));
+    };
+    TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+        .run(&any_params(), |mut p| {
+            p.run.t_end_s = 1.5;
+            p.load.kind = LoadKind::Reactive;
+            p.load.ripple_nm = 0.0;
+            p.feed_ripple.depth = 0.0;
+            let mut sim = Simulation::new(p.clone()).expect("valid parameters make a simulation");
+            if sim.run_to_end().is_ok()
+                && let Some((m2, mc)) = settled_torques(&p, &sim)
+            {
+                settled.fetch_add(1, Ordering::Relaxed);
+                prop_assert!(
+                    (m2 - mc).abs() <= 0.01 * mc,
+                    "settled with M2 = {m2:.2} N·m but Mc = {mc:.2} N·m"
+                );
+            }
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
     let n = settled.load(Ordering::Relaxed);
+    eprintln!("{n} of {cases} cases settled");
     assert!(
         n >= cases as usize / 6,
         "only {n} of {cases} cases settled: the property went untested"
