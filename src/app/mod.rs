@@ -490,7 +490,7 @@ impl ExplorerApp {
                     if let (Some(f), Some(z)) = (s.linearised.natural_frequency_hz, s.linearised.damping_ratio) {
                         item(ui, "f_n", format!("{f:.1} Hz ζ {z:.2}"), "Hydraulic natural frequency and damping ratio: the line's fluid spring (E/Vc) against the motor's inertia, from the drive linearised where the run ends. Less air or a bigger motor raise it; leakage and the valve damp it.");
                     }
-                    item(ui, "valve heat", format!("{:.1} kJ of {:.1}", s.energy_kj.valve_loss, s.energy_kj.pump), "Energy the safety valve burnt over the run, of what the pump delivered.");
+                    item(ui, "valve heat", format!("{:.1} kJ ({:.0} %)", s.energy_kj.valve_loss, 100.0 * s.energy_kj.valve_loss / s.energy_kj.pump.max(f64::MIN_POSITIVE)), "Energy the safety valve burnt over the run, and its share of what the pump delivered.");
                 }
                 _ => {
                     let i = self.trace.len().saturating_sub(1);
