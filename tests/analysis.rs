@@ -2,20 +2,13 @@
 //! and against the oscillation of the 630 cm³ start-up, and the steady spectrum's peaks against
 //! the ripples that cause them.
 
+mod common;
+use common::preset;
 use hydrodrive::analysis::{SteadySpectra, linearise, linearise_now};
 use hydrodrive::model::load::ShaftMode;
 use hydrodrive::model::relief_valve::SpoolMode;
 use hydrodrive::model::{Drive, Mode, State};
-use hydrodrive::params::{Params, PresetSource};
 use hydrodrive::sim::Simulation;
-
-fn preset(name: &str, sets: &[&str]) -> Params {
-    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
-    PresetSource::find(name)
-        .expect("ships")
-        .resolve(&sets)
-        .expect("valid")
-}
 
 /// No leakage, no compression flows: at the equilibrium (p1 carrying the load, ω2 = Q10/D)
 /// the line's fluid spring E/Vc against the inertia gives ωn² = (E/Vc)·D²·ηm/J, undamped.

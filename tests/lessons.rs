@@ -2,17 +2,13 @@
 //! at, what to try and what happens and why, ties itself to the paper's figures — and the
 //! numbers it quotes are what the model gives.
 
+mod common;
 use hydrodrive::params::{Params, PresetSource, SHIPPED_PRESETS};
 use hydrodrive::sim::Simulation;
 use hydrodrive::summary::Summary;
 
 fn run(name: &str, sets: &[&str]) -> Summary {
-    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
-    let p = PresetSource::find(name)
-        .expect("ships")
-        .resolve(&sets)
-        .expect("valid");
-    Summary::of(&Simulation::run(p).expect("runs"))
+    Summary::of(&Simulation::run(common::preset(name, sets)).expect("runs"))
 }
 
 fn near(got: f64, quoted: f64, rel: f64) -> bool {

@@ -1,16 +1,10 @@
 //! The pilot-operated safety valve and the active load, as first-class choices (issue 7).
 
-use hydrodrive::params::{LoadKind, Params, PresetSource, ValveKind};
+mod common;
+use common::preset;
+use hydrodrive::params::{LoadKind, ValveKind};
 use hydrodrive::sim::Simulation;
 use hydrodrive::summary::Summary;
-
-fn preset(name: &str, sets: &[&str]) -> Params {
-    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
-    PresetSource::find(name)
-        .expect("ships")
-        .resolve(&sets)
-        .expect("valid")
-}
 
 /// The static characteristic of a valve: with the motor held (a load it cannot turn), the whole
 /// pump flow less the leakages goes through the valve; the settled inlet pressure at each feed

@@ -1,0 +1,12 @@
+//! Helpers shared by the integration tests.
+
+use hydrodrive::params::{Params, PresetSource};
+
+/// A shipped preset with `key=value` overrides, resolved and validated.
+pub fn preset(name: &str, sets: &[&str]) -> Params {
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+    PresetSource::find(name)
+        .expect("ships")
+        .resolve(&sets)
+        .expect("valid")
+}
