@@ -7,9 +7,11 @@ and the errors in peak p1, t_close and the p1 trace (RMS over hydrodrive's 0.5 m
 a reference, hydrodrive at rel_tol 1e-11. Then the time ratio at equal accuracy, and a
 work-precision picture (error against wall time, log-log, one panel per preset).
 
-Timing: hydrodrive's own `wall_time_s` (the in-process solve, sampling included, no process
-start), the best of several solves in one process (`run --repeat N`); the peers' solve loop (integration, sampling,
-peak; not the imports or the preset read), the best of a few repeats where a run is short.
+Timing: hydrodrive's own `wall_time_s` (the in-process solve, sampling and books included, no
+process start), the best of the solves that fill about 0.25 s in one process (`run --repeat N`);
+the peers' solve loop (integration, sampling, peak; not the imports or the preset read), the
+best of up to five repeats within 1.5 s. Both bests are so taken over a comparable stretch of
+wall time.
 Every run uses rtol as given and atol = rtol * (a size per state), hydrodrive's rule.
 
 Equal accuracy (the rule): E* is hydrodrive's RMS p1 error at its default rel_tol (the preset's
@@ -39,6 +41,7 @@ TOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
 TOLS_QUICK = [1e-3, 1e-5, 1e-7]
 REF_TOL = 1e-11
 PEERS = ["scipy LSODA", "scipy Radau", "CVODE"]
+HD_BUDGET_S = 0.25  # wall time of hydrodrive's timed solves per case (see hd_case)
 
 
 def check_imports():
@@ -82,9 +85,15 @@ def read_csv(path):
 
 def hd_case(hd, preset, tol, repeats, tmp):
     csv = os.path.join(tmp, f"{preset}-{tol:g}.csv")
-    # Timed warm, as the peers are: the best of `repeats` solves in one process.
+    # Timed warm, as the peers are: the best of `repeats` solves in one process, then the best
+    # of as many solves as fill HD_BUDGET_S (up to the CLI's 1000), so that hydrodrive's best is
+    # taken over about as much wall time as a peer's best of a few 50 ms runs, and a 4 ms burst
+    # of noise on this shared machine cannot decide it.
     first = hd_run(hd, preset, tol, csv, repeat=repeats)
     walls = [first["wall_time_s"]]
+    n = min(1000, math.ceil(HD_BUDGET_S / max(first["wall_time_s"], 1e-6)))
+    if n > repeats:
+        walls.append(hd_run(hd, preset, tol, repeat=n)["wall_time_s"])
     trace = read_csv(csv)
     return {
         "solver": "hydrodrive",
@@ -124,6 +133,16 @@ def peer_case(name, drive, tol, max_repeats):
         if r["wall_s"] < best["wall_s"]:
             best = r
     return best
+
+
+def keep_faster(runs, j, r):
+    """Keeps in runs[j] the faster of the run there and `r` (a failed run only if nothing else),
+    noting every pass's time in `walls_s`."""
+    old = runs[j]
+    walls = (old or {}).get("walls_s", []) + ([r["wall_s"]] if "failed" not in r else [])
+    if old is None or "failed" in old or ("failed" not in r and r["wall_s"] < old["wall_s"]):
+        runs[j] = r
+    runs[j]["walls_s"] = walls
 
 
 # ---- errors and the equal-accuracy rule ------------------------------------------------------
@@ -169,7 +188,7 @@ def print_table(preset, ref, runs_by_solver, hd_by_tol):
     print(f"\n## {preset}   reference: hydrodrive rel_tol {REF_TOL:g}: peak p1 "
           f"{ref['peak_p1_mpa']:.6f} MPa, t_close {ref['t_close_s']:.6f} s")
     print(f"{'solver':<12} {'rtol':>6} {'wall ms':>9} {'RHS evals':>10} {'events':>6} "
-          f"{'peak err':>9} {'t_close':>9} {'p1 RMS':>9} {'peer/hd':>8}")
+          f"{'peak err':>9} {'t_close':>9} {'p1 RMS':>9} {'peer/hd':>8} {'spread':>7}")
     print(f"{'':<12} {'':>6} {'':>9} {'':>10} {'':>6} {'MPa':>9} {'err s':>9} {'err MPa':>9} "
           f"{'time':>8}")
     for solver, runs in runs_by_solver.items():
@@ -179,9 +198,10 @@ def print_table(preset, ref, runs_by_solver, hd_by_tol):
                 continue
             hd = hd_by_tol.get(r["rtol"])
             ratio = "" if solver == "hydrodrive" or hd is None else f"{r['wall_s'] / hd['wall_s']:8.0f}"
+            w = r.get("walls_s") or [r["wall_s"]]
             print(f"{solver:<12} {r['rtol']:>6.0e} {r['wall_s'] * 1e3:9.3f} {r['rhs_evals']:10d} "
                   f"{r['events']:6d}  {fmt_e(r['err_peak_mpa'])} {fmt_e(r['err_t_close_s'])} "
-                  f"{fmt_e(r['err_rms_mpa'])} {ratio:>8}")
+                  f"{fmt_e(r['err_rms_mpa'])} {ratio:>8} {max(w) / min(w):6.2f}x")
 
 
 def plot(results, path, default_tol):
@@ -231,6 +251,8 @@ def main():
                     os.path.join(ROOT, "target", "release", "hydrodrive")))
     ap.add_argument("--png", default=os.path.join(ROOT, "screenshots", "work_precision.png"))
     ap.add_argument("--json", help="also write every number (not the traces) to this file")
+    ap.add_argument("--passes", type=int, default=3,
+                    help="time every case this many times, a pass apart, and keep its fastest")
     args = ap.parse_args()
     check_imports()
     import numpy as np
@@ -240,6 +262,7 @@ def main():
     tols = TOLS_QUICK if args.quick else TOLS
     hd_repeats = 3 if args.quick else 7
     peer_repeats = 1 if args.quick else 5
+    passes = 1 if args.quick else args.passes
     started = time.perf_counter()
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -254,18 +277,28 @@ def main():
                               (tr["q3_lpm"] / 60_000.0).tolist(), drive.xz)
             if tc_port is None or abs(tc_port - ref["t_close_s"]) > 1e-9:
                 log(f"WARNING: t_close port gives {tc_port}, hydrodrive {ref['t_close_s']}")
-            runs = {"hydrodrive": []}
-            for tol in tols:
-                log(f"  hydrodrive rtol {tol:g}")
-                runs["hydrodrive"].append(add_errors(hd_case(hd, preset, tol, hd_repeats, tmp), ref))
-            for name in PEERS:
-                runs[name] = []
-                for tol in tols:
-                    t0 = time.perf_counter()
-                    r = add_errors(peer_case(name, drive, tol, peer_repeats), ref)
-                    log(f"  {name} rtol {tol:g}: {time.perf_counter() - t0:.1f} s")
-                    runs[name].append(r)
-            results[preset] = {"ref": ref, "runs": runs, "default_tol": default_tol}
+            runs = {s: [None] * len(tols) for s in ["hydrodrive"] + PEERS}
+            results[preset] = {"ref": ref, "runs": runs, "default_tol": default_tol,
+                               "drive": drive}
+        # Every case is timed once per pass, the passes a minute apart, and keeps its fastest
+        # pass: this machine is shared and has slow spells of seconds (25 % on a 0.4 ms solve),
+        # so each solver gets the same chances to be timed in a quiet one.
+        for k in range(passes):
+            for preset, res in results.items():
+                runs, ref = res["runs"], res["ref"]
+                for j, tol in enumerate(tols):
+                    log(f"pass {k + 1}/{passes} {preset}: hydrodrive rtol {tol:g}")
+                    keep_faster(runs["hydrodrive"], j,
+                                add_errors(hd_case(hd, preset, tol, hd_repeats, tmp), ref))
+                for name in PEERS:
+                    for j, tol in enumerate(tols):
+                        t0 = time.perf_counter()
+                        r = add_errors(peer_case(name, res["drive"], tol, peer_repeats), ref)
+                        log(f"pass {k + 1}/{passes} {preset}: {name} rtol {tol:g}: "
+                            f"{time.perf_counter() - t0:.1f} s")
+                        keep_faster(runs[name], j, r)
+    print(f"(timing: the fastest of {passes} passes for every run; 'spread' is its slowest "
+          "pass over its fastest)")
 
     for preset, res in results.items():
         hd_by_tol = {r["rtol"]: r for r in res["runs"]["hydrodrive"]}

@@ -149,29 +149,44 @@ impl Simulation {
     /// Integrates to `t_s`, sampling the trace on the way. On a solver error the trace holds
     /// every sample up to the time reached.
     pub fn step_to(&mut self, t_s: f64) -> Result<(), SimError> {
-        let dt = self.params.run.sample_interval_s;
-        let tol = dt * 1e-6;
+        let tol = self.params.run.sample_interval_s * 1e-6;
         while self.integ.t() < t_s - tol {
-            let seg = self.integ.step(&self.drive, t_s)?;
-            let rtol = self.params.run.rel_tol;
-            let atol_p1 = rtol * self.drive.state_scale()[P1];
-            self.ledger.add_step(&self.drive, &seg, rtol, atol_p1);
-            let (tp, pp) = seg.max_of(P1);
-            if pp > self.peak_p1.1 {
-                self.peak_p1 = (tp, pp);
-            }
-            loop {
-                let k = self.samples_since_base + 1;
-                let tk = self.sample_base_s + k as f64 * dt;
-                if tk > seg.t1 + tol {
-                    break;
+            match &mut self.integ {
+                Integ::Direct(i) => {
+                    let seg = i.step(&self.drive, t_s)?;
+                    self.take_step(&seg);
                 }
-                let o = self.drive.outputs(seg.mode, tk, &seg.state_at(tk));
-                self.trace.push(tk, &o);
-                self.samples_since_base = k;
+                Integ::Pilot(i) => {
+                    let seg = i.step(&self.drive, t_s)?;
+                    self.take_step(&seg);
+                }
             }
         }
         Ok(())
+    }
+
+    /// Books an accepted step, notes its peak and samples the trace on it (the segment is in
+    /// the integrator's own size; only the sampled points are widened to the full state).
+    fn take_step<const N: usize>(&mut self, seg: &Segment<N, Mode>) {
+        let dt = self.params.run.sample_interval_s;
+        let tol = dt * 1e-6;
+        let rtol = self.params.run.rel_tol;
+        let atol_p1 = rtol * self.drive.state_scale()[P1];
+        self.ledger.add_step(&self.drive, seg, rtol, atol_p1);
+        let (tp, pp) = seg.max_of(P1);
+        if pp > self.peak_p1.1 {
+            self.peak_p1 = (tp, pp);
+        }
+        loop {
+            let k = self.samples_since_base + 1;
+            let tk = self.sample_base_s + k as f64 * dt;
+            if tk > seg.t1 + tol {
+                break;
+            }
+            let o = self.drive.outputs(seg.mode, tk, &pad(&seg.state_at(tk)));
+            self.trace.push(tk, &o);
+            self.samples_since_base = k;
+        }
     }
 
     /// Takes new parameters from the current instant on: the state is kept (projected into the
@@ -210,7 +225,7 @@ impl Simulation {
 }
 
 /// The integrator, sized to the drive's valve: four states for the direct valve (with its
-/// analytic Jacobian), seven for the pilot-operated one. Both hand back full-state segments.
+/// analytic Jacobian), seven for the pilot-operated one. Its segments keep that size.
 enum Integ {
     Direct(Integrator<4, Mode>),
     Pilot(Integrator<NSTATE, Mode>),
@@ -252,23 +267,6 @@ impl Integ {
         match self {
             Self::Direct(i) => i.stats(),
             Self::Pilot(i) => i.stats(),
-        }
-    }
-    fn step(&mut self, drive: &Drive, t_limit: f64) -> Result<Segment<NSTATE, Mode>, SolverError> {
-        match self {
-            Self::Direct(i) => {
-                let s = i.step(drive, t_limit)?;
-                Ok(Segment {
-                    t0: s.t0,
-                    t1: s.t1,
-                    y0: pad(&s.y0),
-                    y1: pad(&s.y1),
-                    f0: pad(&s.f0),
-                    f1: pad(&s.f1),
-                    mode: s.mode,
-                })
-            }
-            Self::Pilot(i) => i.step(drive, t_limit),
         }
     }
 }

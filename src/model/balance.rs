@@ -124,10 +124,10 @@ pub struct Ledger {
 impl Ledger {
     /// Books one accepted step of `drive` (the drive in force on that step), taken with
     /// tolerances `atol_p1_pa + rtol·|p1|` on the pressure.
-    pub fn add_step(
+    pub fn add_step<const N: usize>(
         &mut self,
         drive: &Drive,
-        seg: &Segment<{ super::NSTATE }, Mode>,
+        seg: &Segment<N, Mode>,
         rtol: f64,
         atol_p1_pa: f64,
     ) {
@@ -140,7 +140,7 @@ impl Ledger {
         let mut e_min = f64::INFINITY;
         for (s, w) in GL2 {
             let t = seg.t0 + s * h;
-            let y: State = seg.state_at(t);
+            let y: State = super::pad(&seg.state_at(t));
             let f = drive.flows(seg.mode, t, &y);
             let wh = w * h;
             let p1 = y[super::P1];

@@ -298,9 +298,14 @@ impl Drive {
 
     /// Every flow of the node at `(t, y)` in `mode`.
     pub fn flows(&self, mode: Mode, t_s: f64, y: &State) -> Flows {
+        self.flows_at_modulus(mode, t_s, y, self.fluid.bulk_modulus_pa(y[P1]))
+    }
+
+    /// [`Self::flows`] for a caller that has E(p1) already (`e_pa`), which saves the one
+    /// transcendental evaluation in the node's flows.
+    fn flows_at_modulus(&self, mode: Mode, t_s: f64, y: &State, e: f64) -> Flows {
         let (p1, omega2, x, v) = (y[P1], y[OMEGA2], y[X], y[V]);
         let dp = p1 - self.outlet_pa;
-        let e = self.fluid.bulk_modulus_pa(p1);
         let h = self.valve.opening_m(mode.spool, x);
         let moving = matches!(mode.spool, SpoolMode::Covered | SpoolMode::Open);
         let q3_port = self.valve.flow(h, dp, self.fluid.density_kg_m3);
@@ -346,17 +351,18 @@ impl Drive {
     /// The outputs from the node's flows `f` at state `y` (what [`Self::outputs`] computes,
     /// for a caller that has the flows already).
     pub fn outputs_from(&self, f: &Flows, y: &State) -> Outputs {
-        let dp1_dt = self.pressure_rate(f);
-        let e = f.modulus_pa;
+        // A half-volume's compression flow V/E·dp1/dt is its share V/Vc of the node's net
+        // flow (dp1/dt = E/Vc·net): E cancels.
+        let net_per_m3 = f.net() / self.node_volume_m3();
         Outputs {
             p1_pa: y[P1],
             m2_nm: f.m2_nm,
             omega2_rad_s: y[OMEGA2],
-            q1_m3_s: f.q10 - f.q11 - f.q12 - f.q14 - self.pump.node_volume_m3() / e * dp1_dt,
-            q2_m3_s: f.q20 + f.q21 + f.q22 + f.q24 + self.motor.node_volume_m3() / e * dp1_dt,
+            q1_m3_s: f.q10 - f.q11 - f.q12 - f.q14 - self.pump.node_volume_m3() * net_per_m3,
+            q2_m3_s: f.q20 + f.q21 + f.q22 + f.q24 + self.motor.node_volume_m3() * net_per_m3,
             q3_m3_s: f.q3_tank,
             valve_x_m: y[X],
-            e_pa: e,
+            e_pa: f.modulus_pa,
             mc_nm: f.mc_nm,
         }
     }
@@ -418,7 +424,7 @@ impl Drive {
         let (p1, omega2, x) = (y[P1], y[OMEGA2], y[X]);
         let dp = p1 - self.outlet_pa;
         let (e, e_p) = self.fluid.bulk_modulus_and_slope(p1);
-        let f = self.flows(mode, t, y);
+        let f = self.flows_at_modulus(mode, t, y, e);
         let net = f.net();
         let vc = self.node_volume_m3();
         let h = self.valve.opening_m(mode.spool, x);

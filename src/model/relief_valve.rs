@@ -81,6 +81,10 @@ impl ReliefValve {
 
     /// Valve flow Q3 through opening `h` at pressure drop `dp` [m³/s].
     pub fn flow(&self, h_m: f64, dp_pa: f64, density_kg_m3: f64) -> f64 {
+        if h_m == 0.0 {
+            // A shut port (most of a run): no flow, and no square roots to take.
+            return 0.0;
+        }
         self.flow_and_slopes(h_m, dp_pa, density_kg_m3).0
     }
 

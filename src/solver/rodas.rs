@@ -281,7 +281,8 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
                 continue;
             };
             let err = err.max(1e-10);
-            let mut fac = (SAFETY * err.powf(-0.25)).clamp(FAC_MIN, FAC_MAX);
+            // err^(−1/4) as two square roots (a pow costs several times more, twice a step).
+            let mut fac = (SAFETY / err.sqrt().sqrt()).clamp(FAC_MIN, FAC_MAX);
             if err > 1.0 {
                 self.stats.rejected += 1;
                 h = h_try * fac.min(1.0);
@@ -290,7 +291,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             // Gustafsson's predictive controller (as in Hairer's RODAS): take the more cautious
             // of the standard proposal and one that extrapolates the error's trend.
             if let Some((h_prev, err_prev)) = self.last_accepted {
-                let fac_pred = (SAFETY * (h_try / h_prev) * (err_prev / (err * err)).powf(0.25))
+                let fac_pred = (SAFETY * (h_try / h_prev) * (err_prev / (err * err)).sqrt().sqrt())
                     .clamp(FAC_MIN, FAC_MAX);
                 fac = fac.min(fac_pred);
             }
