@@ -150,6 +150,13 @@ fn nice_grid() -> Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>> 
     })
 }
 
+/// A tick's label with as many decimals as its step needs: egui_plot's default rounds
+/// −log10(step), which gives 0.5-steps no decimal and labels 15.5 and 16.0 both "16".
+fn tick_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    let decimals = (-mark.step_size.log10() - 1e-9).ceil().max(0.0) as usize;
+    egui::emath::format_with_decimals_in_range(mark.value, decimals..=decimals)
+}
+
 /// Stage names as the paper describes them (section 6).
 pub const STAGE_NAMES: [&str; 4] = [
     "1 start, valve acts",
@@ -208,6 +215,8 @@ pub fn traces_ui(
             .y_axis_label(format!("{} [{unit}]", panel.title))
             .y_axis_min_width(56.0)
             .y_grid_spacer(nice_grid())
+            .y_axis_formatter(tick_label)
+            .x_axis_formatter(tick_label)
             .legend(Legend::default().position(egui_plot::Corner::RightTop))
             .label_formatter(move |hover| match hover {
                 egui_plot::HoverPosition::NearDataPoint {
@@ -291,6 +300,22 @@ pub fn traces_ui(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn tick_labels_carry_the_decimals_their_step_needs() {
+        let label = |value: f64, step_size: f64| {
+            super::tick_label(egui_plot::GridMark { value, step_size }, &(0.0..=1.0))
+        };
+        // A 1 MPa span around a settled 15.93 MPa has ticks every 0.5: two distinct labels.
+        assert_eq!(label(15.5, 0.5), "15.5");
+        assert_eq!(label(16.0, 0.5), "16.0");
+        assert_eq!(label(0.3, 0.1), "0.3");
+        assert_eq!(label(0.05, 0.01), "0.05");
+        assert_eq!(label(0.25, 0.05), "0.25");
+        assert_eq!(label(40.0, 20.0), "40");
+        assert_eq!(label(1500.0, 500.0), "1500");
+        assert_eq!(label(2.0, 1.0), "2");
+    }
+
     #[test]
     fn only_visible_rows_are_drawn_and_thinning_keeps_spikes() {
         let mut tr = crate::trace::Trace::default();
