@@ -98,8 +98,8 @@ pub struct ExplorerApp {
     scrub_t: Option<f64>,
     /// The sweep view's setup, job and result.
     sweep: sweep_view::SweepPanel,
-    /// Smoothed frames per second of the UI.
-    fps: f32,
+    /// Smoothed time between frames [s] (the fps shown is its inverse).
+    frame_dt_s: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
     show_timing: bool,
 }
@@ -181,7 +181,7 @@ impl ExplorerApp {
             view: views::View::Traces,
             scrub_t: None,
             sweep: sweep_view::SweepPanel::default(),
-            fps: 0.0,
+            frame_dt_s: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
         }
     }
@@ -517,7 +517,7 @@ impl ExplorerApp {
     fn status_ui(&self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             if self.show_timing {
-                ui.label(format!("{:.0} fps", self.fps))
+                ui.label(format!("{:.0} fps", fps_of(self.frame_dt_s)))
                     .on_hover_text("Frames per second of this window");
                 ui.separator();
             }
@@ -632,11 +632,7 @@ impl ExplorerApp {
     pub fn explorer_ui(&mut self, ui: &mut egui::Ui) {
         self.drain_updates();
         let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
-        self.fps = if self.fps <= 0.0 {
-            1.0 / dt
-        } else {
-            0.9 * self.fps + 0.1 / dt
-        };
+        self.frame_dt_s = smoothed_frame_interval(self.frame_dt_s, dt);
         let ctx = ui.ctx().clone();
         egui::Panel::top("toolbar").show(ui, |ui| {
             self.toolbar_ui(ui);
@@ -766,6 +762,29 @@ impl eframe::App for ExplorerApp {
     }
 }
 
+/// The running mean of the frame interval [s] after one more frame `dt` apart. The mean of the
+/// intervals, not of their inverses: a few very short frames (a second pass, a frame the
+/// renderer drops) would otherwise read as a high rate. A gap of over half a second is an idle
+/// window waiting for input, not a frame: the mean starts afresh with the next frame.
+fn smoothed_frame_interval(mean_s: f32, dt_s: f32) -> f32 {
+    if dt_s > 0.5 {
+        0.0
+    } else if mean_s <= 0.0 {
+        dt_s
+    } else {
+        0.9 * mean_s + 0.1 * dt_s
+    }
+}
+
+/// Frames per second from a mean frame interval (0 before the first frame).
+fn fps_of(frame_dt_s: f32) -> f32 {
+    if frame_dt_s > 0.0 {
+        1.0 / frame_dt_s
+    } else {
+        0.0
+    }
+}
+
 /// The window's title.
 pub const TITLE: &str = "hydrodrive — hydraulic drive transients";
 
@@ -795,4 +814,27 @@ pub fn run_explorer(preset: Option<Params>) -> Result<(), String> {
     .map_err(|e| {
         format!("cannot open the explorer window: {e}; run headless with `hydrodrive run`")
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{fps_of, smoothed_frame_interval};
+
+    #[test]
+    fn the_frame_rate_counts_intervals_not_their_inverses() {
+        // Frames 5 ms and 95 ms apart, by turns: 20 a second, not the ~105 a mean of 1/dt says.
+        let mut mean = 0.0;
+        for k in 0..400 {
+            mean = smoothed_frame_interval(mean, if k % 2 == 0 { 0.005 } else { 0.095 });
+        }
+        let fps = fps_of(mean);
+        assert!((fps - 20.0).abs() < 1.5, "{fps}");
+        // A window idle for 3 s and then drawn at 60 fps reads 60 at once, not a fraction.
+        let mut mean = smoothed_frame_interval(mean, 3.0);
+        for _ in 0..3 {
+            mean = smoothed_frame_interval(mean, 1.0 / 60.0);
+        }
+        assert!((fps_of(mean) - 60.0).abs() < 0.5, "{}", fps_of(mean));
+        assert!(fps_of(0.0).abs() < f32::EPSILON, "no frame yet reads 0 fps");
+    }
 }
