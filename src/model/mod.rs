@@ -301,7 +301,7 @@ impl Drive {
         self.flows_at_modulus(mode, t_s, y, self.fluid.bulk_modulus_pa(y[P1]))
     }
 
-    /// [`Self::flows`] for a caller that has E(p1) already (`e_pa`), which saves the one
+    /// [`Self::flows`] for a caller that has E(p1) already (`e`), which saves the one
     /// transcendental evaluation in the node's flows.
     fn flows_at_modulus(&self, mode: Mode, t_s: f64, y: &State, e: f64) -> Flows {
         let (p1, omega2, x, v) = (y[P1], y[OMEGA2], y[X], y[V]);
