@@ -548,3 +548,36 @@ fn the_schematic_draws_the_pilot_valve() {
     h.get_by_label_contains("port open");
     snapshot(&mut h, "schematic_pilot");
 }
+
+#[test]
+fn the_plots_follow_a_knob_and_a_change_of_mode() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Live").click();
+    // Four seconds of live running: the 2 s window shows the settled drive only, so the torque
+    // panel has its least span.
+    h.run_steps(240);
+    let y = h.state().plot_bounds()[1].y;
+    assert!(
+        y.1 - y.0 < 25.0 && y.0 < 365.0 && y.1 > 365.0,
+        "settled M2 = Mc = 365 N·m on a narrow axis: {y:?}"
+    );
+    // A far heavier load: the valve limits M2 near 617 N·m and the shaft stalls. Both curves
+    // must stay on screen (the axis fits them again, not the span it had).
+    let mut p = h.state().params().clone();
+    p.load.torque_nm = 1750.0;
+    h.state_mut().apply_params(p);
+    h.run_steps(90);
+    let app = h.state();
+    let m2 = *app.trace().m2_nm.last().expect("samples");
+    let mc = *app.trace().mc_nm.last().expect("samples");
+    let y = app.plot_bounds()[1].y;
+    assert!(m2 > 500.0 && mc > 1700.0, "M2 {m2}, Mc {mc}");
+    for v in [m2, mc] {
+        assert!(y.0 < v && v < y.1, "{v} N·m off the torque axis {y:?}");
+    }
+    // Back to the whole start-up: the time axis shows 0 … 1.5 s, not the live window it had.
+    h.get_by_label("Transient").click();
+    h.run_steps(6);
+    let x = h.state().plot_bounds()[0].x;
+    assert!(x.0 <= 0.0 && x.1 >= 1.5 && x.1 < 2.0, "time axis {x:?}");
+}

@@ -92,6 +92,10 @@ pub struct ExplorerApp {
     stream_pending: Option<Instant>,
     /// Transient mode: show only the first 60 ms (the overshoot and the valve's lag).
     zoom_start_up: bool,
+    /// The kind of time axis the trace plots last had (run mode, fixed range?).
+    plot_axis: Option<(RunMode, bool)>,
+    /// Each trace panel's bounds as last drawn.
+    plot_bounds: Vec<plots::PanelBounds>,
     /// Traces, schematic, energy or spectrum in the central panel.
     view: views::View,
     /// The instant the schematic shows on a finished run [s] (`None`: its end).
@@ -178,6 +182,8 @@ impl ExplorerApp {
             streamer: None,
             stream_pending: None,
             zoom_start_up: false,
+            plot_axis: None,
+            plot_bounds: Vec::new(),
             view: views::View::Traces,
             scrub_t: None,
             sweep: sweep_view::SweepPanel::default(),
@@ -211,6 +217,10 @@ impl ExplorerApp {
     }
     pub fn pins(&self) -> &[Pin] {
         &self.pins
+    }
+    /// Each trace panel's bounds as last drawn (time and value ranges), top to bottom.
+    pub fn plot_bounds(&self) -> &[plots::PanelBounds] {
+        &self.plot_bounds
     }
     pub fn run_mode(&self) -> RunMode {
         self.run_mode
@@ -685,14 +695,22 @@ impl ExplorerApp {
                 RunMode::Transient => None,
             };
             match self.view {
-                views::View::Traces => plots::traces_ui(
-                    ui,
-                    &runs,
-                    self.stages
-                        .as_ref()
-                        .filter(|_| self.run_mode == RunMode::Transient),
-                    x_range,
-                ),
+                views::View::Traces => {
+                    // A new kind of time axis (live window, start-up zoom, whole run) starts
+                    // from its own bounds, not from the pan and zoom of the last one.
+                    let axis = (self.run_mode, x_range.is_some());
+                    let reset_view = self.plot_axis.is_some_and(|a| a != axis);
+                    self.plot_axis = Some(axis);
+                    self.plot_bounds = plots::traces_ui(
+                        ui,
+                        &runs,
+                        self.stages
+                            .as_ref()
+                            .filter(|_| self.run_mode == RunMode::Transient),
+                        x_range,
+                        reset_view,
+                    );
+                }
                 views::View::Schematic => schematic::schematic_view_ui(
                     ui,
                     &self.trace,

@@ -151,9 +151,15 @@ fn nice_grid() -> Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>> 
 }
 
 /// A tick's label with as many decimals as its step needs: egui_plot's default rounds
-/// −log10(step), which gives 0.5-steps no decimal and labels 15.5 and 16.0 both "16".
+/// −log10(step), which gives 0.5- and 2.5-steps no decimal and labels 15.5 and 16.0 both "16".
 fn tick_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
-    let decimals = (-mark.step_size.log10() - 1e-9).ceil().max(0.0) as usize;
+    // The fewest decimals that write the step exactly (0.5 → 1, 2.5 → 1, 0.25 → 2, 20 → 0).
+    let decimals = (0..=9)
+        .find(|&d| {
+            let scaled = mark.step_size * 10f64.powi(d);
+            (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0)
+        })
+        .unwrap_or(9) as usize;
     egui::emath::format_with_decimals_in_range(mark.value, decimals..=decimals)
 }
 
@@ -189,14 +195,19 @@ fn stage_spans(stages: &Stages, t_end: f64) -> Vec<(usize, f64, f64)> {
     spans
 }
 
-/// Draws the stacked plots in the space left; `x_range` fixes the time axis (live mode),
-/// `cursor_t` draws a vertical line there.
+/// Draws the stacked plots in the space left; `x_range` fixes the time axis (live mode, the
+/// start-up zoom), `None` fits it to the runs and leaves it to the user's pan and zoom;
+/// `reset_view` forgets that pan and zoom (the time axis has changed kind). Each value axis
+/// fits what is drawn, never narrower than its panel's least span. Returns each panel's
+/// bounds as drawn, `(x, y)` ranges.
 pub fn traces_ui(
     ui: &mut egui::Ui,
     runs: &[Run],
     stages: Option<&Stages>,
     x_range: Option<(f64, f64)>,
-) {
+    reset_view: bool,
+) -> Vec<PanelBounds> {
+    let mut drawn = Vec::with_capacity(PANELS.len());
     let group = Id::unique("hydrodrive-time-axis");
     let height = ((ui.available_height() - 8.0) / PANELS.len() as f32).max(60.0);
     // Software renderers pay per triangle: two points per pixel column show every extreme.
@@ -240,7 +251,10 @@ pub fn traces_ui(
         if let Some((a, b)) = x_range {
             plot = plot.default_x_bounds(a, b);
         }
-        plot.show(ui, |plot_ui| {
+        if reset_view {
+            plot = plot.reset();
+        }
+        let shown = plot.show(ui, |plot_ui| {
             if let Some((a, b)) = x_range {
                 plot_ui.set_plot_bounds_x(a..=b);
             }
@@ -278,10 +292,10 @@ pub fn traces_ui(
                     plot_ui.line(line);
                 }
             }
-            // Never narrower than the panel's least span, centred on what is drawn.
-            if lo.is_finite() && hi - lo < panel.min_span {
-                let mid = 0.5 * (lo + hi);
-                plot_ui.set_plot_bounds_y(mid - 0.5 * panel.min_span..=mid + 0.5 * panel.min_span);
+            // Fitted every frame (egui_plot's own fit is switched off for good by the first
+            // explicit bound, and a knob that moves a settled signal would leave it off-screen).
+            if let Some(y) = value_range(lo, hi, panel.min_span) {
+                plot_ui.set_plot_bounds_y(y);
             }
             if k == 0
                 && let Some(s) = stages
@@ -295,11 +309,47 @@ pub fn traces_ui(
                 }
             }
         });
+        let b = shown.transform.bounds();
+        drawn.push(PanelBounds {
+            x: (b.min()[0], b.max()[0]),
+            y: (b.min()[1], b.max()[1]),
+        });
     }
+    drawn
+}
+
+/// A trace panel's bounds as drawn: time and value ranges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PanelBounds {
+    pub x: (f64, f64),
+    pub y: (f64, f64),
+}
+
+/// The value axis for data from `lo` to `hi`: a 5 % margin either side, as egui_plot's own fit,
+/// or `min_span` centred on the data when that is wider. `None` without data.
+fn value_range(lo: f64, hi: f64, min_span: f64) -> Option<std::ops::RangeInclusive<f64>> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let mid = 0.5 * (lo + hi);
+    let half = (0.55 * (hi - lo)).max(0.5 * min_span);
+    Some(mid - half..=mid + half)
 }
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_value_axis_fits_the_data_with_a_margin_and_a_least_span() {
+        // A torque that jumped to 617 and a load of 1750 N·m: both on the axis.
+        let r = super::value_range(617.0, 1750.0, 20.0).expect("data");
+        assert!(*r.start() < 617.0 && *r.end() > 1750.0, "{r:?}");
+        assert!((r.end() - r.start() - 1.1 * 1133.0).abs() < 1e-9);
+        // A settled signal: the least span, centred.
+        let r = super::value_range(15.93, 15.93, 1.0).expect("data");
+        assert!((*r.start() - 15.43).abs() < 1e-12 && (*r.end() - 16.43).abs() < 1e-12);
+        assert!(super::value_range(f64::INFINITY, f64::NEG_INFINITY, 1.0).is_none());
+    }
+
     #[test]
     fn tick_labels_carry_the_decimals_their_step_needs() {
         let label = |value: f64, step_size: f64| {
@@ -314,6 +364,8 @@ mod tests {
         assert_eq!(label(40.0, 20.0), "40");
         assert_eq!(label(1500.0, 500.0), "1500");
         assert_eq!(label(2.0, 1.0), "2");
+        assert_eq!(label(2.5, 2.5), "2.5");
+        assert_eq!(label(0.75, 0.25), "0.75");
     }
 
     #[test]
