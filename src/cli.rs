@@ -352,8 +352,8 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
                     s.stages
                         .t_close_s
                         .map_or_else(|| "—".into(), |t| format!("{t:.4}")),
-                    s.steady_m2_nm.mean,
-                    s.steady_n2_rpm.mean
+                    crate::summary::unsigned_zero(s.steady_m2_nm.mean, 1),
+                    crate::summary::unsigned_zero(s.steady_n2_rpm.mean, 1)
                 ),
                 None => println!(
                     "{:<40} failed: {}",
