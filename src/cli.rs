@@ -1,6 +1,7 @@
 //! The command line (clap): `run`, `presets`, `reproduce`, and the explorer (`gui`, or no
 //! command at all). Exit status 0 on success, 1 when a run fails or a reproduction row fails,
-//! 2 for bad input (a preset, an override, a path), with one message on stderr.
+//! 2 for bad input (a preset, an override, a path), with one message on stderr. A reader that
+//! goes away early (`hydrodrive presets | head -3`) ends the command quietly, with status 0.
 
 use crate::params::{DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS};
 use crate::record::rerun as rerun_io;
@@ -10,8 +11,23 @@ use crate::sim::{SimError, Simulation};
 use crate::summary::Summary;
 use crate::sweep::{self as sweeps, Variation};
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// `print!` that returns a [`Failure`] instead of panicking when standard output is closed.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write!(std::io::stdout(), $($arg)*).map_err(Failure::from)?
+    };
+}
+
+/// `println!` that returns a [`Failure`] instead of panicking when standard output is closed.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout(), $($arg)*).map_err(Failure::from)?
+    };
+}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -119,6 +135,18 @@ pub enum PresetsAction {
 enum Failure {
     Input(String),
     Run(String),
+    /// Standard output was closed by its reader: nothing more to say.
+    Closed,
+}
+
+impl From<std::io::Error> for Failure {
+    fn from(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            Self::Closed
+        } else {
+            Self::Run(format!("cannot write to standard output: {e}"))
+        }
+    }
 }
 
 impl From<crate::params::ParamsError> for Failure {
@@ -140,6 +168,7 @@ pub fn main() -> ExitCode {
             eprintln!("error: {msg}");
             ExitCode::from(1)
         }
+        Err(Failure::Closed) => ExitCode::SUCCESS,
     }
 }
 
@@ -154,7 +183,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
                     .and_then(Result::ok)
                     .map(|p| p.description)
                     .unwrap_or_default();
-                println!("{name:<22} {desc}");
+                outln!("{name:<22} {desc}");
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -162,7 +191,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
             action: Some(PresetsAction::Show { name, sets }),
         }) => {
             let params = PresetSource::find(&name)?.resolve(&sets)?;
-            print!("{}", params.to_toml());
+            out!("{}", params.to_toml());
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Reproduce { out, json }) => reproduce(out, json),
@@ -231,9 +260,9 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
         if let (Some(e), Some(obj)) = (&failure, value.as_object_mut()) {
             obj.insert("error".into(), serde_json::Value::String(e.to_string()));
         }
-        println!("{value}");
+        outln!("{value}");
     } else {
-        print!("{}", summary.to_text());
+        out!("{}", summary.to_text());
     }
     if let Some(Err(e)) = streamed {
         return Err(Failure::Run(e));
@@ -251,14 +280,14 @@ fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
     let valves = valve_comparison().map_err(|e| Failure::Run(e.to_string()))?;
     if json {
         let doc = serde_json::json!({ "table": rows, "valve_comparison": valves });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))?
         );
     } else {
-        print!("{}", table_text(&rows));
-        println!();
-        print!("{}", valve_table_text(&valves));
+        out!("{}", table_text(&rows));
+        outln!();
+        out!("{}", valve_table_text(&valves));
     }
     if let Some(dir) = out {
         let files = cases.write_figures(&dir).map_err(Failure::Run)?;
@@ -333,19 +362,27 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
             .iter()
             .map(|r| serde_json::json!({ "run": r.label, "summary": r.summary(), "error": r.outcome.as_ref().err() }))
             .collect();
-        println!("{}", serde_json::Value::Array(rows));
+        outln!("{}", serde_json::Value::Array(rows));
     } else {
-        println!(
+        outln!(
             "{:<40} {:>10} {:>9} {:>9} {:>9}",
-            "run", "peak p1", "t_close", "M2", "n2"
+            "run",
+            "peak p1",
+            "t_close",
+            "M2",
+            "n2"
         );
-        println!(
+        outln!(
             "{:<40} {:>10} {:>9} {:>9} {:>9}",
-            "", "MPa", "s", "N·m", "rpm"
+            "",
+            "MPa",
+            "s",
+            "N·m",
+            "rpm"
         );
         for r in &runs {
             match r.summary() {
-                Some(s) => println!(
+                Some(s) => outln!(
                     "{:<40} {:>10.2} {:>9} {:>9.1} {:>9.1}",
                     r.label,
                     s.peak_p1_mpa,
@@ -355,7 +392,7 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
                     crate::summary::unsigned_zero(s.steady_m2_nm.mean, 1),
                     crate::summary::unsigned_zero(s.steady_n2_rpm.mean, 1)
                 ),
-                None => println!(
+                None => outln!(
                     "{:<40} failed: {}",
                     r.label,
                     r.outcome.as_ref().err().map_or("", |e| e)

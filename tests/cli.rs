@@ -284,3 +284,29 @@ fn repeat_reports_the_same_run_and_refuses_zero() {
     let zero = hydrodrive(&["run", "--repeat", "0"]);
     assert_eq!(zero.status.code(), Some(2), "{}", stderr(&zero));
 }
+
+#[test]
+fn a_reader_that_goes_away_ends_the_output_quietly() {
+    // `hydrodrive sweep … | head -1`: a table far larger than a pipe's buffer, whose reader
+    // closes its end at once. No panic, no backtrace, status 0.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
+        .args([
+            "sweep",
+            "--vary",
+            "fluid.air_content_pct=0:20:1500",
+            "--set",
+            "run.t_end_s=0.002",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("ends");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "status {:?}: {err}", out.status);
+    assert!(
+        !err.contains("panicked") && !err.contains("Broken pipe"),
+        "stderr: {err}"
+    );
+}
