@@ -411,7 +411,11 @@ pub enum ParamsError {
     UnknownPreset { name: String, known: String },
     #[error("--set '{text}': {reason}")]
     BadOverride { text: String, reason: String },
-    #[error("{source_name}: {key} = {value} {unit} is out of range: {rule}")]
+    #[error(
+        "{source_name}: {key} = {}{}{unit} is out of range: {rule}",
+        bound_text(*.value),
+        if .unit.is_empty() { "" } else { " " }
+    )]
     OutOfRange {
         source_name: String,
         key: String,
@@ -424,6 +428,16 @@ pub enum ParamsError {
         source_name: String,
         message: String,
     },
+}
+
+/// A value or range bound as a user reads it: 0.01, 3600, and 1e-12 rather than
+/// 0.000000000001.
+fn bound_text(x: f64) -> String {
+    if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e7) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// A preset as text, with the name errors should show for it.
@@ -909,7 +923,11 @@ impl Params {
                     key: key.to_owned(),
                     value,
                     unit: rule.unit,
-                    rule: format!("allowed {lo}{}, {}{hi}{unit}", rule.min, rule.max),
+                    rule: format!(
+                        "allowed {lo}{}, {}{hi}{unit}",
+                        bound_text(rule.min),
+                        bound_text(rule.max)
+                    ),
                 });
             }
         }
