@@ -260,14 +260,26 @@ impl Summary {
         }
         let hz = |v: Option<f64>| v.map_or_else(|| "none".to_owned(), |f| format!("{f:.1} Hz"));
         let sp = &self.spectrum;
-        let at = |f: Option<f64>, a: Option<f64>, unit: &str| match (f, a) {
+        // A peak a billionth of the signal's level is round-off of a flat signal, not a tone.
+        let at = |f: Option<f64>, a: Option<f64>, level: f64, unit: &str| match (f, a) {
+            (Some(_), Some(a)) if a <= 1e-9 * level.abs() => "flat".to_owned(),
             (Some(f), Some(a)) => format!("{f:.1} Hz ({a:.2e} {unit})"),
             _ => "none".to_owned(),
         };
         line(format!(
             "spectrum peaks    p1 {}, M2 {} (± {:.1} Hz; feed ripple {}, load ripple {})",
-            at(sp.p1_peak_hz, sp.p1_peak_amplitude_mpa, "MPa"),
-            at(sp.m2_peak_hz, sp.m2_peak_amplitude_nm, "N·m"),
+            at(
+                sp.p1_peak_hz,
+                sp.p1_peak_amplitude_mpa,
+                self.steady_p1_mpa.mean,
+                "MPa"
+            ),
+            at(
+                sp.m2_peak_hz,
+                sp.m2_peak_amplitude_nm,
+                self.steady_m2_nm.mean,
+                "N·m"
+            ),
             sp.resolution_hz,
             hz(sp.feed_ripple_hz),
             hz(sp.load_ripple_hz)

@@ -310,3 +310,20 @@ fn a_reader_that_goes_away_ends_the_output_quietly() {
         "stderr: {err}"
     );
 }
+
+#[test]
+fn a_stalled_drive_reads_as_stalled() {
+    // 1750 N·m is far above what the 25.6 MPa valve lets the motor give: the shaft stalls.
+    let o = hydrodrive(&["run", "--set", "load.torque_nm=1750"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    // Round-off of a shaft at rest (−3e-20 rpm) is no speed, and prints without a sign.
+    assert!(out.contains("steady n2         0.0 rpm"), "{out}");
+    // A flat steady window has no spectral peak, only round-off a billionth of its level.
+    assert!(out.contains("spectrum peaks    p1 flat, M2 flat"), "{out}");
+    assert!(
+        stderr(&o).contains("below the 76.4 MPa the load needs"),
+        "{}",
+        stderr(&o)
+    );
+}
