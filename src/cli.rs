@@ -383,14 +383,14 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
         for r in &runs {
             match r.summary() {
                 Some(s) => outln!(
-                    "{:<40} {:>10.2} {:>9} {:>9.1} {:>9.1}",
+                    "{:<40} {:>10.2} {:>9} {:>9} {:>9}",
                     r.label,
                     s.peak_p1_mpa,
                     s.stages
                         .t_close_s
                         .map_or_else(|| "—".into(), |t| format!("{t:.4}")),
-                    crate::summary::unsigned_zero(s.steady_m2_nm.mean, 1),
-                    crate::summary::unsigned_zero(s.steady_n2_rpm.mean, 1)
+                    crate::summary::fixed(s.steady_m2_nm.mean, 1),
+                    crate::summary::fixed(s.steady_n2_rpm.mean, 1)
                 ),
                 None => outln!(
                     "{:<40} failed: {}",

@@ -218,8 +218,8 @@ impl Summary {
         ));
         let st = |name: &str, v: &Steady, unit: &str, prec: usize| {
             format!(
-                "steady {name:<10} {:.prec$} {unit} (± {:.prec$} {unit})",
-                unsigned_zero(v.mean, prec),
+                "steady {name:<10} {} {unit} (± {:.prec$} {unit})",
+                fixed(v.mean, prec),
                 v.amplitude
             )
         };
@@ -297,23 +297,24 @@ impl Summary {
     }
 }
 
-/// `x` for printing with `decimals` decimals, with a value that rounds to zero made +0 (a
-/// stalled shaft's −3e-20 rpm of round-off prints "0.0", not "-0.0").
-pub fn unsigned_zero(x: f64, decimals: usize) -> f64 {
+/// `x` with `decimals` decimals, a value that rounds to zero without a sign (a stalled shaft's
+/// −3e-20 rpm of round-off reads "0.0", not "-0.0").
+pub fn fixed(x: f64, decimals: usize) -> String {
     let scale = 10f64.powi(decimals.min(15) as i32);
-    if (x * scale).round() == 0.0 { 0.0 } else { x }
+    let x = if (x * scale).round() == 0.0 { 0.0 } else { x };
+    format!("{x:.decimals$}")
 }
 
 #[cfg(test)]
 mod tests {
-    use super::unsigned_zero;
+    use super::fixed;
 
     #[test]
     fn a_value_that_rounds_to_zero_prints_without_a_sign() {
-        assert_eq!(format!("{:.1}", unsigned_zero(-3.5e-20, 1)), "0.0");
-        assert_eq!(format!("{:.1}", unsigned_zero(-0.04, 1)), "0.0");
-        assert_eq!(format!("{:.1}", unsigned_zero(-0.06, 1)), "-0.1");
-        assert_eq!(format!("{:.2}", unsigned_zero(15.93, 2)), "15.93");
-        assert_eq!(format!("{:.0}", unsigned_zero(-0.4, 0)), "0");
+        assert_eq!(fixed(-3.5e-20, 1), "0.0");
+        assert_eq!(fixed(-0.04, 1), "0.0");
+        assert_eq!(fixed(-0.06, 1), "-0.1");
+        assert_eq!(fixed(15.93, 2), "15.93");
+        assert_eq!(fixed(-0.4, 0), "0");
     }
 }

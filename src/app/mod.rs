@@ -16,7 +16,7 @@ pub mod views;
 use crate::model::stages::Stages;
 use crate::params::{DEFAULT_PRESET, Params, PresetSource, SHIPPED_PRESETS};
 use crate::record::write_atomically;
-use crate::summary::{Summary, unsigned_zero};
+use crate::summary::{Summary, fixed};
 use crate::trace::Trace;
 use eframe::egui::{self, Color32, RichText};
 use engine::{Backend, Command, Engine, Rate, RunMode, Status, Update};
@@ -492,10 +492,10 @@ impl ExplorerApp {
                     item(ui, "peak p1", format!("{:.1} MPa at {:.4} s", s.peak_p1_mpa, s.peak_p1_time_s), "The start-up overshoot: the valve lags behind the rising pressure.");
                     item(ui, "t_close", fmt_t(s.stages.t_close_s), "The valve shuts for good: end of stage 2.");
                     item(ui, "t_steady", fmt_t(s.stages.t_steady_s), "n2 stays within ±2 % of its final value: end of stage 3.");
-                    item(ui, "steady p1", format!("{:.2} MPa", unsigned_zero(s.steady_p1_mpa.mean, 2)), "Mean over the last third of the run.");
-                    item(ui, "M2", format!("{:.0} N·m", unsigned_zero(s.steady_m2_nm.mean, 0)), "Steady motor torque.");
-                    item(ui, "n2", format!("{:.1} rpm", unsigned_zero(s.steady_n2_rpm.mean, 1)), "Steady motor speed.");
-                    item(ui, "Q2", format!("{:.1} l/min", unsigned_zero(s.steady_q2_lpm.mean, 1)), "Steady flow into the motor.");
+                    item(ui, "steady p1", format!("{} MPa", fixed(s.steady_p1_mpa.mean, 2)), "Mean over the last third of the run.");
+                    item(ui, "M2", format!("{} N·m", fixed(s.steady_m2_nm.mean, 0)), "Steady motor torque.");
+                    item(ui, "n2", format!("{} rpm", fixed(s.steady_n2_rpm.mean, 1)), "Steady motor speed.");
+                    item(ui, "Q2", format!("{} l/min", fixed(s.steady_q2_lpm.mean, 1)), "Steady flow into the motor.");
                     item(ui, "p_crack", format!("{:.1} MPa", s.cracking_pressure_mpa), "The valve's cracking pressure (a pilot valve's setting).");
                     if let (Some(f), Some(z)) = (s.linearised.natural_frequency_hz, s.linearised.damping_ratio) {
                         item(ui, "f_n", format!("{f:.1} Hz ζ {z:.2}"), "Hydraulic natural frequency and damping ratio: the line's fluid spring (E/Vc) against the motor's inertia, from the drive linearised where the run ends. Less air or a bigger motor raise it; leakage and the valve damp it.");
@@ -508,12 +508,12 @@ impl ExplorerApp {
                         ui.label(RichText::new("now").weak());
                         ui.label(
                             RichText::new(format!(
-                                "p1 {:.2} MPa   M2 {:.0} N·m   n2 {:.1} rpm   Q3 {:.1} l/min   x {:.2} mm",
-                                unsigned_zero(self.trace.p1_pa[i] * 1e-6, 2),
-                                unsigned_zero(self.trace.m2_nm[i], 0),
-                                unsigned_zero(self.trace.n2_rpm(i), 1),
-                                unsigned_zero(self.trace.q3_m3_s[i] * crate::trace::M3_S_TO_LPM, 1),
-                                unsigned_zero(self.trace.valve_x_m[i] * 1e3, 2)
+                                "p1 {} MPa   M2 {} N·m   n2 {} rpm   Q3 {} l/min   x {} mm",
+                                fixed(self.trace.p1_pa[i] * 1e-6, 2),
+                                fixed(self.trace.m2_nm[i], 0),
+                                fixed(self.trace.n2_rpm(i), 1),
+                                fixed(self.trace.q3_m3_s[i] * crate::trace::M3_S_TO_LPM, 1),
+                                fixed(self.trace.valve_x_m[i] * 1e3, 2)
                             ))
                             .monospace()
                             .strong(),
