@@ -83,7 +83,7 @@ def read_csv(path):
     return {name: data[:, i] for i, name in enumerate(header[:-1])}
 
 
-def hd_case(hd, preset, tol, repeats, tmp):
+def hd_case(hd, preset, tol, repeats, tmp, timed=True):
     csv = os.path.join(tmp, f"{preset}-{tol:g}.csv")
     # Timed warm, as the peers are: the best of `repeats` solves in one process, then the best
     # of as many solves as fill HD_BUDGET_S (up to the CLI's 1000), so that hydrodrive's best is
@@ -92,7 +92,7 @@ def hd_case(hd, preset, tol, repeats, tmp):
     first = hd_run(hd, preset, tol, csv, repeat=repeats)
     walls = [first["wall_time_s"]]
     n = min(1000, math.ceil(HD_BUDGET_S / max(first["wall_time_s"], 1e-6)))
-    if n > repeats:
+    if timed and n > repeats:
         walls.append(hd_run(hd, preset, tol, repeat=n)["wall_time_s"])
     trace = read_csv(csv)
     return {
@@ -270,7 +270,7 @@ def main():
             drive = Drive(load_preset(preset, hd))
             default_tol = load_preset(preset, hd)["run"]["rel_tol"]
             log(f"{preset}: reference (hydrodrive rel_tol {REF_TOL:g})")
-            ref = hd_case(hd, preset, REF_TOL, 1, tmp)
+            ref = hd_case(hd, preset, REF_TOL, 1, tmp, timed=False)
             # the peers' t_close is the Python port of stages.rs: check it on hydrodrive's trace
             tr = ref["trace"]
             tc_port = t_close(tr["t_s"].tolist(), (tr["valve_x_mm"] * 1e-3).tolist(),

@@ -25,7 +25,7 @@ import time
 import numpy as np
 from scikits_odes_sundials.cvode import CVODE, StatusEnum
 
-from model import AT_STOP, SEATED, Drive, t_close
+from model import AT_STOP, SEATED, Drive, trace_figures
 
 N_ROOTS = 4
 
@@ -127,8 +127,5 @@ def solve(drive: Drive, rtol=1e-6, max_steps=200_000, max_segments=20_000, budge
         "steps": n_steps,
         "events": n_events,
         "segments": n_segments,
-        "peak_p1_mpa": peak / 1e6,
-        "peak_t_s": t_peak,
-        "t_close_s": t_close(grid.tolist(), x_s.tolist(), q3_s.tolist(), drive.xz),
-        "p1_mpa": p1_s / 1e6,
+        **trace_figures(drive, grid, p1_s, x_s, q3_s, peak, t_peak),
     }

@@ -327,3 +327,14 @@ def t_close(t, x, q3, overlap_m):
     qa, qb = shut[s - 1], shut[s]
     frac = min(1.0, max(0.0, (qa - SHUT_LPM) / (qa - qb)))
     return t[s - 1] + frac * (t[s] - t[s - 1])
+
+
+def trace_figures(drive, grid, p1_s, x_s, q3_s, peak, t_peak):
+    """What every peer reports of its run besides its own counts: the peak p1 and its time,
+    t_close (stages.rs) and the p1 trace in MPa on the sample grid."""
+    return {
+        "peak_p1_mpa": peak / 1e6,
+        "peak_t_s": t_peak,
+        "t_close_s": t_close(list(grid), list(x_s), list(q3_s), drive.xz),
+        "p1_mpa": p1_s / 1e6,
+    }

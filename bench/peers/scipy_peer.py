@@ -22,7 +22,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from model import Drive, t_close
+from model import Drive, trace_figures
 
 
 def _event_functions(drive, spool, shaft, t0):
@@ -125,8 +125,5 @@ def solve(drive: Drive, method="LSODA", rtol=1e-6, split_kinks=False, max_segmen
         "rhs_evals": nfev[0],
         "events": n_events,
         "segments": n_segments,
-        "peak_p1_mpa": peak / 1e6,
-        "peak_t_s": t_peak,
-        "t_close_s": t_close(grid.tolist(), x_s.tolist(), q3_s.tolist(), drive.xz),
-        "p1_mpa": p1_s / 1e6,
+        **trace_figures(drive, grid, p1_s, x_s, q3_s, peak, t_peak),
     }
