@@ -95,26 +95,34 @@ pub fn points(
     rows: std::ops::Range<usize>,
     max_points: usize,
 ) -> Vec<[f64; 2]> {
+    thinned(rows, max_points, |i| [trace.t_s[i], signal.value(trace, i)])
+}
+
+/// The points `at(i)` = `[t, value]` for `i` in `rows`, thinned as [`points`] thins a signal.
+pub fn thinned(
+    rows: std::ops::Range<usize>,
+    max_points: usize,
+    at: impl Fn(usize) -> [f64; 2],
+) -> Vec<[f64; 2]> {
     let (start, n) = (rows.start, rows.len());
     let max_points = max_points.clamp(2, MAX_POINTS);
     if n <= max_points {
-        return rows
-            .map(|i| [trace.t_s[i], signal.value(trace, i)])
-            .collect();
+        return rows.map(at).collect();
     }
     let buckets = max_points / 2;
     let mut out = Vec::with_capacity(max_points + 2);
     for b in 0..buckets {
         let lo = start + b * n / buckets;
         let hi = (start + (b + 1) * n / buckets).max(lo + 1);
-        let (mut lowest, mut highest) = ((lo, f64::INFINITY), (lo, f64::NEG_INFINITY));
+        let (mut lowest, mut highest) =
+            ((lo, [0.0, f64::INFINITY]), (lo, [0.0, f64::NEG_INFINITY]));
         for i in lo..hi {
-            let v = signal.value(trace, i);
-            if v < lowest.1 {
-                lowest = (i, v);
+            let p = at(i);
+            if p[1] < lowest.1[1] {
+                lowest = (i, p);
             }
-            if v > highest.1 {
-                highest = (i, v);
+            if p[1] > highest.1[1] {
+                highest = (i, p);
             }
         }
         let (first, second) = if lowest.0 <= highest.0 {
@@ -122,9 +130,9 @@ pub fn points(
         } else {
             (highest, lowest)
         };
-        out.push([trace.t_s[first.0], first.1]);
+        out.push(first.1);
         if second.0 != first.0 {
-            out.push([trace.t_s[second.0], second.1]);
+            out.push(second.1);
         }
     }
     out

@@ -1,7 +1,7 @@
 //! The explorer's other views of the current run: where the energy goes, and the spectrum of
 //! the steady running.
 
-use super::plots::colour;
+use super::plots::{colour, thinned};
 use crate::analysis::SteadySpectra;
 use crate::model::Drive;
 use crate::params::Params;
@@ -20,19 +20,25 @@ pub enum View {
     Sweep,
 }
 
-/// Power of the pump, the motor shaft, the valve and the leakages at each sample [kW].
-pub fn power_traces(trace: &Trace, params: &Params) -> [Vec<[f64; 2]>; 4] {
+/// Power of the pump, the motor shaft, the valve and the leakages [kW], each thinned to
+/// `max_points` as the trace plots are (a live window holds 40 000 samples).
+pub fn power_traces(trace: &Trace, params: &Params, max_points: usize) -> [Vec<[f64; 2]>; 4] {
     let drive = Drive::from_params(params);
-    let mut out: [Vec<[f64; 2]>; 4] = Default::default();
     let kw = 1e-3;
-    for i in 0..trace.len() {
-        let (t, p1) = (trace.t_s[i], trace.p1_pa[i]);
-        out[0].push([t, p1 * trace.q1_m3_s[i] * kw]);
-        out[1].push([t, trace.m2_nm[i] * trace.omega2_rad_s[i] * kw]);
-        out[2].push([t, (p1 - drive.outlet_pa) * trace.q3_m3_s[i] * kw]);
-        out[3].push([t, drive.leakage_power_w(p1) * kw]);
-    }
-    out
+    let power = |k: usize, i: usize| {
+        let p1 = trace.p1_pa[i];
+        match k {
+            0 => p1 * trace.q1_m3_s[i],
+            1 => trace.m2_nm[i] * trace.omega2_rad_s[i],
+            2 => (p1 - drive.outlet_pa) * trace.q3_m3_s[i],
+            _ => drive.leakage_power_w(p1),
+        }
+    };
+    std::array::from_fn(|k| {
+        thinned(0..trace.len(), max_points, |i| {
+            [trace.t_s[i], power(k, i) * kw]
+        })
+    })
 }
 
 const POWER_NAMES: [(&str, [u8; 3]); 4] = [
@@ -64,7 +70,12 @@ pub fn energy_ui(ui: &mut egui::Ui, trace: &Trace, params: &Params, summary: Opt
             v.pump_geometric, v.motor_geometric, v.valve, v.pump_losses + v.motor_losses + v.spool_swept, v.compression, v.residual, v.tolerance
         ));
     }
-    let traces = power_traces(trace, params);
+    // Two points per pixel column, as the trace plots.
+    let traces = power_traces(
+        trace,
+        params,
+        (2.0 * ui.available_width()).max(200.0) as usize,
+    );
     Plot::new("power")
         .legend(Legend::default().position(egui_plot::Corner::RightTop))
         .x_axis_label("t [s]")
