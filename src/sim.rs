@@ -15,6 +15,17 @@ use crate::params::{LoadKind, Params, ParamsError};
 use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
 use crate::trace::Trace;
 
+/// `with_integrator!(integ, i => expr)` evaluates `expr` with `i` bound to the integrator of
+/// whichever size [`Integ`] holds (the code is the same for both, generic in `N`).
+macro_rules! with_integrator {
+    ($integ:expr, $i:ident => $e:expr) => {
+        match $integ {
+            Integ::Direct($i) => $e,
+            Integ::Pilot($i) => $e,
+        }
+    };
+}
+
 /// Why a simulation could not go on.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -151,16 +162,10 @@ impl Simulation {
     pub fn step_to(&mut self, t_s: f64) -> Result<(), SimError> {
         let tol = self.params.run.sample_interval_s * 1e-6;
         while self.integ.t() < t_s - tol {
-            match &mut self.integ {
-                Integ::Direct(i) => {
-                    let seg = i.step(&self.drive, t_s)?;
-                    self.take_step(&seg);
-                }
-                Integ::Pilot(i) => {
-                    let seg = i.step(&self.drive, t_s)?;
-                    self.take_step(&seg);
-                }
-            }
+            with_integrator!(&mut self.integ, i => {
+                let seg = i.step(&self.drive, t_s)?;
+                self.take_step(&seg);
+            });
         }
         Ok(())
     }
@@ -246,28 +251,16 @@ impl Integ {
         })
     }
     fn t(&self) -> f64 {
-        match self {
-            Self::Direct(i) => i.t(),
-            Self::Pilot(i) => i.t(),
-        }
+        with_integrator!(self, i => i.t())
     }
     fn y(&self) -> State {
-        match self {
-            Self::Direct(i) => pad(&i.y()),
-            Self::Pilot(i) => i.y(),
-        }
+        with_integrator!(self, i => pad(&i.y()))
     }
     fn mode(&self) -> Mode {
-        match self {
-            Self::Direct(i) => i.mode(),
-            Self::Pilot(i) => i.mode(),
-        }
+        with_integrator!(self, i => i.mode())
     }
     fn stats(&self) -> Stats {
-        match self {
-            Self::Direct(i) => i.stats(),
-            Self::Pilot(i) => i.stats(),
-        }
+        with_integrator!(self, i => i.stats())
     }
 }
 
