@@ -8,8 +8,8 @@
 //! - what a recording costs next to the solve.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hydrodrive::params::PresetSource;
-use hydrodrive::sim::Simulation;
+use hydrodrive_core::params::PresetSource;
+use hydrodrive_core::sim::Simulation;
 use std::hint::black_box;
 
 fn start_up(c: &mut Criterion) {
@@ -54,9 +54,9 @@ fn transient_frame(c: &mut Criterion) {
     // and the plot data of that run and three pins for a 1000-pixel-wide plot (on the UI
     // thread), for every shipped preset.
     use hydrodrive::app::plots::{points, visible_rows};
-    use hydrodrive::signals::Signal;
+    use hydrodrive_core::signals::Signal;
     let mut group = c.benchmark_group("transient frame");
-    for (name, _) in hydrodrive::params::SHIPPED_PRESETS {
+    for (name, _) in hydrodrive_core::params::SHIPPED_PRESETS {
         let params = PresetSource::find(name)
             .and_then(|s| s.resolve(&[]))
             .expect("resolves");
@@ -88,7 +88,7 @@ fn transient_frame(c: &mut Criterion) {
 
 fn sweep(c: &mut Criterion) {
     // The 7 PRG-22 sizes × 21 air contents, on all cores, as `hydrodrive sweep` runs it.
-    use hydrodrive::sweep::{Variation, plan, run};
+    use hydrodrive_core::sweep::{Variation, plan, run};
     let vary = [
         Variation::parse(
             "preset=prg22-160,prg22-200,prg22-250,prg22-320,prg22-400,prg22-500,prg22-630",

@@ -3,14 +3,14 @@
 //! 2 for bad input (a preset, an override, a path), with one message on stderr. A reader that
 //! goes away early (`hydrodrive presets | head -3`) ends the command quietly, with status 0.
 
-use crate::params::{DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS};
 use crate::record::rerun as rerun_io;
 use crate::record::{self, csv};
-use crate::reproduce::{Cases, table_text, valve_comparison, valve_table_text};
-use crate::sim::{SimError, Simulation};
-use crate::summary::Summary;
-use crate::sweep::{self as sweeps, Variation};
 use clap::{Parser, Subcommand};
+use hydrodrive_core::paper::{Cases, table_text, valve_comparison, valve_table_text};
+use hydrodrive_core::params::{DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS};
+use hydrodrive_core::sim::{SimError, Simulation};
+use hydrodrive_core::summary::Summary;
+use hydrodrive_core::sweep::{self as sweeps, Variation};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -149,8 +149,8 @@ impl From<std::io::Error> for Failure {
     }
 }
 
-impl From<crate::params::ParamsError> for Failure {
-    fn from(e: crate::params::ParamsError) -> Self {
+impl From<hydrodrive_core::params::ParamsError> for Failure {
+    fn from(e: hydrodrive_core::params::ParamsError) -> Self {
         Self::Input(e.to_string())
     }
 }
@@ -179,7 +179,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
         Some(Command::Run(args)) => run(args),
         Some(Command::Presets { action: None }) => {
             for (name, _) in SHIPPED_PRESETS {
-                let desc = crate::params::Params::shipped(name)
+                let desc = hydrodrive_core::params::Params::shipped(name)
                     .and_then(Result::ok)
                     .map(|p| p.description)
                     .unwrap_or_default();
@@ -204,7 +204,7 @@ fn explorer(preset: Option<&str>) -> Result<ExitCode, Failure> {
         Some(name) => Some(PresetSource::find(name)?.resolve(&[])?),
         None => None,
     };
-    crate::app::run_explorer(params).map_err(Failure::Run)?;
+    crate::app::run_explorer(params).map_err(|e| Failure::Run(e.to_string()))?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -265,7 +265,7 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
         out!("{}", summary.to_text());
     }
     if let Some(Err(e)) = streamed {
-        return Err(Failure::Run(e));
+        return Err(Failure::Run(e.to_string()));
     }
     match failure {
         None => Ok(ExitCode::SUCCESS),
@@ -290,7 +290,8 @@ fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
         out!("{}", valve_table_text(&valves));
     }
     if let Some(dir) = out {
-        let files = cases.write_figures(&dir).map_err(Failure::Run)?;
+        let files = record::figure::write_paper_figures(&cases, &dir)
+            .map_err(|e| Failure::Run(e.to_string()))?;
         eprintln!("wrote {} figures to {}", files.len(), dir.display());
     }
     let failed = rows.iter().filter(|r| !r.pass).count();
@@ -333,7 +334,7 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
     let wall = started.elapsed().as_secs_f64();
     let failed = runs.iter().filter(|r| r.outcome.is_err()).count();
     if let Some(path) = &args.csv {
-        record::write_atomically(path, |w| sweeps::write_csv(w, &runs, &vary))
+        record::write_atomically(path, |w| csv::write_sweep(w, &runs, &vary))
             .map_err(|e| Failure::Run(e.to_string()))?;
     }
     if let Some(path) = &args.rrd {
@@ -360,7 +361,7 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
     if args.json {
         let rows: Vec<serde_json::Value> = runs
             .iter()
-            .map(|r| serde_json::json!({ "run": r.label, "summary": r.summary(), "error": r.outcome.as_ref().err() }))
+            .map(|r| serde_json::json!({ "run": r.label, "summary": r.summary(), "error": r.outcome.as_ref().err().map(ToString::to_string) }))
             .collect();
         outln!("{}", serde_json::Value::Array(rows));
     } else {
@@ -389,13 +390,16 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
                     s.stages
                         .t_close_s
                         .map_or_else(|| "—".into(), |t| format!("{t:.4}")),
-                    crate::summary::fixed(s.steady_m2_nm.mean, 1),
-                    crate::summary::fixed(s.steady_n2_rpm.mean, 1)
+                    hydrodrive_core::summary::fixed(s.steady_m2_nm.mean, 1),
+                    hydrodrive_core::summary::fixed(s.steady_n2_rpm.mean, 1)
                 ),
                 None => outln!(
                     "{:<40} failed: {}",
                     r.label,
-                    r.outcome.as_ref().err().map_or("", |e| e)
+                    r.outcome
+                        .as_ref()
+                        .err()
+                        .map_or_else(String::new, ToString::to_string)
                 ),
             }
         }

@@ -1,34 +1,19 @@
-//! hydrodrive: the transients of a hydraulic drive — a gear pump feeding a planetary motor,
-//! protected by a direct-acting safety valve, with a working fluid whose stiffness depends on
-//! pressure and on the air it carries (the "universal model" of the paper in `shared/seed`).
-//!
-//! Data flows one way:
+//! hydrodrive: the explorer, the command line and the writers for the transients of a hydraulic
+//! drive. The physics — parameters, model, solver, traces and their analyses — is the
+//! `hydrodrive-core` crate, re-exported here as [`core`]; this crate only reads what it computes.
 //!
 //! ```text
-//! presets/*.toml ─► Params ─► model (pure rhs) ─► solver (generic) ─► Trace ─► summary │ CSV │ figures
+//! hydrodrive_core: presets ─► Params ─► model ─► solver ─► Trace ─► summary, analysis
+//!                                                             │
+//! hydrodrive:                                   explorer (app) │ CSV, Rerun, figures (record) │ cli
 //! ```
 //!
-//! - [`params`]: the preset schema, defaults, overrides and validation (engineering units).
-//! - [`model`]: the physics, one file per element, SI inside, no I/O.
-//! - [`solver`]: a stiff, adaptive Rosenbrock integrator with located events; no hydraulics.
-//! - [`sim`]: [`sim::Simulation`], the one object the CLI, the GUI and the tests drive.
-//! - [`trace`], [`summary`]: the sampled outputs and the key figures of a run.
-//! - [`record`]: writers (CSV) that only read traces.
-//! - [`reproduce`]: the paper's table and figures.
-//! - [`app`]: the explorer (eframe/egui), which only reads traces.
-//! - [`signals`]: names, units, colours and Rerun paths of the outputs.
-//! - [`analysis`]: the drive linearised at its operating point, and the steady spectra.
+//! - [`app`]: the explorer (eframe/egui).
+//! - [`record`]: writers (CSV, Rerun recordings and streams, PNG figures) that only read traces.
+//! - [`cli`]: the `hydrodrive` command.
 
-pub mod analysis;
+pub use hydrodrive_core as core;
+
 pub mod app;
 pub mod cli;
-pub mod model;
-pub mod params;
 pub mod record;
-pub mod reproduce;
-pub mod signals;
-pub mod sim;
-pub mod solver;
-pub mod summary;
-pub mod sweep;
-pub mod trace;

@@ -87,12 +87,15 @@ fn presets_lists_every_shipped_preset() {
     let o = hydrodrive(&["presets"]);
     assert!(o.status.success());
     let text = stdout(&o);
-    for name in hydrodrive::params::SHIPPED_PRESETS.iter().map(|(n, _)| *n) {
+    for name in hydrodrive_core::params::SHIPPED_PRESETS
+        .iter()
+        .map(|(n, _)| *n)
+    {
         assert!(text.contains(name), "{name} missing");
     }
     assert_eq!(
         text.lines().count(),
-        hydrodrive::params::SHIPPED_PRESETS.len()
+        hydrodrive_core::params::SHIPPED_PRESETS.len()
     );
 }
 

@@ -11,7 +11,7 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
 use hydrodrive::app::ExplorerApp;
 use hydrodrive::app::engine::RunMode;
-use hydrodrive::params::{Params, PresetSource};
+use hydrodrive_core::params::{Params, PresetSource};
 
 const SIZE: [f32; 2] = [1280.0, 820.0];
 
@@ -87,7 +87,7 @@ fn comparison_of_two_pins() {
         pins[0].label,
         pins[1].label
     );
-    let peak = |tr: &hydrodrive::trace::Trace| tr.p1_pa.iter().copied().fold(0.0, f64::max);
+    let peak = |tr: &hydrodrive_core::trace::Trace| tr.p1_pa.iter().copied().fold(0.0, f64::max);
     assert!(
         peak(&pins[0].trace) > peak(&pins[1].trace) + 10e6,
         "the 160 cm³ start-up peaks higher than the 630"
@@ -372,7 +372,7 @@ fn the_valve_group_switches_between_direct_and_pilot() {
     let app = h.state();
     assert_eq!(
         app.params().valve.kind,
-        hydrodrive::params::ValveKind::Pilot
+        hydrodrive_core::params::ValveKind::Pilot
     );
     assert!(
         (app.params().cracking_pressure_mpa() - 25.56).abs() < 0.01,
@@ -497,7 +497,7 @@ fn a_sweep_runs_in_the_background_and_draws_a_curve_family() {
         .iter()
         .find(|p| (p.x - 6.0).abs() < 1e-9 && (p.series - 630.0).abs() < 1e-9)
         .expect("the point");
-    let direct = hydrodrive::sim::Simulation::run(p.params.clone()).expect("runs");
+    let direct = hydrodrive_core::sim::Simulation::run(p.params.clone()).expect("runs");
     let s = p.summary.as_ref().expect("ran");
     assert!((s.peak_p1_time_s - direct.peak_p1().0).abs() < 1e-12);
     h.get_by_label_contains("Click a point");

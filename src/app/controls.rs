@@ -1,27 +1,47 @@
 //! The knobs: parameter groups with units, the paper's symbols, a hover text saying what each
-//! does physically, and a reset per group. Every slider stays inside a physical range; what the
-//! model still refuses (a combination) is shown next to the group it concerns.
+//! does physically, and a reset per group. Every knob is a row of the parameter table
+//! (`hydrodrive_core::params::table`): its label, unit, hover text and slider range come from
+//! there, and every slider stays inside the key's physical range. What the model still refuses
+//! (a combination) is shown in the group of the key the refusal names.
+//!
+//! Hand-made here, fed from the rows: the valve kinds (a pilot-operated valve names its main
+//! stage's keys differently and adds its pilot knobs), the motor sizes (a choice of seven), and
+//! the two `kind` switches.
 
-use crate::model::fluid::Fluid;
-use crate::params::{LoadKind, PRG22_SIZES, Params, ValveKind};
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints};
-use std::ops::RangeInclusive;
+use hydrodrive_core::model::fluid::Fluid;
+use hydrodrive_core::params::table::{self, Group, Row, Scale};
+use hydrodrive_core::params::{LoadKind, PRG22_SIZES, Params, ParamsError, ValveKind};
 
-/// One slider row of a grid: the paper's symbol, the value with its unit, a hover text.
-/// Returns whether it moved.
-fn knob(
-    ui: &mut egui::Ui,
-    value: &mut f64,
-    range: RangeInclusive<f64>,
-    symbol: &str,
-    unit: &str,
-    hover: &str,
-) -> bool {
-    let label = ui.label(symbol).on_hover_text(hover);
-    let mut slider = egui::Slider::new(value, range).clamping(egui::SliderClamping::Always);
-    if !unit.is_empty() {
-        slider = slider.suffix(format!(" {unit}"));
+/// A refusal of the parameters, and the knob group it belongs in (by the key it names).
+#[derive(Clone, Debug)]
+pub struct Problem {
+    pub message: String,
+    pub group: Option<Group>,
+}
+
+impl From<&ParamsError> for Problem {
+    fn from(e: &ParamsError) -> Self {
+        Self {
+            message: e.to_string(),
+            group: e.group(),
+        }
+    }
+}
+
+/// One slider row of a grid for `row`, labelled `label` with hover text `hover`. Returns
+/// whether it moved.
+fn knob_as(ui: &mut egui::Ui, p: &mut Params, row: &Row, label: &str, hover: &str) -> bool {
+    let Some(knob) = row.knob else {
+        return false;
+    };
+    let label = ui.label(label).on_hover_text(hover);
+    let mut slider = egui::Slider::new(row.value_mut(p), knob.min..=knob.max)
+        .clamping(egui::SliderClamping::Always)
+        .logarithmic(knob.scale == Scale::Log);
+    if !row.unit.symbol.is_empty() {
+        slider = slider.suffix(row.unit.suffix());
     }
     let changed = ui
         .add(slider)
@@ -32,33 +52,42 @@ fn knob(
     changed
 }
 
-/// A problem the parameters have, shown in the group of the key it names.
-pub struct Problem<'a> {
-    pub message: &'a str,
+/// The knob of `row` as the table describes it.
+fn knob(ui: &mut egui::Ui, p: &mut Params, row: &Row) -> bool {
+    knob_as(ui, p, row, &row.knob_label(), row.help)
 }
 
-impl Problem<'_> {
-    fn concerns(&self, sections: &[&str]) -> bool {
-        sections
-            .iter()
-            .any(|s| self.message.contains(&format!("{s}.")))
+/// The knobs of every row of `group` that `keep` accepts, in table order.
+fn knobs(ui: &mut egui::Ui, p: &mut Params, group: Group, keep: impl Fn(&Row) -> bool) -> bool {
+    let mut changed = false;
+    for row in table::group_rows(group).filter(|r| r.knob.is_some() && keep(r)) {
+        changed |= knob(ui, p, row);
+    }
+    changed
+}
+
+/// Puts every key of `group` back to its value in `base`.
+fn reset_group(p: &mut Params, base: &Params, group: Group) {
+    for row in table::group_rows(group) {
+        *row.value_mut(p) = row.value(base);
     }
 }
 
-fn problem_ui(ui: &mut egui::Ui, problem: Option<&Problem>, sections: &[&str]) {
-    if let Some(p) = problem.filter(|p| p.concerns(sections)) {
+fn problem_ui(ui: &mut egui::Ui, problem: Option<&Problem>, group: Group) {
+    if let Some(p) = problem.filter(|p| p.group == Some(group)) {
         ui.label(
             RichText::new(format!("Refused: {}", p.message)).color(Color32::from_rgb(200, 40, 40)),
         );
     }
 }
 
-fn group(
+fn group_ui(
     ui: &mut egui::Ui,
-    title: &str,
+    group: Group,
     open: bool,
     body: impl FnOnce(&mut egui::Ui) -> bool,
 ) -> bool {
+    let title = group.title();
     egui::CollapsingHeader::new(RichText::new(title).strong())
         .default_open(open)
         .show(ui, |ui| {
@@ -100,86 +129,21 @@ fn reset_button(ui: &mut egui::Ui, label: &str) -> bool {
 }
 
 fn feed_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Problem>) -> bool {
-    let changed = group(ui, "Feed & ripple", true, |ui| {
-        let mut c = false;
-        c |= knob(
-            ui,
-            &mut p.pump.feed_lpm,
-            10.0..=300.0,
-            "Q10 feed",
-            "l/min",
-            "Geometric pump feed at full control (e = 1): how much oil the pump pushes per minute. More feed fills the line faster: a higher, earlier start-up peak and a faster motor.",
-        );
-        c |= knob(
-            ui,
-            &mut p.feed_ripple.depth,
-            0.0..=1.0,
-            "k ripple depth",
-            "",
-            "How uneven the pump feed is: 0 is a constant feed (the paper's ideal conditions), 1 is eq. (11) in full, two rectified half-sines. The ripple shakes the pressure in steady running.",
-        );
-        c |= knob(
-            ui,
-            &mut p.feed_ripple.omega_rad_s,
-            10.0..=1000.0,
-            "Ωf ripple",
-            "rad/s",
-            "Angular frequency of the feed ripple's half-sines (the pump shaft speed in the paper's operating case).",
-        );
-        c |= knob(
-            ui,
-            &mut p.feed_ripple.shift_s,
-            0.0..=0.1,
-            "τ shift",
-            "s",
-            "Time shift between the two half-sines of eq. (11).",
-        );
+    let changed = group_ui(ui, Group::Feed, true, |ui| {
+        let mut c = knobs(ui, p, Group::Feed, |_| true);
         if reset_button(ui, "feed") {
-            p.pump.feed_lpm = base.pump.feed_lpm;
-            p.feed_ripple = base.feed_ripple.clone();
+            reset_group(p, base, Group::Feed);
             c = true;
         }
         c
     });
-    problem_ui(ui, problem, &["pump", "feed_ripple"]);
+    problem_ui(ui, problem, Group::Feed);
     changed
 }
 
 fn load_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Problem>) -> bool {
-    let changed = group(ui, "Load", true, |ui| {
-        let mut c = false;
-        c |= knob(
-            ui,
-            &mut p.load.torque_nm,
-            0.0..=3000.0,
-            "Mc0 load",
-            "N·m",
-            "Steady resistance moment on the motor shaft. The pressure in steady running is what the motor needs to carry it: p1 = 2π·Mc/(V2·ηm).",
-        );
-        c |= knob(
-            ui,
-            &mut p.load.rise_time_s,
-            0.0..=0.5,
-            "T rise",
-            "s",
-            "Time constant of the load's exponential rise, eq. (12); 0 is a step load.",
-        );
-        c |= knob(
-            ui,
-            &mut p.load.ripple_nm,
-            0.0..=1000.0,
-            "Mω ripple",
-            "N·m",
-            "Amplitude of the load's sinusoidal ripple, eq. (12).",
-        );
-        c |= knob(
-            ui,
-            &mut p.load.ripple_hz,
-            0.0..=50.0,
-            "ΩL/2π",
-            "Hz",
-            "Frequency of the load ripple.",
-        );
+    let changed = group_ui(ui, Group::Load, true, |ui| {
+        let mut c = knobs(ui, p, Group::Load, |_| true);
         ui.label("kind").on_hover_text("Reactive: a resistance (friction, cutting) that holds the shaft at rest and never drives it backwards. Active: a hanging load that pulls whatever the shaft does.");
         ui.horizontal(|ui| {
             c |= ui
@@ -191,18 +155,19 @@ fn load_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Pr
         });
         ui.end_row();
         if reset_button(ui, "load") {
-            p.load = base.load.clone();
+            reset_group(p, base, Group::Load);
+            p.load.kind = base.load.kind;
             c = true;
         }
         c
     });
-    problem_ui(ui, problem, &["load"]);
+    problem_ui(ui, problem, Group::Load);
     changed
 }
 
 /// The valve section of a shipped preset of `kind`: what the kind switch starts from when the
 /// loaded preset has the other kind.
-fn shipped_valve(kind: ValveKind) -> Option<crate::params::Valve> {
+fn shipped_valve(kind: ValveKind) -> Option<hydrodrive_core::params::Valve> {
     let name = match kind {
         ValveKind::Direct => "paper-160-ideal",
         ValveKind::Pilot => "paper-160-pilot",
@@ -210,8 +175,37 @@ fn shipped_valve(kind: ValveKind) -> Option<crate::params::Valve> {
     Params::shipped(name).and_then(Result::ok).map(|p| p.valve)
 }
 
+/// Whether a valve key belongs to the pilot stage (its poppet, chamber and orifice).
+fn is_pilot_stage(row: &Row) -> bool {
+    row.field().starts_with("pilot_") || row.field().starts_with("orifice_")
+}
+
+/// What a pilot-operated valve calls the keys its main stage shares with the direct valve:
+/// `(key, knob label, hover text)`; keys not listed keep the table's texts.
+const MAIN_STAGE: [(&str, &str, &str); 7] = [
+    (
+        "valve.spring_rate_n_per_mm",
+        "km main spring",
+        "Main stage's light spring. With x0m and xzm it sets the pressure difference the pilot flow must make across the main spool to open it (km·(x0m + xzm)/Am); its softness is why the valve's pressure barely rises with the flow.",
+    ),
+    (
+        "valve.preload_mm",
+        "x0m preload",
+        "Main spring's compression at rest.",
+    ),
+    ("valve.overlap_mm", "xzm overlap", ""),
+    ("valve.stroke_mm", "main stroke", ""),
+    ("valve.diameter_mm", "dm main spool", ""),
+    ("valve.mass_kg", "mm mass", ""),
+    (
+        "valve.damping_n_s_per_m",
+        "bm damping",
+        "Viscous damping of the main spool. Too little and the main spool buzzes at its port edge (a limit cycle with the chamber): below about 5000 N·s/m for the shipped valve.",
+    ),
+];
+
 fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Problem>) -> bool {
-    let changed = group(ui, "Safety valve", false, |ui| {
+    let changed = group_ui(ui, Group::Valve, false, |ui| {
         let mut c = false;
         ui.label("kind").on_hover_text("Direct: one spring-loaded spool that both senses the pressure and passes the flow. Pilot-operated: a small pilot poppet sets the pressure and a main spool on a light spring passes the flow, so the pressure rises far less with the flow.");
         let mut kind = p.valve.kind;
@@ -235,161 +229,33 @@ fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
             c = true;
         }
         let pilot = p.valve.kind == ValveKind::Pilot;
-        let v = &mut p.valve;
-        let (sym, what) = if pilot {
-            (
-                [
-                    "km main spring",
-                    "x0m preload",
-                    "xzm overlap",
-                    "main stroke",
-                    "dm main spool",
-                    "mm mass",
-                    "bm damping",
-                ],
-                "main stage",
-            )
-        } else {
-            (
-                [
-                    "Cs spring",
-                    "x0 preload",
-                    "xz overlap",
-                    "xmax stroke",
-                    "d diameter",
-                    "m mass",
-                    "b damping",
-                ],
-                "spool",
-            )
-        };
-        c |= knob(
-            ui,
-            &mut v.spring_rate_n_per_mm,
-            5.0..=1000.0,
-            sym[0],
-            "N/mm",
-            if pilot {
-                "Main stage's light spring. With x0m and xzm it sets the pressure difference the pilot flow must make across the main spool to open it (km·(x0m + xzm)/Am); its softness is why the valve's pressure barely rises with the flow."
-            } else {
-                "Spring rate. A stiffer spring raises the cracking pressure and the pressure the valve holds while it relieves."
-            },
-        );
-        c |= knob(
-            ui,
-            &mut v.preload_mm,
-            0.0..=20.0,
-            sym[1],
-            "mm",
-            if pilot {
-                "Main spring's compression at rest."
-            } else {
-                "Spring compression at rest. The spool lifts off its seat when S·p1 exceeds Cs·x0."
-            },
-        );
-        c |= knob(
-            ui,
-            &mut v.overlap_mm,
-            0.0..=10.0,
-            sym[2],
-            "mm",
-            "Positive overlap: how far the spool travels before the port opens. It is the valve's lag: the pressure overshoots while the spool covers it.",
-        );
-        c |= knob(
-            ui,
-            &mut v.stroke_mm,
-            1.0..=30.0,
-            sym[3],
-            "mm",
-            "Stroke stop. It must be longer than the overlap, or the port could never open.",
-        );
-        c |= knob(
-            ui,
-            &mut v.diameter_mm,
-            2.0..=30.0,
-            sym[4],
-            "mm",
-            "Spool diameter: the area π·d²/4 the pressure pushes on, and the port's width.",
-        );
-        c |= knob(
-            ui,
-            &mut v.mass_kg,
-            0.005..=1.0,
-            sym[5],
-            "kg",
-            "Moving mass of the spool and its spring. Heavier spools react later.",
-        );
-        c |= knob(
-            ui,
-            &mut v.damping_n_s_per_m,
-            0.0..=20_000.0,
-            sym[6],
-            "N·s/m",
-            if pilot {
-                "Viscous damping of the main spool. Too little and the main spool buzzes at its port edge (a limit cycle with the chamber): below about 5000 N·s/m for the shipped valve."
-            } else {
-                "Viscous damping of the spool. With the spring it sets the valve's time constant b/Cs and so how far the start-up pressure overshoots."
-            },
-        );
-        if pilot {
-            c |= knob(
-                ui,
-                &mut v.pilot_spring_rate_n_per_mm,
-                5.0..=500.0,
-                "kp pilot spring",
-                "N/mm",
-                "The pilot poppet's spring: with its preload it sets the pressure, kp·x0p/Ap.",
-            );
-            c |= knob(
-                ui,
-                &mut v.pilot_preload_mm,
-                0.0..=10.0,
-                "x0p pilot preload",
-                "mm",
-                "The pilot spring's compression at rest: the knob that sets the valve's pressure.",
-            );
-            c |= knob(
-                ui,
-                &mut v.pilot_seat_diameter_mm,
-                0.5..=10.0,
-                "dp pilot seat",
-                "mm",
-                "The pilot poppet's seat diameter: a small area, so a small spring holds a high pressure.",
-            );
-            c |= knob(
-                ui,
-                &mut v.pilot_damping_n_s_per_m,
-                0.0..=1000.0,
-                "bp pilot damping",
-                "N·s/m",
-                "Viscous damping of the pilot poppet.",
-            );
-            c |= knob(
-                ui,
-                &mut v.orifice_diameter_mm,
-                0.1..=3.0,
-                "do orifice",
-                "mm",
-                "The balancing orifice from the inlet into the chamber behind the main spool. The pilot flow through it makes the pressure difference that opens the main stage.",
-            );
-            c |= knob(
-                ui,
-                &mut v.pilot_chamber_cm3,
-                0.1..=50.0,
-                "Vc chamber",
-                "cm³",
-                "Volume of the chamber between the stages: its compressibility delays the main spool.",
-            );
+        for row in table::group_rows(Group::Valve).filter(|r| r.knob.is_some()) {
+            if is_pilot_stage(row) {
+                continue;
+            }
+            let renamed = MAIN_STAGE.iter().find(|(k, _, _)| *k == row.key);
+            c |= match renamed {
+                Some((_, label, hover)) if pilot => {
+                    let hover = if hover.is_empty() { row.help } else { hover };
+                    knob_as(ui, p, row, label, hover)
+                }
+                _ => knob(ui, p, row),
+            };
         }
-        let (name, hover) = if pilot {
+        if pilot {
+            c |= knobs(ui, p, Group::Valve, is_pilot_stage);
+        }
+        let (name, hover, what) = if pilot {
             (
                 "p_set",
                 "Setting: the inlet pressure where the main port starts to open with the pilot just cracked, kp·x0p/Ap + km·(x0m + xzm)/Am. Derived, not set.",
+                "main stage",
             )
         } else {
             (
                 "p_crack",
                 "Cracking pressure Cs·(x0 + xz)/S: where the port starts to pass flow. Derived, not set.",
+                "spool",
             )
         };
         ui.label(name).on_hover_text(hover);
@@ -402,7 +268,7 @@ fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
         }
         c
     });
-    problem_ui(ui, problem, &["valve"]);
+    problem_ui(ui, problem, Group::Valve);
     for w in p.warnings() {
         ui.label(RichText::new(format!("Warning: {w}")).color(Color32::from_rgb(190, 120, 0)));
     }
@@ -411,13 +277,7 @@ fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
 
 /// E(p) of the current fluid, 0 … 40 MPa, in MPa.
 pub fn modulus_curve(p: &Params) -> Vec<[f64; 2]> {
-    let f = Fluid {
-        density_kg_m3: p.fluid.density_kg_m3,
-        polytropic_index: p.fluid.polytropic_index,
-        modulus_slope: p.fluid.modulus_slope,
-        modulus_pa: p.fluid.modulus_mpa * 1e6,
-        air_fraction: p.fluid.air_content_pct / 100.0,
-    };
+    let f = Fluid::from_params(p);
     (0..=200)
         .map(|i| f64::from(i) * 0.2)
         .map(|mpa| [mpa, f.bulk_modulus_pa(mpa * 1e6) * 1e-6])
@@ -425,39 +285,15 @@ pub fn modulus_curve(p: &Params) -> Vec<[f64; 2]> {
 }
 
 fn fluid_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Problem>) -> bool {
-    let changed = group(ui, "Fluid", true, |ui| {
-        let mut c = false;
-        c |= knob(
-            ui,
-            &mut p.fluid.air_content_pct,
-            0.0..=20.0,
-            "m0 air",
-            "%",
-            "Undissolved air by volume at atmospheric pressure. Air makes the oil soft at low pressure: the pressure builds more slowly, the start-up peak drops, the drive gets springier.",
-        );
-        c |= knob(
-            ui,
-            &mut p.fluid.polytropic_index,
-            1.0..=1.4,
-            "K polytropic",
-            "",
-            "Polytropic index of the air: 1 isothermal, 1.4 adiabatic.",
-        );
-        c |= knob(
-            ui,
-            &mut p.fluid.modulus_mpa,
-            500.0..=3000.0,
-            "B oil modulus",
-            "MPa",
-            "Bulk modulus of the air-free oil at zero gauge pressure (it grows by A·p1).",
-        );
+    let changed = group_ui(ui, Group::Fluid, true, |ui| {
+        let mut c = knobs(ui, p, Group::Fluid, |_| true);
         if reset_button(ui, "fluid") {
-            p.fluid = base.fluid.clone();
+            reset_group(p, base, Group::Fluid);
             c = true;
         }
         c
     });
-    problem_ui(ui, problem, &["fluid"]);
+    problem_ui(ui, problem, Group::Fluid);
     Plot::new("modulus-of-pressure")
         .height(110.0)
         .allow_drag(false)
@@ -473,9 +309,12 @@ fn fluid_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
 }
 
 fn motor_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&Problem>) -> bool {
-    let changed = group(ui, "Motor", true, |ui| {
+    let changed = group_ui(ui, Group::Motor, true, |ui| {
         let mut c = false;
-        let label = ui.label("V2 size").on_hover_text("PRG-22 planetary motor size (working volume). Picking one also sets its inactive volume (0.3·V2) and the resistance moment section 5 lists for it.");
+        let size = table::row("motor.displacement_cm3");
+        let label = ui
+            .label(size.map_or_else(|| "V2 size".to_owned(), Row::knob_label))
+            .on_hover_text(size.map_or("", |r| r.help));
         let current = p.motor.displacement_cm3;
         let text = PRG22_SIZES
             .iter()
@@ -505,28 +344,13 @@ fn motor_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
             .response
             .labelled_by(label.id);
         ui.end_row();
-        c |= knob(
-            ui,
-            &mut p.motor.inertia_kg_m2,
-            0.1..=20.0,
-            "J inertia",
-            "kg·m²",
-            "Moment of inertia of everything the motor turns. More inertia: a longer run-up with the valve open.",
-        );
-        c |= knob(
-            ui,
-            &mut p.motor.mech_efficiency,
-            0.5..=1.0,
-            "ηm efficiency",
-            "",
-            "Mechanical efficiency: the share of p1·V2/2π that reaches the shaft as torque.",
-        );
+        c |= knobs(ui, p, Group::Motor, |_| true);
         if reset_button(ui, "motor") {
-            p.motor = base.motor.clone();
+            reset_group(p, base, Group::Motor);
             c = true;
         }
         c
     });
-    problem_ui(ui, problem, &["motor"]);
+    problem_ui(ui, problem, Group::Motor);
     changed
 }

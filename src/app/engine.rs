@@ -9,10 +9,10 @@
 //!   dropped, a whole block at a time), so memory stays bounded however long it runs.
 //! - **Transient**: every parameter change recomputes the whole start-up, t = 0 … t_end.
 
-use crate::params::Params;
-use crate::sim::Simulation;
-use crate::summary::Summary;
-use crate::trace::Trace;
+use hydrodrive_core::params::Params;
+use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::summary::Summary;
+use hydrodrive_core::trace::Trace;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 use std::time::{Duration, Instant};
 
@@ -119,7 +119,7 @@ pub struct Engine {
 }
 
 impl Engine {
-    pub fn new(params: Params, mode: RunMode) -> Result<Self, crate::sim::SimError> {
+    pub fn new(params: Params, mode: RunMode) -> Result<Self, hydrodrive_core::sim::SimError> {
         let sim = Simulation::new(params)?;
         Ok(Self {
             sim,

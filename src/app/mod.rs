@@ -13,13 +13,13 @@ pub mod stream;
 pub mod sweep_view;
 pub mod views;
 
-use crate::model::stages::Stages;
-use crate::params::{DEFAULT_PRESET, Params, PresetSource, SHIPPED_PRESETS};
 use crate::record::write_atomically;
-use crate::summary::{Summary, fixed};
-use crate::trace::Trace;
 use eframe::egui::{self, Color32, RichText};
 use engine::{Backend, Command, Engine, Rate, RunMode, Status, Update};
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::params::{DEFAULT_PRESET, Params, ParamsError, PresetSource, SHIPPED_PRESETS};
+use hydrodrive_core::summary::{Summary, fixed};
+use hydrodrive_core::trace::Trace;
 use std::time::{Duration, Instant};
 use stream::{StreamMsg, Streamer};
 
@@ -72,7 +72,7 @@ pub struct ExplorerApp {
     base: Params,
     preset: String,
     /// Why the knobs' values were refused, if they were.
-    problem: Option<String>,
+    problem: Option<controls::Problem>,
     run_mode: RunMode,
     rate: Rate,
     paused: bool,
@@ -229,7 +229,7 @@ impl ExplorerApp {
         &self.status
     }
     pub fn problem(&self) -> Option<&str> {
-        self.problem.as_deref()
+        self.problem.as_ref().map(|p| p.message.as_str())
     }
     pub fn summary(&self) -> Option<&Summary> {
         self.summary.as_ref()
@@ -244,17 +244,15 @@ impl ExplorerApp {
                 self.backend.send(Command::SetParams(Box::new(p)));
             }
             Err(e) => {
-                self.problem = Some(e.to_string());
+                self.problem = Some(controls::Problem::from(&e));
                 self.params = p;
             }
         }
     }
 
     /// Loads a preset (shipped name or path) as the new base.
-    pub fn load_preset(&mut self, name_or_path: &str) -> Result<(), String> {
-        let p = PresetSource::find(name_or_path)
-            .and_then(|s| s.resolve(&[]))
-            .map_err(|e| e.to_string())?;
+    pub fn load_preset(&mut self, name_or_path: &str) -> Result<(), ParamsError> {
+        let p = PresetSource::find(name_or_path).and_then(|s| s.resolve(&[]))?;
         self.preset = name_or_path.to_owned();
         self.base = p.clone();
         self.apply_params(p);
@@ -405,7 +403,7 @@ impl ExplorerApp {
             if let Some(name) = chosen
                 && let Err(e) = self.load_preset(&name)
             {
-                self.problem = Some(e);
+                self.problem = Some(controls::Problem::from(&e));
             }
             if ui.button("Open…").on_hover_text("Load a preset TOML file").clicked() {
                 self.dialog = Some(FileDialog { saving: false, path: String::new(), error: None });
@@ -512,7 +510,7 @@ impl ExplorerApp {
                                 fixed(self.trace.p1_pa[i] * 1e-6, 2),
                                 fixed(self.trace.m2_nm[i], 0),
                                 fixed(self.trace.n2_rpm(i), 1),
-                                fixed(self.trace.q3_m3_s[i] * crate::trace::M3_S_TO_LPM, 1),
+                                fixed(self.trace.q3_m3_s[i] * hydrodrive_core::trace::M3_S_TO_LPM, 1),
                                 fixed(self.trace.valve_x_m[i] * 1e3, 2)
                             ))
                             .monospace()
@@ -558,7 +556,7 @@ impl ExplorerApp {
                 );
             } else if let Some(p) = &self.problem {
                 ui.label(
-                    RichText::new(format!("Not applied: {p}"))
+                    RichText::new(format!("Not applied: {}", p.message))
                         .color(Color32::from_rgb(200, 40, 40)),
                 );
             }
@@ -621,7 +619,7 @@ impl ExplorerApp {
                             })
                             .map_err(|e| e.to_string())
                         } else {
-                            self.load_preset(&d.path.clone())
+                            self.load_preset(&d.path.clone()).map_err(|e| e.to_string())
                         };
                         match result {
                             Ok(()) => keep = false,
@@ -663,11 +661,7 @@ impl ExplorerApp {
                     }
                     self.pins_ui(ui);
                     let mut p = self.params.clone();
-                    let problem = self.problem.clone();
-                    let problem = problem
-                        .as_deref()
-                        .map(|message| controls::Problem { message });
-                    if controls::controls_ui(ui, &mut p, &self.base, problem.as_ref()) {
+                    if controls::controls_ui(ui, &mut p, &self.base, self.problem.as_ref()) {
                         self.apply_params(p);
                     }
                 });
@@ -806,11 +800,22 @@ fn fps_of(frame_dt_s: f32) -> f32 {
 /// The window's title.
 pub const TITLE: &str = "hydrodrive — hydraulic drive transients";
 
+/// Why the explorer's window could not open.
+#[derive(Debug, thiserror::Error)]
+pub enum ExplorerError {
+    #[error(
+        "no display to open the explorer on (neither DISPLAY nor WAYLAND_DISPLAY is set); run headless with `hydrodrive run --preset paper-160-ideal`"
+    )]
+    NoDisplay,
+    #[error("cannot open the explorer window: {0}; run headless with `hydrodrive run`")]
+    Window(#[from] eframe::Error),
+}
+
 /// Opens the explorer window. Without a display it says so in one line (the error).
-pub fn run_explorer(preset: Option<Params>) -> Result<(), String> {
+pub fn run_explorer(preset: Option<Params>) -> Result<(), ExplorerError> {
     #[cfg(target_os = "linux")]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
-        return Err("no display to open the explorer on (neither DISPLAY nor WAYLAND_DISPLAY is set); run headless with `hydrodrive run --preset paper-160-ideal`".to_owned());
+        return Err(ExplorerError::NoDisplay);
     }
     let icon = eframe::icon_data::from_png_bytes(include_bytes!("../../assets/icon.png")).ok();
     let mut viewport = egui::ViewportBuilder::default()
@@ -829,9 +834,7 @@ pub fn run_explorer(preset: Option<Params>) -> Result<(), String> {
         options,
         Box::new(move |cc| Ok(Box::new(ExplorerApp::new(cc, preset)))),
     )
-    .map_err(|e| {
-        format!("cannot open the explorer window: {e}; run headless with `hydrodrive run`")
-    })
+    .map_err(ExplorerError::from)
 }
 
 #[cfg(test)]

@@ -2,11 +2,11 @@
 //! on one linked time axis, with the four stages shaded and labelled, pinned runs overlaid
 //! and a hover readout in units.
 
-use crate::model::stages::Stages;
-use crate::signals::Signal;
-use crate::trace::Trace;
 use eframe::egui::{self, Color32, Id};
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, Span, VLine};
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::signals::Signal;
+use hydrodrive_core::trace::Trace;
 
 /// Most points drawn per curve; longer traces are thinned to the min and max of each bucket,
 /// so spikes survive. The plots ask for two per pixel column of their width, no more.
@@ -378,10 +378,10 @@ mod tests {
 
     #[test]
     fn only_visible_rows_are_drawn_and_thinning_keeps_spikes() {
-        let mut tr = crate::trace::Trace::default();
+        let mut tr = hydrodrive_core::trace::Trace::default();
         for i in 0..10_000 {
             let t = f64::from(i) * 1e-3;
-            let o = crate::model::Outputs {
+            let o = hydrodrive_core::model::Outputs {
                 p1_pa: if i == 5_123 { 90e6 } else { 1e6 },
                 ..Default::default()
             };
@@ -391,7 +391,7 @@ mod tests {
         assert_eq!((rows.start, rows.end), (1_999, 4_002));
         let all = super::points(
             &tr,
-            crate::signals::Signal::P1,
+            hydrodrive_core::signals::Signal::P1,
             super::visible_rows(&tr, None),
             super::MAX_POINTS,
         );

@@ -3,12 +3,12 @@
 //! with the port opening visible, the flow arrows are sized by Q1, Q2 and Q3, and the motor's
 //! shaft turns with n2 (its angle is the integral of ω2 over the trace).
 
-use crate::params::{Params, ValveKind};
-use crate::trace::{M3_S_TO_LPM, Trace};
 use eframe::egui::{
     self, Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2, pos2, vec2,
 };
 use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
+use hydrodrive_core::params::{Params, ValveKind};
+use hydrodrive_core::trace::{M3_S_TO_LPM, Trace};
 
 /// Full scale of the line's colour [MPa]: blue at 0, red at this and above.
 pub const PRESSURE_SCALE_MPA: f64 = 40.0;
@@ -190,8 +190,8 @@ pub fn schematic_ui(
     );
     p.rect_filled(load, 3.0, Color32::from_rgb(110, 80, 50));
     let load_kind = match params.load.kind {
-        crate::params::LoadKind::Reactive => "load",
-        crate::params::LoadKind::Active => "hanging load",
+        hydrodrive_core::params::LoadKind::Reactive => "load",
+        hydrodrive_core::params::LoadKind::Active => "hanging load",
     };
     p.text(
         load.center_bottom() + vec2(0.0, 4.0),

@@ -5,10 +5,10 @@
 //! after the preset and numbered; a pinned run goes into the current recording under
 //! `pins/<label>/`. Samples go out as whole columns, as in the file writer.
 
-use crate::model::stages::Stages;
-use crate::params::Params;
 use crate::record::rerun::{self as rr, RunRecord};
-use crate::trace::Trace;
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::params::Params;
+use hydrodrive_core::trace::Trace;
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -128,7 +128,7 @@ fn set(state: &Mutex<StreamState>, s: StreamState) {
 }
 
 /// Finds a viewer at `url`, or starts one; `Err` says why there is none.
-fn reach_viewer(url: &str) -> Result<(), String> {
+fn reach_viewer(url: &str) -> Result<(), rr::RerunError> {
     if rr::viewer_listening(url, Duration::from_millis(500)) {
         return Ok(());
     }
@@ -138,15 +138,17 @@ fn reach_viewer(url: &str) -> Result<(), String> {
     let local = rr::viewer_address(url)
         .is_some_and(|a| a.starts_with("127.0.0.1") || a.starts_with("localhost"));
     if !local {
-        return Err(format!("no Rerun viewer answers at {url}"));
+        return Err(rr::RerunError::NotAnswering {
+            url: url.to_owned(),
+        });
     }
     let opts = rerun::SpawnOptions {
         port,
         ..Default::default()
     };
-    rerun::spawn(&opts).map_err(|e| {
-        let first = e.to_string().lines().next().unwrap_or_default().to_owned();
-        format!("no Rerun viewer at {url}, and none could be started ({first}); install one with pip install \"rerun-sdk==0.36.3\"")
+    rerun::spawn(&opts).map_err(|e| rr::RerunError::NotStarted {
+        url: url.to_owned(),
+        reason: e.to_string().lines().next().unwrap_or_default().to_owned(),
     })?;
     let started = Instant::now();
     while started.elapsed() < Duration::from_secs(10) {
@@ -155,14 +157,14 @@ fn reach_viewer(url: &str) -> Result<(), String> {
         }
         std::thread::sleep(Duration::from_millis(200));
     }
-    Err(format!(
-        "started a Rerun viewer, but nothing answers at {url} after 10 s"
-    ))
+    Err(rr::RerunError::StartedSilent {
+        url: url.to_owned(),
+    })
 }
 
 fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) {
     if let Err(why) = reach_viewer(url) {
-        set(state, StreamState::Stopped(why));
+        set(state, StreamState::Stopped(why.to_string()));
         return;
     }
     let mut current: Option<rerun::RecordingStream> = None;
@@ -187,7 +189,7 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
                 return;
             }
         };
-        let result: Result<(), String> = match msg {
+        let result: Result<(), rr::RerunError> = match msg {
             None => Ok(()),
             Some(StreamMsg::Begin {
                 name,
@@ -200,7 +202,7 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
                     .recording_name(format!("{name} #{recordings}"))
                     .with_blueprint(rr::blueprint(&[String::new()]))
                     .connect_grpc_opts(url)
-                    .map_err(|e| format!("Rerun: {e}"));
+                    .map_err(rr::RerunError::from);
                 match rec {
                     Ok(rec) => {
                         let run = RunRecord {
@@ -209,8 +211,7 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
                             stages: stages.as_ref(),
                             params: &params,
                         };
-                        let logged = rr::log_runs(&rec, std::slice::from_ref(&run))
-                            .map_err(|e| e.to_string());
+                        let logged = rr::log_runs(&rec, std::slice::from_ref(&run));
                         if let Some(old) = current.replace(rec)
                             && old.flush_with_timeout(Duration::from_secs(1)).is_err()
                         {
@@ -223,7 +224,7 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
                 }
             }
             Some(StreamMsg::Samples(trace)) => match &current {
-                Some(rec) => rr::log_samples(rec, "", &trace, 0).map_err(|e| e.to_string()),
+                Some(rec) => rr::log_samples(rec, "", &trace, 0),
                 None => Ok(()),
             },
             Some(StreamMsg::Pin {
@@ -248,13 +249,13 @@ fn stream_loop(url: &str, rx: &Receiver<StreamMsg>, state: &Mutex<StreamState>) 
                         stages: None,
                         params: &params,
                     };
-                    rr::log_runs(rec, std::slice::from_ref(&run)).map_err(|e| e.to_string())
+                    rr::log_runs(rec, std::slice::from_ref(&run))
                 }
                 None => Ok(()),
             },
         };
         if let Err(why) = result {
-            fail(current.take(), why);
+            fail(current.take(), why.to_string());
             return;
         }
         if last_check.elapsed() >= HEALTH_EVERY {

@@ -2,35 +2,28 @@
 //! cores with progress, shown as a curve family (one curve per value of the second parameter);
 //! a click on a point loads that run into the explorer.
 
-use crate::params::{Params, PresetSource};
-use crate::summary::Summary;
-use crate::sweep::{Variation, plan, run};
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
-use std::sync::Arc;
+use hydrodrive_core::params::table::{self, Row};
+use hydrodrive_core::params::{Params, PresetSource};
+use hydrodrive_core::summary::Summary;
+use hydrodrive_core::sweep::{Variation, plan, run};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, LazyLock};
 use std::thread::JoinHandle;
 
-/// The parameters a sweep can vary: key, label with unit, default range.
-const KEYS: [(&str, &str, f64, f64); 7] = [
-    ("fluid.air_content_pct", "air content m0 [%]", 0.0, 20.0),
-    (
-        "motor.displacement_cm3",
-        "motor size V2 [cm³]",
-        160.0,
-        630.0,
-    ),
-    ("pump.feed_lpm", "feed Q10 [l/min]", 50.0, 150.0),
-    ("load.torque_nm", "load Mc0 [N·m]", 100.0, 1500.0),
-    ("valve.preload_mm", "valve preload x0 [mm]", 0.5, 3.0),
-    (
-        "valve.damping_n_s_per_m",
-        "valve damping b [N·s/m]",
-        500.0,
-        10_000.0,
-    ),
-    ("feed_ripple.depth", "ripple depth k", 0.0, 1.0),
-];
+/// The parameters a sweep can vary: the parameter table's rows with a sweep range.
+static KEYS: LazyLock<Vec<&'static Row>> = LazyLock::new(|| table::sweep_rows().collect());
+
+/// Where `key` is in [`KEYS`] (the first key if it is not offered).
+fn key_index(key: &str) -> usize {
+    KEYS.iter().position(|r| r.key == key).unwrap_or(0)
+}
+
+/// The range a sweep over the `i`-th key starts from.
+fn default_range(i: usize) -> (f64, f64) {
+    KEYS[i].sweep.unwrap_or((0.0, 1.0))
+}
 
 /// What a sweep's points show.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -106,13 +99,13 @@ pub struct SweepPanel {
 impl Default for SweepPanel {
     fn default() -> Self {
         Self {
-            key: 0,
-            from: KEYS[0].2,
-            to: KEYS[0].3,
+            key: key_index("fluid.air_content_pct"),
+            from: default_range(key_index("fluid.air_content_pct")).0,
+            to: default_range(key_index("fluid.air_content_pct")).1,
             count: 11,
-            key2: Some(1),
-            from2: 160.0,
-            to2: 630.0,
+            key2: Some(key_index("motor.displacement_cm3")),
+            from2: default_range(key_index("motor.displacement_cm3")).0,
+            to2: default_range(key_index("motor.displacement_cm3")).1,
             count2: 3,
             metric: Metric::PeakTime,
             job: None,
@@ -147,13 +140,13 @@ impl SweepPanel {
         };
         let mut vary = vec![format!(
             "{}={}",
-            KEYS[self.key].0,
+            KEYS[self.key].key,
             values(self.from, self.to, self.count)
         )];
         if let Some(k2) = self.key2.filter(|k| *k != self.key) {
             vary.push(format!(
                 "{}={}",
-                KEYS[k2].0,
+                KEYS[k2].key,
                 values(self.from2, self.to2, self.count2)
             ));
         }
@@ -170,7 +163,7 @@ impl SweepPanel {
                 return;
             }
         };
-        let (k1, k2) = (KEYS[self.key].0, self.key2.map(|k| KEYS[k].0));
+        let (k1, k2) = (KEYS[self.key].key, self.key2.map(|k| KEYS[k].key));
         let done = Arc::new(AtomicUsize::new(0));
         let total = planned.len();
         let counter = done.clone();
@@ -221,10 +214,10 @@ impl SweepPanel {
         egui::Grid::new("sweep-setup").num_columns(5).show(ui, |ui| {
             let pick = |ui: &mut egui::Ui, id: &str, key: &mut usize| {
                 egui::ComboBox::from_id_salt(id)
-                    .selected_text(KEYS[*key].1)
+                    .selected_text(KEYS[*key].axis_label())
                     .show_ui(ui, |ui| {
                         for (i, k) in KEYS.iter().enumerate() {
-                            ui.selectable_value(key, i, k.1);
+                            ui.selectable_value(key, i, k.axis_label());
                         }
                     });
             };
@@ -232,7 +225,7 @@ impl SweepPanel {
             let before = self.key;
             pick(ui, "sweep-key", &mut self.key);
             if self.key != before {
-                (self.from, self.to) = (KEYS[self.key].2, KEYS[self.key].3);
+                (self.from, self.to) = default_range(self.key);
             }
             ui.add(egui::DragValue::new(&mut self.from).prefix("from "));
             ui.add(egui::DragValue::new(&mut self.to).prefix("to "));
@@ -247,7 +240,7 @@ impl SweepPanel {
                 let before = k2;
                 pick(ui, "sweep-key2", &mut k2);
                 if k2 != before {
-                    (self.from2, self.to2) = (KEYS[k2].2, KEYS[k2].3);
+                    (self.from2, self.to2) = default_range(k2);
                 }
                 self.key2 = Some(k2);
                 ui.add(egui::DragValue::new(&mut self.from2).prefix("from "));
@@ -292,10 +285,10 @@ impl SweepPanel {
         series.sort_by(f64::total_cmp);
         series.dedup();
         let metric = self.metric;
-        let k2 = self.key2.map(|k| KEYS[k].1);
+        let k2 = self.key2.map(|k| KEYS[k].axis_label());
         let shown = Plot::new("sweep-result")
             .legend(Legend::default().position(egui_plot::Corner::RightTop))
-            .x_axis_label(KEYS[self.key].1)
+            .x_axis_label(KEYS[self.key].axis_label())
             .y_axis_label(metric.label())
             .allow_scroll(false)
             .show(ui, |pu| {
@@ -306,7 +299,9 @@ impl SweepPanel {
                         .filter(|p| p.series.total_cmp(s).is_eq())
                         .filter_map(|p| Some([p.x, metric.of(p.summary.as_ref()?)?]))
                         .collect();
-                    let name = k2.map_or_else(|| "runs".to_owned(), |k| format!("{k} = {s}"));
+                    let name = k2
+                        .as_ref()
+                        .map_or_else(|| "runs".to_owned(), |k| format!("{k} = {s}"));
                     let colour = super::PIN_COLOURS[c % super::PIN_COLOURS.len()];
                     pu.line(Line::new(name.clone(), PlotPoints::from(pts.clone())).color(colour));
                     pu.points(

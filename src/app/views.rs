@@ -2,13 +2,13 @@
 //! the steady running.
 
 use super::plots::{colour, thinned};
-use crate::analysis::SteadySpectra;
-use crate::model::Drive;
-use crate::params::Params;
-use crate::summary::Summary;
-use crate::trace::Trace;
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, VLine};
+use hydrodrive_core::analysis::SteadySpectra;
+use hydrodrive_core::model::Drive;
+use hydrodrive_core::params::Params;
+use hydrodrive_core::summary::Summary;
+use hydrodrive_core::trace::Trace;
 
 /// Which view the central panel shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -1,8 +1,9 @@
 //! The trace as CSV, one row per sample, in the column order of the contract:
 //! `t_s,p1_mpa,m2_nm,n2_rpm,q1_lpm,q2_lpm,q3_lpm,valve_x_mm,e_mpa,mc_nm,stage`.
 
-use crate::model::stages::Stages;
-use crate::trace::{M3_S_TO_LPM, Trace};
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::sweep::{SweepRun, Variation};
+use hydrodrive_core::trace::{M3_S_TO_LPM, Trace};
 use std::io::Write;
 
 pub const HEADER: [&str; 11] = [
@@ -40,6 +41,75 @@ pub fn write_trace(w: &mut dyn Write, trace: &Trace, stages: &Stages) -> std::io
         let mut rec: Vec<String> = row.iter().map(|v| v.to_string()).collect();
         rec.push(stages.stage_at(t).to_string());
         out.write_record(&rec)?;
+    }
+    out.flush()
+}
+
+/// The CSV of a sweep: one row per run, the varied values and the summary figures.
+pub fn write_sweep(
+    w: &mut dyn std::io::Write,
+    runs: &[SweepRun],
+    vary: &[Variation],
+) -> std::io::Result<()> {
+    let mut out = csv::Writer::from_writer(w);
+    let mut header: Vec<String> = vec!["run".into()];
+    header.extend(vary.iter().map(|v| v.key.clone()));
+    header.extend(
+        [
+            "peak_p1_mpa",
+            "peak_p1_time_s",
+            "t_open_peak_s",
+            "t_close_s",
+            "t_steady_s",
+            "steady_p1_mpa",
+            "steady_p1_amplitude_mpa",
+            "steady_m2_nm",
+            "steady_m2_amplitude_nm",
+            "steady_n2_rpm",
+            "steady_q2_lpm",
+            "peak_q3_lpm",
+            "steps",
+            "rhs_evals",
+            "error",
+        ]
+        .map(String::from),
+    );
+    out.write_record(&header)?;
+    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    for r in runs {
+        let mut row = vec![r.label.clone()];
+        row.extend(vary.iter().map(|v| {
+            r.settings
+                .iter()
+                .find(|(k, _)| *k == v.key)
+                .map(|(_, x)| x.clone())
+                .unwrap_or_default()
+        }));
+        match (r.summary(), &r.outcome) {
+            (Some(s), _) => row.extend([
+                s.peak_p1_mpa.to_string(),
+                s.peak_p1_time_s.to_string(),
+                opt(s.stages.t_open_peak_s),
+                opt(s.stages.t_close_s),
+                opt(s.stages.t_steady_s),
+                s.steady_p1_mpa.mean.to_string(),
+                s.steady_p1_mpa.amplitude.to_string(),
+                s.steady_m2_nm.mean.to_string(),
+                s.steady_m2_nm.amplitude.to_string(),
+                s.steady_n2_rpm.mean.to_string(),
+                s.steady_q2_lpm.mean.to_string(),
+                s.peak_q3_lpm.to_string(),
+                s.solver.steps.to_string(),
+                s.solver.rhs_evals.to_string(),
+                String::new(),
+            ]),
+            (None, Err(e)) => {
+                row.extend(std::iter::repeat_n(String::new(), 14));
+                row.push(e.to_string());
+            }
+            (None, Ok(_)) => row.extend(std::iter::repeat_n(String::new(), 15)),
+        }
+        out.write_record(&row)?;
     }
     out.flush()
 }

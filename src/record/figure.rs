@@ -1,9 +1,22 @@
 //! Line charts of traces as PNG (plotters, bitmap backend), in the spirit of the paper's
 //! figures: one quantity over time, one curve per run, units on both axes.
 
+use hydrodrive_core::paper::Cases;
+use hydrodrive_core::trace::{M3_S_TO_LPM, Trace};
 use plotters::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Once;
+
+/// Why a figure was not written.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    #[error("{path}: nothing to draw")]
+    Empty { path: PathBuf },
+    #[error("{path}: {reason}")]
+    Draw { path: PathBuf, reason: String },
+    #[error("cannot create {dir}: {reason}")]
+    Folder { dir: PathBuf, reason: String },
+}
 
 /// One curve: its legend label and its points (t [s], value).
 pub struct Curve<'a> {
@@ -32,7 +45,12 @@ fn ensure_font() {
 }
 
 /// Draws `curves` into a PNG of 900 × 520 pixels.
-pub fn line_chart(path: &Path, title: &str, y_label: &str, curves: &[Curve]) -> Result<(), String> {
+pub fn line_chart(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    curves: &[Curve],
+) -> Result<(), FigureError> {
     ensure_font();
     let (mut x_max, mut y_min, mut y_max) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
     for c in curves {
@@ -43,12 +61,17 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, curves: &[Curve]) -> 
         }
     }
     if !y_min.is_finite() || !y_max.is_finite() {
-        return Err(format!("{}: nothing to draw", path.display()));
+        return Err(FigureError::Empty {
+            path: path.to_owned(),
+        });
     }
     let pad = ((y_max - y_min) * 0.05).max(1e-9);
     let (y_lo, y_hi) = (if y_min >= 0.0 { 0.0 } else { y_min - pad }, y_max + pad);
     let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let err = |e: &dyn std::fmt::Display| FigureError::Draw {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    };
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 24))
@@ -88,4 +111,58 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, curves: &[Curve]) -> 
         .draw()
         .map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))
+}
+
+/// The figures of the paper's cases (Figs. 7-11 ideal, 14-18 operating) into `dir`; returns
+/// the files written.
+pub fn write_paper_figures(cases: &Cases, dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
+    std::fs::create_dir_all(dir).map_err(|e| FigureError::Folder {
+        dir: dir.to_owned(),
+        reason: e.to_string(),
+    })?;
+    type Pick = fn(&Trace, usize) -> f64;
+    let quantities: [(&str, &str, &str, Pick); 5] = [
+        ("p1", "Pressure in the injection line", "p1, MPa", |t, i| {
+            t.p1_pa[i] * 1e-6
+        }),
+        ("m2", "Torque on the motor shaft", "M2, N·m", |t, i| {
+            t.m2_nm[i]
+        }),
+        ("n2", "Motor shaft speed", "n2, rpm", |t, i| t.n2_rpm(i)),
+        (
+            "q3",
+            "Flow through the safety valve",
+            "Q3, l/min",
+            |t, i| t.q3_m3_s[i] * M3_S_TO_LPM,
+        ),
+        ("q2", "Flow into the motor", "Q2, l/min", |t, i| {
+            t.q2_m3_s[i] * M3_S_TO_LPM
+        }),
+    ];
+    let mut written = Vec::new();
+    for (conditions, first_fig, cases) in [
+        ("ideal", 7, &cases.ideal),
+        ("operating", 14, &cases.operating),
+    ] {
+        for (k, (key, title, y_label, pick)) in quantities.iter().enumerate() {
+            let labels: Vec<String> = cases.iter().map(|(m, _)| format!("V2 = {m} cm³")).collect();
+            let curves: Vec<Curve> = cases
+                .iter()
+                .zip(&labels)
+                .map(|((_, sim), label)| {
+                    let tr = sim.trace();
+                    Curve {
+                        label,
+                        points: (0..tr.len()).map(|i| (tr.t_s[i], pick(tr, i))).collect(),
+                    }
+                })
+                .collect();
+            let fig = first_fig + k;
+            let path = dir.join(format!("fig{fig:02}_{key}_{conditions}.png"));
+            let title = format!("Fig. {fig} ({conditions} conditions): {title}");
+            line_chart(&path, &title, y_label, &curves)?;
+            written.push(path);
+        }
+    }
+    Ok(written)
 }

@@ -14,10 +14,10 @@
 //! go out at once (`send_columns`), so writing costs little next to solving. A blueprint lays
 //! the viewer out like the GUI: one time-series view per quantity, the flows together.
 
-use crate::model::stages::Stages;
-use crate::params::Params;
-use crate::signals::Signal;
-use crate::trace::Trace;
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::params::Params;
+use hydrodrive_core::signals::Signal;
+use hydrodrive_core::trace::Trace;
 use rerun::blueprint::{Blueprint, TextDocumentView, TextLogView, TimeSeriesView, Vertical};
 use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
 use std::path::Path;
@@ -35,6 +35,20 @@ pub enum RerunError {
     Serialize(#[from] rerun::SerializationError),
     #[error("cannot write {path}: {reason}")]
     Write { path: String, reason: String },
+    #[error(
+        "no Rerun viewer is listening at {url}; start one with `rerun` (pip install \"rerun-sdk==0.36.3\")"
+    )]
+    NoViewer { url: String },
+    #[error("the Rerun viewer at {url} did not take the data: {reason}")]
+    ViewerGone { url: String, reason: String },
+    #[error("no Rerun viewer answers at {url}")]
+    NotAnswering { url: String },
+    #[error(
+        "no Rerun viewer at {url}, and none could be started ({reason}); install one with pip install \"rerun-sdk==0.36.3\""
+    )]
+    NotStarted { url: String, reason: String },
+    #[error("started a Rerun viewer, but nothing answers at {url} after 10 s")]
+    StartedSilent { url: String },
 }
 
 /// One run to log: where it goes in the tree, its samples, stages and parameters.
@@ -256,27 +270,27 @@ pub const VIEWER_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(7
 
 /// Streams whole runs to the viewer at `url` and waits until it has them. A viewer that is not
 /// there, or stops answering, is an error after at most [`VIEWER_TIMEOUT`], never a hang.
-pub fn stream_runs(url: &str, recording_name: &str, runs: &[RunRecord]) -> Result<(), String> {
+pub fn stream_runs(url: &str, recording_name: &str, runs: &[RunRecord]) -> Result<(), RerunError> {
     if !viewer_listening(url, std::time::Duration::from_secs(1)) {
-        return Err(format!(
-            "no Rerun viewer is listening at {url}; start one with `rerun` (pip install \"rerun-sdk==0.36.3\")"
-        ));
+        return Err(RerunError::NoViewer {
+            url: url.to_owned(),
+        });
     }
     let prefixes: Vec<String> = runs.iter().map(|r| r.prefix.clone()).collect();
     let rec = RecordingStreamBuilder::new(APP_ID)
         .recording_name(recording_name)
         .with_blueprint(blueprint(&prefixes))
-        .connect_grpc_opts(url)
-        .map_err(|e| format!("Rerun: {e}"))?;
-    log_runs(&rec, runs).map_err(|e| e.to_string())?;
+        .connect_grpc_opts(url)?;
+    log_runs(&rec, runs)?;
     match rec.flush_with_timeout(VIEWER_TIMEOUT) {
         Ok(()) => Ok(()),
         Err(e) => {
             // Dropping a stream whose viewer never answered can block on its queue: let it go.
             std::mem::forget(rec);
-            Err(format!(
-                "the Rerun viewer at {url} did not take the data: {e}"
-            ))
+            Err(RerunError::ViewerGone {
+                url: url.to_owned(),
+                reason: e.to_string(),
+            })
         }
     }
 }

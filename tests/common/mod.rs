@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests.
 
-use hydrodrive::params::{Params, PresetSource};
+use hydrodrive_core::params::{Params, PresetSource};
 
 /// A shipped preset with `key=value` overrides, resolved and validated.
 pub fn preset(name: &str, sets: &[&str]) -> Params {

@@ -14,7 +14,7 @@
 //! A boundary that the run never reaches is `None`, and every later stage is then empty. A
 //! valve that never opens makes stage 1 empty (`t_open_peak` = 0).
 
-use crate::trace::{M3_S_TO_LPM, Trace};
+use crate::trace::{FINAL_LEVEL_FRACTION, M3_S_TO_LPM, Trace};
 
 /// Valve flow below which the valve counts as shut [l/min].
 pub const SHUT_LPM: f64 = 0.5;
@@ -52,7 +52,6 @@ impl Stages {
             None => n - 1, // still opening at the end of the run
         };
         let t1 = trace.t_s[i1];
-        let t_end = trace.t_s[n - 1];
         let t_close = {
             let shut_lpm = |i: usize| trace.q3_m3_s[i].abs() * M3_S_TO_LPM;
             let mut start: Option<usize> = None;
@@ -79,9 +78,8 @@ impl Stages {
             })
         };
         let t_steady = t_close.and_then(|tc| {
-            let tail_from = t_end - 0.1 * (t_end - trace.t_s[0]);
-            let tail: Vec<f64> = (0..n)
-                .filter(|&i| trace.t_s[i] >= tail_from)
+            let tail: Vec<f64> = trace
+                .tail_rows(FINAL_LEVEL_FRACTION)
                 .map(|i| trace.n2_rpm(i))
                 .collect();
             let mean = tail.iter().sum::<f64>() / tail.len().max(1) as f64;

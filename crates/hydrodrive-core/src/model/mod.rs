@@ -36,6 +36,7 @@ pub mod pump;
 pub mod relief_valve;
 pub mod stages;
 
+use crate::params::units::{CM3, CM3_PER_REV, LITRE_PER_MIN, LPM_PER_MPA, MM, MPA, N_PER_MM};
 use crate::params::{LoadKind, Params, ValveKind};
 use crate::solver::{MAX_EVENTS, OdeSystem};
 use feed::FeedRipple;
@@ -159,40 +160,37 @@ impl Flows {
     }
 }
 
-const LPM_PER_MPA_TO_SI: f64 = 1e-3 / 60.0 / 1e6;
-const CM3: f64 = 1e-6;
-const MM: f64 = 1e-3;
-
 impl Drive {
-    /// Converts a preset into SI. The parameters must have passed [`Params::validate`].
+    /// Converts a preset into SI, each value through the unit its row in the parameter table
+    /// names. The parameters must have passed [`Params::validate`].
     pub fn from_params(p: &Params) -> Self {
-        let kl = p.circuit.leak_unit_lpm_per_mpa * LPM_PER_MPA_TO_SI;
-        let feed_m3_s = p.pump.feed_lpm * 1e-3 / 60.0;
+        let kl = LPM_PER_MPA.to_si(p.circuit.leak_unit_lpm_per_mpa);
+        let feed_m3_s = LITRE_PER_MIN.to_si(p.pump.feed_lpm);
         Self {
             pump: Pump {
                 displacement_m3_per_rad: feed_m3_s / p.pump.shaft_speed_rad_s,
                 shaft_speed_rad_s: p.pump.shaft_speed_rad_s,
                 control: p.pump.control,
-                c1_m3: p.pump.c1_cm3 * CM3,
+                c1_m3: CM3.to_si(p.pump.c1_cm3),
                 leak_m3_per_s_pa: p.pump.c11 * kl,
                 flow_over_m3_per_s_pa: p.pump.c12 * kl,
-                inactive_volume_m3: p.pump.inactive_volume_cm3 * CM3,
+                inactive_volume_m3: CM3.to_si(p.pump.inactive_volume_cm3),
             },
             motor: Motor {
-                displacement_m3_per_rad: p.motor.displacement_cm3 * CM3 / std::f64::consts::TAU,
-                inactive_volume_m3: p.motor.inactive_volume_cm3 * CM3,
-                c2_m3: p.motor.c2_cm3 * CM3,
+                displacement_m3_per_rad: CM3_PER_REV.to_si(p.motor.displacement_cm3),
+                inactive_volume_m3: CM3.to_si(p.motor.inactive_volume_cm3),
+                c2_m3: CM3.to_si(p.motor.c2_cm3),
                 leak_m3_per_s_pa: p.motor.c21 * kl,
                 flow_over_m3_per_s_pa: p.motor.c22 * kl,
                 mech_efficiency: p.motor.mech_efficiency,
                 inertia_kg_m2: p.motor.inertia_kg_m2,
             },
             valve: ReliefValve {
-                spring_rate_n_per_m: p.valve.spring_rate_n_per_mm * 1e3,
-                preload_m: p.valve.preload_mm * MM,
-                overlap_m: p.valve.overlap_mm * MM,
-                stroke_m: p.valve.stroke_mm * MM,
-                diameter_m: p.valve.diameter_mm * MM,
+                spring_rate_n_per_m: N_PER_MM.to_si(p.valve.spring_rate_n_per_mm),
+                preload_m: MM.to_si(p.valve.preload_mm),
+                overlap_m: MM.to_si(p.valve.overlap_mm),
+                stroke_m: MM.to_si(p.valve.stroke_mm),
+                diameter_m: MM.to_si(p.valve.diameter_mm),
                 mass_kg: p.valve.mass_kg,
                 damping_n_s_per_m: p.valve.damping_n_s_per_m,
                 discharge_coeff: p.valve.discharge_coeff,
@@ -200,28 +198,22 @@ impl Drive {
             },
             pilot: (p.valve.kind == ValveKind::Pilot).then(|| PilotStage {
                 poppet: ReliefValve {
-                    spring_rate_n_per_m: p.valve.pilot_spring_rate_n_per_mm * 1e3,
-                    preload_m: p.valve.pilot_preload_mm * MM,
+                    spring_rate_n_per_m: N_PER_MM.to_si(p.valve.pilot_spring_rate_n_per_mm),
+                    preload_m: MM.to_si(p.valve.pilot_preload_mm),
                     overlap_m: 0.0,
-                    stroke_m: p.valve.pilot_stroke_mm * MM,
-                    diameter_m: p.valve.pilot_seat_diameter_mm * MM,
+                    stroke_m: MM.to_si(p.valve.pilot_stroke_mm),
+                    diameter_m: MM.to_si(p.valve.pilot_seat_diameter_mm),
                     mass_kg: p.valve.pilot_mass_kg,
                     damping_n_s_per_m: p.valve.pilot_damping_n_s_per_m,
                     discharge_coeff: p.valve.discharge_coeff,
                     flow_force_coeff: 0.0,
                 },
                 orifice_gain: p.valve.orifice_discharge_coeff * std::f64::consts::PI / 4.0
-                    * (p.valve.orifice_diameter_mm * MM).powi(2)
+                    * MM.to_si(p.valve.orifice_diameter_mm).powi(2)
                     * (2.0 / p.fluid.density_kg_m3).sqrt(),
-                chamber_volume_m3: p.valve.pilot_chamber_cm3 * CM3,
+                chamber_volume_m3: CM3.to_si(p.valve.pilot_chamber_cm3),
             }),
-            fluid: Fluid {
-                density_kg_m3: p.fluid.density_kg_m3,
-                polytropic_index: p.fluid.polytropic_index,
-                modulus_slope: p.fluid.modulus_slope,
-                modulus_pa: p.fluid.modulus_mpa * 1e6,
-                air_fraction: p.fluid.air_content_pct / 100.0,
-            },
+            fluid: Fluid::from_params(p),
             load: Load {
                 kind: p.load.kind,
                 torque_nm: p.load.torque_nm,
@@ -234,10 +226,10 @@ impl Drive {
                 p.feed_ripple.omega_rad_s,
                 p.feed_ripple.shift_s,
             ),
-            line_volume_m3: (p.circuit.line_volume_cm3 + p.circuit.valve_cavity_cm3) * CM3,
-            suction_pa: p.circuit.suction_mpa * 1e6,
-            drain_pa: p.circuit.drain_mpa * 1e6,
-            outlet_pa: p.circuit.outlet_mpa * 1e6,
+            line_volume_m3: CM3.to_si(p.circuit.line_volume_cm3 + p.circuit.valve_cavity_cm3),
+            suction_pa: MPA.to_si(p.circuit.suction_mpa),
+            drain_pa: MPA.to_si(p.circuit.drain_mpa),
+            outlet_pa: MPA.to_si(p.circuit.outlet_mpa),
         }
     }
 

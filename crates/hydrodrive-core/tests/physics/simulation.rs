@@ -1,9 +1,9 @@
 //! The `Simulation` API: stepping in pieces, parameter changes mid-run, restart, determinism.
 
-use hydrodrive::model::P1;
-use hydrodrive::params::{Params, PresetSource};
-use hydrodrive::record::csv::write_trace;
-use hydrodrive::sim::Simulation;
+use hydrodrive_core::model::P1;
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::params::{Params, PresetSource};
+use hydrodrive_core::sim::Simulation;
 
 fn preset(name: &str) -> Params {
     PresetSource::find(name)
@@ -12,10 +12,15 @@ fn preset(name: &str) -> Params {
         .expect("valid")
 }
 
-fn csv_bytes(sim: &Simulation) -> Vec<u8> {
-    let mut out = Vec::new();
-    write_trace(&mut out, sim.trace(), &sim.stages()).expect("in memory");
-    out
+/// Everything a run's CSV is made of, to the bit: every column of the trace, and the stages.
+fn csv_bytes(sim: &Simulation) -> (Vec<u64>, Stages) {
+    let bits = sim
+        .trace()
+        .columns()
+        .iter()
+        .flat_map(|c| c.iter().map(|x| x.to_bits()))
+        .collect();
+    (bits, sim.stages())
 }
 
 #[test]
@@ -99,11 +104,11 @@ fn a_parameter_change_mid_run_continues_from_the_current_state() {
 fn a_smaller_valve_stroke_mid_run_projects_the_spool_into_it() {
     let mut sim = Simulation::new(preset("paper-160-ideal")).expect("valid");
     sim.step_to(0.0097).expect("runs"); // near the peak: the spool is far open
-    let x = sim.state()[hydrodrive::model::X];
+    let x = sim.state()[hydrodrive_core::model::X];
     let mut p = sim.params().clone();
     p.valve.stroke_mm = (x * 1e3 * 0.9).max(p.valve.overlap_mm + 0.1);
     sim.set_params(p.clone()).expect("valid");
-    assert!(sim.state()[hydrodrive::model::X] <= p.valve.stroke_mm * 1e-3 + 1e-12);
+    assert!(sim.state()[hydrodrive_core::model::X] <= p.valve.stroke_mm * 1e-3 + 1e-12);
     let n_before = sim.trace().len();
     sim.step_to(0.3).expect("runs on");
     let stroke_m = p.valve.stroke_mm * 1e-3;

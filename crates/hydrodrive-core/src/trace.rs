@@ -22,7 +22,36 @@ pub const M3_S_TO_LPM: f64 = 60_000.0;
 /// rad/s → rpm.
 pub const RAD_S_TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
 
+/// The steady window: the last third of a run, by time (the last 0.5 s of the paper's 1.5 s
+/// runs). Every "steady" figure reads it: the summary's means and amplitudes, the spectra, the
+/// sweeps' and the paper table's steady values.
+pub const STEADY_WINDOW_FRACTION: f64 = 1.0 / 3.0;
+
+/// The final level: the last tenth of a run, by time. Its mean n2 is the level whose ±2 % band
+/// the stage boundary t_steady waits for (`model::stages`); it is not a steady window.
+pub const FINAL_LEVEL_FRACTION: f64 = 0.1;
+
 impl Trace {
+    /// The rows of the last `fraction` of the run by time: those with
+    /// t ≥ t_end − fraction·(t_end − t_0).
+    pub fn tail_rows(&self, fraction: f64) -> std::ops::Range<usize> {
+        let from = self.tail_from_s(fraction);
+        let first = self.t_s.partition_point(|&t| t < from);
+        first..self.len()
+    }
+
+    /// Where the last `fraction` of the run begins [s].
+    pub fn tail_from_s(&self, fraction: f64) -> f64 {
+        let t_end = self.t_s.last().copied().unwrap_or(0.0);
+        let t0 = self.t_s.first().copied().unwrap_or(0.0);
+        t_end - fraction * (t_end - t0)
+    }
+
+    /// The rows of the steady window ([`STEADY_WINDOW_FRACTION`]).
+    pub fn steady_rows(&self) -> std::ops::Range<usize> {
+        self.tail_rows(STEADY_WINDOW_FRACTION)
+    }
+
     pub fn len(&self) -> usize {
         self.t_s.len()
     }
@@ -57,7 +86,8 @@ impl Trace {
         }
     }
 
-    fn columns(&self) -> [&Vec<f64>; 10] {
+    /// Every column, in the order of the struct (time first).
+    pub fn columns(&self) -> [&Vec<f64>; 10] {
         [
             &self.t_s,
             &self.p1_pa,

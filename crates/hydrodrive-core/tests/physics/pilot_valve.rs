@@ -1,10 +1,9 @@
 //! The pilot-operated safety valve and the active load, as first-class choices (issue 7).
 
-mod common;
-use common::preset;
-use hydrodrive::params::{LoadKind, ValveKind};
-use hydrodrive::sim::Simulation;
-use hydrodrive::summary::Summary;
+use crate::common::preset;
+use hydrodrive_core::params::{LoadKind, ValveKind};
+use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::summary::Summary;
 
 /// The static characteristic of a valve: with the motor held (a load it cannot turn), the whole
 /// pump flow less the leakages goes through the valve; the settled inlet pressure at each feed

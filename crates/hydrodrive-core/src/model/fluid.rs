@@ -33,6 +33,18 @@ pub struct Fluid {
 }
 
 impl Fluid {
+    /// The fluid of a preset, in SI.
+    pub fn from_params(p: &crate::params::Params) -> Self {
+        use crate::params::units::{MPA, PERCENT};
+        Self {
+            density_kg_m3: p.fluid.density_kg_m3,
+            polytropic_index: p.fluid.polytropic_index,
+            modulus_slope: p.fluid.modulus_slope,
+            modulus_pa: MPA.to_si(p.fluid.modulus_mpa),
+            air_fraction: PERCENT.to_si(p.fluid.air_content_pct),
+        }
+    }
+
     /// Tangent bulk modulus E(p1) of the oil-air mixture [Pa]; `p1_pa` is gauge.
     pub fn bulk_modulus_pa(&self, p1_pa: f64) -> f64 {
         self.bulk_modulus_and_slope(p1_pa).0

@@ -1,12 +1,12 @@
 //! Every preset in `tests/regressions/` is a failure a property test once found, shrunk and kept:
 //! each must now run to its end within the physical bounds the invariants demand.
 
-use hydrodrive::params::{LoadKind, PresetSource};
-use hydrodrive::sim::Simulation;
+use hydrodrive_core::params::{LoadKind, PresetSource};
+use hydrodrive_core::sim::Simulation;
 
 #[test]
 fn every_kept_regression_case_stays_physical() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/physics/regressions");
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .expect("the folder")
         .map(|e| e.expect("entry").path())

@@ -6,8 +6,8 @@
 //! solver's per-step tolerance on p1 turned into volume); and a drive
 //! that has settled turning holds M2 = Mc.
 
-use hydrodrive::params::{LoadKind, Params};
-use hydrodrive::sim::{SimError, Simulation};
+use hydrodrive_core::params::{LoadKind, Params};
+use hydrodrive_core::sim::{SimError, Simulation};
 use proptest::prelude::*;
 
 /// Parameters drawn from the ranges the schema accepts, wide but physical.

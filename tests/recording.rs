@@ -1,10 +1,13 @@
-//! A written `.rrd`, decoded again with the SDK's own decoder: the entities, the `sim_time`
-//! timeline, the values against the run's trace, the preset document and the stage marks.
+//! The writers: a written `.rrd`, decoded again with the SDK's own decoder (the entities, the
+//! `sim_time` timeline, the values against the run's trace, the preset document and the stage
+//! marks), and the paper's figures as PNG.
 
-use hydrodrive::params::PresetSource;
+use hydrodrive::record::figure::write_paper_figures;
 use hydrodrive::record::rerun::{RunRecord, write_rrd};
-use hydrodrive::signals::Signal;
-use hydrodrive::sim::Simulation;
+use hydrodrive_core::paper::Cases;
+use hydrodrive_core::params::PresetSource;
+use hydrodrive_core::signals::Signal;
+use hydrodrive_core::sim::Simulation;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use std::collections::BTreeMap;
@@ -192,4 +195,23 @@ fn a_sweep_puts_each_run_under_its_own_subtree() {
     );
     let _ = std::fs::remove_file(&path);
     let _ = std::fs::remove_file(temp("sweep.csv"));
+}
+
+#[test]
+fn figures_are_written_as_png() {
+    let cases = Cases::run().expect("the paper cases run");
+    let dir = std::env::temp_dir().join(format!("hydrodrive-figs-{}", std::process::id()));
+    let files = write_paper_figures(&cases, &dir).expect("figures");
+    assert_eq!(files.len(), 10, "Figs. 7-11 and 14-18");
+    for f in &files {
+        let bytes = std::fs::read(f).expect("written");
+        assert_eq!(
+            &bytes[..8],
+            b"\x89PNG\r\n\x1a\n",
+            "{} is a PNG",
+            f.display()
+        );
+        assert!(bytes.len() > 10_000, "{} has content", f.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -7,7 +7,7 @@
 //! size and its load) move together.
 
 use crate::params::{Params, ParamsError, PresetSource};
-use crate::sim::Simulation;
+use crate::sim::{SimError, Simulation};
 use crate::summary::Summary;
 use rayon::prelude::*;
 
@@ -98,7 +98,7 @@ pub struct SweepRun {
     pub label: String,
     pub settings: Vec<(String, String)>,
     pub params: Params,
-    pub outcome: Result<Simulation, String>,
+    pub outcome: Result<Simulation, SimError>,
 }
 
 impl SweepRun {
@@ -172,7 +172,7 @@ pub fn run(planned: Vec<(Settings, Params)>, tick: &(dyn Fn() + Sync)) -> Vec<Sw
     planned
         .into_par_iter()
         .map(|(settings, params)| {
-            let outcome = Simulation::run(params.clone()).map_err(|e| e.to_string());
+            let outcome = Simulation::run(params.clone());
             tick();
             SweepRun {
                 label: label(&settings),
@@ -182,75 +182,6 @@ pub fn run(planned: Vec<(Settings, Params)>, tick: &(dyn Fn() + Sync)) -> Vec<Sw
             }
         })
         .collect()
-}
-
-/// The CSV of a sweep: one row per run, the varied values and the summary figures.
-pub fn write_csv(
-    w: &mut dyn std::io::Write,
-    runs: &[SweepRun],
-    vary: &[Variation],
-) -> std::io::Result<()> {
-    let mut out = csv::Writer::from_writer(w);
-    let mut header: Vec<String> = vec!["run".into()];
-    header.extend(vary.iter().map(|v| v.key.clone()));
-    header.extend(
-        [
-            "peak_p1_mpa",
-            "peak_p1_time_s",
-            "t_open_peak_s",
-            "t_close_s",
-            "t_steady_s",
-            "steady_p1_mpa",
-            "steady_p1_amplitude_mpa",
-            "steady_m2_nm",
-            "steady_m2_amplitude_nm",
-            "steady_n2_rpm",
-            "steady_q2_lpm",
-            "peak_q3_lpm",
-            "steps",
-            "rhs_evals",
-            "error",
-        ]
-        .map(String::from),
-    );
-    out.write_record(&header)?;
-    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-    for r in runs {
-        let mut row = vec![r.label.clone()];
-        row.extend(vary.iter().map(|v| {
-            r.settings
-                .iter()
-                .find(|(k, _)| *k == v.key)
-                .map(|(_, x)| x.clone())
-                .unwrap_or_default()
-        }));
-        match (r.summary(), &r.outcome) {
-            (Some(s), _) => row.extend([
-                s.peak_p1_mpa.to_string(),
-                s.peak_p1_time_s.to_string(),
-                opt(s.stages.t_open_peak_s),
-                opt(s.stages.t_close_s),
-                opt(s.stages.t_steady_s),
-                s.steady_p1_mpa.mean.to_string(),
-                s.steady_p1_mpa.amplitude.to_string(),
-                s.steady_m2_nm.mean.to_string(),
-                s.steady_m2_nm.amplitude.to_string(),
-                s.steady_n2_rpm.mean.to_string(),
-                s.steady_q2_lpm.mean.to_string(),
-                s.peak_q3_lpm.to_string(),
-                s.solver.steps.to_string(),
-                s.solver.rhs_evals.to_string(),
-                String::new(),
-            ]),
-            (None, Err(e)) => {
-                row.extend(std::iter::repeat_n(String::new(), 14));
-                row.push(e.clone());
-            }
-            (None, Ok(_)) => row.extend(std::iter::repeat_n(String::new(), 15)),
-        }
-        out.write_record(&row)?;
-    }
-    out.flush()
 }
 
 #[cfg(test)]

@@ -2,13 +2,12 @@
 //! and against the oscillation of the 630 cm³ start-up, and the steady spectrum's peaks against
 //! the ripples that cause them.
 
-mod common;
-use common::preset;
-use hydrodrive::analysis::{SteadySpectra, linearise, linearise_now};
-use hydrodrive::model::load::ShaftMode;
-use hydrodrive::model::relief_valve::SpoolMode;
-use hydrodrive::model::{Drive, Mode, State};
-use hydrodrive::sim::Simulation;
+use crate::common::preset;
+use hydrodrive_core::analysis::{SteadySpectra, linearise, linearise_now};
+use hydrodrive_core::model::load::ShaftMode;
+use hydrodrive_core::model::relief_valve::SpoolMode;
+use hydrodrive_core::model::{Drive, Mode, State};
+use hydrodrive_core::sim::Simulation;
 
 /// No leakage, no compression flows: at the equilibrium (p1 carrying the load, ω2 = Q10/D)
 /// the line's fluid spring E/Vc against the inertia gives ωn² = (E/Vc)·D²·ηm/J, undamped.

@@ -1,9 +1,9 @@
 //! Tightening the tolerance tenfold moves the peak pressure and t_close by less than the looser
 //! tolerance predicts (rtol × the value), for the ideal and the operating case.
 
-use hydrodrive::params::PresetSource;
-use hydrodrive::sim::Simulation;
-use hydrodrive::summary::Summary;
+use hydrodrive_core::params::PresetSource;
+use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::summary::Summary;
 
 fn figures(preset: &str, rtol: f64) -> (f64, f64) {
     let sets = vec![

@@ -16,8 +16,8 @@
 //! which keeps drawing new cases from each generator for that many seconds (split evenly) and
 //! prints how many it tried.
 
-use hydrodrive::params::{Params, ParamsError, PresetSource};
-use hydrodrive::sim::Simulation;
+use hydrodrive_core::params::{Params, ParamsError, PresetSource};
+use hydrodrive_core::sim::Simulation;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 use std::sync::atomic::{AtomicU64, Ordering};

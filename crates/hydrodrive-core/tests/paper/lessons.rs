@@ -2,13 +2,12 @@
 //! at, what to try and what happens and why, ties itself to the paper's figures — and the
 //! numbers it quotes are what the model gives.
 
-mod common;
-use hydrodrive::params::{Params, PresetSource, SHIPPED_PRESETS};
-use hydrodrive::sim::Simulation;
-use hydrodrive::summary::Summary;
+use hydrodrive_core::params::{Params, PresetSource, SHIPPED_PRESETS};
+use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::summary::Summary;
 
 fn run(name: &str, sets: &[&str]) -> Summary {
-    Summary::of(&Simulation::run(common::preset(name, sets)).expect("runs"))
+    Summary::of(&Simulation::run(crate::common::preset(name, sets)).expect("runs"))
 }
 
 fn near(got: f64, quoted: f64, rel: f64) -> bool {

@@ -4,11 +4,8 @@
 use crate::model::stages::Stages;
 use crate::sim::Simulation;
 use crate::solver::Stats;
-use crate::trace::{M3_S_TO_LPM, Trace};
-
-/// The share of the run at its end that counts as "steady" for means and amplitudes: the last
-/// third, i.e. the last 0.5 s of the paper's 1.5 s runs.
-pub const STEADY_WINDOW_FRACTION: f64 = 1.0 / 3.0;
+use crate::trace::{M3_S_TO_LPM, STEADY_WINDOW_FRACTION, Trace};
+use std::ops::Range;
 
 /// Mean and amplitude (half of max − min) of one signal over the steady window.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
@@ -92,16 +89,15 @@ pub struct SpectrumPeaks {
     pub load_ripple_hz: Option<f64>,
 }
 
-fn steady(t: &[f64], v: impl Iterator<Item = f64>, from: f64) -> Steady {
+/// Mean and amplitude of `value(i)` over the rows of the steady window.
+fn steady(rows: Range<usize>, value: impl Fn(usize) -> f64) -> Steady {
     let mut n = 0usize;
     let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
-    for (ti, vi) in t.iter().zip(v) {
-        if *ti >= from {
-            n += 1;
-            sum += vi;
-            lo = lo.min(vi);
-            hi = hi.max(vi);
-        }
+    for vi in rows.map(value) {
+        n += 1;
+        sum += vi;
+        lo = lo.min(vi);
+        hi = hi.max(vi);
     }
     if n == 0 {
         return Steady::default();
@@ -115,9 +111,8 @@ fn steady(t: &[f64], v: impl Iterator<Item = f64>, from: f64) -> Steady {
 impl Summary {
     pub fn of(sim: &Simulation) -> Self {
         let tr: &Trace = sim.trace();
-        let t_end = tr.t_s.last().copied().unwrap_or(0.0);
-        let t0 = tr.t_s.first().copied().unwrap_or(0.0);
-        let from = t_end - STEADY_WINDOW_FRACTION * (t_end - t0);
+        let from = tr.tail_from_s(STEADY_WINDOW_FRACTION);
+        let rows = tr.steady_rows();
         let (peak_time, peak) = sim.peak_p1();
         let books = sim.ledger();
         Self {
@@ -127,11 +122,11 @@ impl Summary {
             peak_p1_time_s: peak_time,
             stages: sim.stages(),
             steady_from_s: from,
-            steady_p1_mpa: steady(&tr.t_s, tr.p1_pa.iter().map(|p| p * 1e-6), from),
-            steady_m2_nm: steady(&tr.t_s, tr.m2_nm.iter().copied(), from),
-            steady_n2_rpm: steady(&tr.t_s, (0..tr.len()).map(|i| tr.n2_rpm(i)), from),
-            steady_q2_lpm: steady(&tr.t_s, tr.q2_m3_s.iter().map(|q| q * M3_S_TO_LPM), from),
-            steady_q3_lpm: steady(&tr.t_s, tr.q3_m3_s.iter().map(|q| q * M3_S_TO_LPM), from),
+            steady_p1_mpa: steady(rows.clone(), |i| tr.p1_pa[i] * 1e-6),
+            steady_m2_nm: steady(rows.clone(), |i| tr.m2_nm[i]),
+            steady_n2_rpm: steady(rows.clone(), |i| tr.n2_rpm(i)),
+            steady_q2_lpm: steady(rows.clone(), |i| tr.q2_m3_s[i] * M3_S_TO_LPM),
+            steady_q3_lpm: steady(rows, |i| tr.q3_m3_s[i] * M3_S_TO_LPM),
             peak_q3_lpm: tr
                 .q3_m3_s
                 .iter()

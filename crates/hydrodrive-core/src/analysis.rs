@@ -15,7 +15,6 @@
 
 use crate::model::{Drive, Mode, NSTATE, State};
 use crate::sim::Simulation;
-use crate::summary::STEADY_WINDOW_FRACTION;
 use crate::trace::Trace;
 use nalgebra::DMatrix;
 use rustfft::FftPlanner;
@@ -129,12 +128,6 @@ impl Spectrum {
     }
 }
 
-/// The rows of a trace's steady window (the summary's: the last third).
-fn steady_rows(trace: &Trace) -> std::ops::Range<usize> {
-    let n = trace.len();
-    n - ((n as f64 * STEADY_WINDOW_FRACTION) as usize).min(n)..n
-}
-
 /// The spectra of steady-state p1 [MPa] and M2 [N·m], with the ripple frequencies to mark.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SteadySpectra {
@@ -151,9 +144,9 @@ impl SteadySpectra {
         Self::of_trace(sim.trace(), sim.params())
     }
 
-    /// Of a trace sampled at `p.run.sample_interval_s`, over its last third.
+    /// Of a trace sampled at `p.run.sample_interval_s`, over its steady window.
     pub fn of_trace(tr: &Trace, p: &crate::params::Params) -> Self {
-        let rows = steady_rows(tr);
+        let rows = tr.steady_rows();
         let dt = p.run.sample_interval_s;
         let p1: Vec<f64> = tr.p1_pa[rows.clone()].iter().map(|p| p * 1e-6).collect();
         let m2 = &tr.m2_nm[rows];

@@ -12,8 +12,8 @@
 //! ```
 
 use hydrodrive::app::engine::{Command, Engine, LIVE_WINDOW_S, MAX_CHUNK_S, Rate, RunMode};
-use hydrodrive::params::{Params, PresetSource};
-use hydrodrive::trace::Trace;
+use hydrodrive_core::params::{Params, PresetSource};
+use hydrodrive_core::trace::Trace;
 
 fn preset(name: &str) -> Params {
     PresetSource::find(name)

@@ -1,10 +1,10 @@
 //! Analytic cases the model must meet exactly (to the solver's tolerance): each names where its
 //! expected value comes from.
 
-use hydrodrive::model::fluid::Fluid;
-use hydrodrive::model::{Drive, OMEGA2, P1};
-use hydrodrive::params::{Params, PresetSource};
-use hydrodrive::sim::Simulation;
+use hydrodrive_core::model::fluid::Fluid;
+use hydrodrive_core::model::{Drive, OMEGA2, P1};
+use hydrodrive_core::params::{Params, PresetSource};
+use hydrodrive_core::sim::Simulation;
 
 fn params(sets: &[&str]) -> Params {
     let src = PresetSource::find("paper-160-ideal").expect("ships");

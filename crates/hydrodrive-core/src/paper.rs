@@ -1,12 +1,10 @@
-//! `hydrodrive reproduce`: the paper's cases against MODEL.md's reproduction table, and
-//! figures in the spirit of its Figs. 7-11 (ideal) and 14-18 (operating conditions).
+//! The paper's cases against its reproduction table (`docs/model.md`), and the extra
+//! direct-against-pilot valve table: what `hydrodrive reproduce` prints. The figures it draws
+//! are the binary's (`record::figure`).
 
 use crate::params::Params;
-use crate::record::figure::{Curve, line_chart};
 use crate::sim::{SimError, Simulation};
 use crate::summary::Summary;
-use crate::trace::{M3_S_TO_LPM, Trace};
-use std::path::Path;
 
 /// How a model value is judged against the paper's.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,7 +78,7 @@ impl Cases {
         })
     }
 
-    /// MODEL.md's reproduction table with the model's column.
+    /// The reproduction table of `docs/model.md` with the model's column.
     pub fn table(&self) -> Vec<Row> {
         let mut rows = Vec::new();
         let mut push =
@@ -237,58 +235,6 @@ impl Cases {
             );
         }
         rows
-    }
-
-    /// Writes the figures into `dir`; returns the files written.
-    pub fn write_figures(&self, dir: &Path) -> Result<Vec<std::path::PathBuf>, String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        type Pick = fn(&Trace, usize) -> f64;
-        let quantities: [(&str, &str, &str, Pick); 5] = [
-            ("p1", "Pressure in the injection line", "p1, MPa", |t, i| {
-                t.p1_pa[i] * 1e-6
-            }),
-            ("m2", "Torque on the motor shaft", "M2, N·m", |t, i| {
-                t.m2_nm[i]
-            }),
-            ("n2", "Motor shaft speed", "n2, rpm", |t, i| t.n2_rpm(i)),
-            (
-                "q3",
-                "Flow through the safety valve",
-                "Q3, l/min",
-                |t, i| t.q3_m3_s[i] * M3_S_TO_LPM,
-            ),
-            ("q2", "Flow into the motor", "Q2, l/min", |t, i| {
-                t.q2_m3_s[i] * M3_S_TO_LPM
-            }),
-        ];
-        let mut written = Vec::new();
-        for (conditions, first_fig, cases) in [
-            ("ideal", 7, &self.ideal),
-            ("operating", 14, &self.operating),
-        ] {
-            for (k, (key, title, y_label, pick)) in quantities.iter().enumerate() {
-                let labels: Vec<String> =
-                    cases.iter().map(|(m, _)| format!("V2 = {m} cm³")).collect();
-                let curves: Vec<Curve> = cases
-                    .iter()
-                    .zip(&labels)
-                    .map(|((_, sim), label)| {
-                        let tr = sim.trace();
-                        Curve {
-                            label,
-                            points: (0..tr.len()).map(|i| (tr.t_s[i], pick(tr, i))).collect(),
-                        }
-                    })
-                    .collect();
-                let fig = first_fig + k;
-                let path = dir.join(format!("fig{fig:02}_{key}_{conditions}.png"));
-                let title = format!("Fig. {fig} ({conditions} conditions): {title}");
-                line_chart(&path, &title, y_label, &curves)?;
-                written.push(path);
-            }
-        }
-        Ok(written)
     }
 }
 

@@ -1,0 +1,125 @@
+//! The engineering units a preset is written in, each with its conversion to SI. A parameter's
+//! row names its unit; [`crate::model::Drive::from_params`] converts through the same unit, so a
+//! conversion is written once.
+
+use std::f64::consts::TAU;
+
+/// An engineering unit and how a value in it becomes SI.
+#[derive(Clone, Copy, Debug)]
+pub struct Unit {
+    /// As printed after a value ("mm"); empty for a pure number.
+    pub symbol: &'static str,
+    /// The SI unit the value converts to ("m").
+    pub si_symbol: &'static str,
+    to_si: fn(f64) -> f64,
+}
+
+impl Unit {
+    /// The value `x` (in this unit) in SI.
+    pub fn to_si(self, x: f64) -> f64 {
+        (self.to_si)(x)
+    }
+
+    /// " mm" for a unit, "" for a pure number: what follows a value in a sentence.
+    pub fn suffix(self) -> String {
+        if self.symbol.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.symbol)
+        }
+    }
+}
+
+impl PartialEq for Unit {
+    fn eq(&self, other: &Self) -> bool {
+        self.symbol == other.symbol && self.si_symbol == other.si_symbol
+    }
+}
+
+pub const NUMBER: Unit = Unit {
+    symbol: "",
+    si_symbol: "",
+    to_si: |x| x,
+};
+pub const SECOND: Unit = Unit {
+    symbol: "s",
+    si_symbol: "s",
+    to_si: |x| x,
+};
+pub const HERTZ: Unit = Unit {
+    symbol: "Hz",
+    si_symbol: "Hz",
+    to_si: |x| x,
+};
+pub const RAD_PER_S: Unit = Unit {
+    symbol: "rad/s",
+    si_symbol: "rad/s",
+    to_si: |x| x,
+};
+pub const LITRE_PER_MIN: Unit = Unit {
+    symbol: "l/min",
+    si_symbol: "m³/s",
+    to_si: |x| x * 1e-3 / 60.0,
+};
+pub const CM3: Unit = Unit {
+    symbol: "cm³",
+    si_symbol: "m³",
+    to_si: |x| x * 1e-6,
+};
+/// A motor's working volume per revolution, converted to volume per radian.
+pub const CM3_PER_REV: Unit = Unit {
+    symbol: "cm³",
+    si_symbol: "m³/rad",
+    to_si: |x| x * 1e-6 / TAU,
+};
+pub const MM: Unit = Unit {
+    symbol: "mm",
+    si_symbol: "m",
+    to_si: |x| x * 1e-3,
+};
+pub const N_PER_MM: Unit = Unit {
+    symbol: "N/mm",
+    si_symbol: "N/m",
+    to_si: |x| x * 1e3,
+};
+pub const N_S_PER_M: Unit = Unit {
+    symbol: "N·s/m",
+    si_symbol: "N·s/m",
+    to_si: |x| x,
+};
+pub const KG: Unit = Unit {
+    symbol: "kg",
+    si_symbol: "kg",
+    to_si: |x| x,
+};
+pub const KG_M2: Unit = Unit {
+    symbol: "kg·m²",
+    si_symbol: "kg·m²",
+    to_si: |x| x,
+};
+pub const KG_PER_M3: Unit = Unit {
+    symbol: "kg/m³",
+    si_symbol: "kg/m³",
+    to_si: |x| x,
+};
+pub const NM: Unit = Unit {
+    symbol: "N·m",
+    si_symbol: "N·m",
+    to_si: |x| x,
+};
+pub const MPA: Unit = Unit {
+    symbol: "MPa",
+    si_symbol: "Pa",
+    to_si: |x| x * 1e6,
+};
+pub const PERCENT: Unit = Unit {
+    symbol: "%",
+    si_symbol: "",
+    to_si: |x| x / 100.0,
+};
+/// The leakage unit kL: l/min per MPa, to m³/(s·Pa).
+pub const LPM_PER_MPA: Unit = Unit {
+    symbol: "l/min per MPa",
+    si_symbol: "m³/(s·Pa)",
+    to_si: |x| x * (1e-3 / 60.0 / 1e6),
+};
