@@ -8,7 +8,7 @@
 //! whole hour is one command:
 //!
 //! ```text
-//! cargo test --release --test long_run -- --ignored
+//! cargo test --release --test engine -- --ignored
 //! ```
 
 use hydrodrive::app::engine::{Command, Engine, LIVE_WINDOW_S, MAX_CHUNK_S, Rate, RunMode};

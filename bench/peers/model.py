@@ -1,7 +1,7 @@
-"""The drive of /work/shared/MODEL.md, written out in plain Python for the peer solvers.
+"""The drive of docs/model.md, written out in plain Python for the peer solvers.
 
-This is the model a user would write from MODEL.md to solve it with scipy or SUNDIALS: the same
-equations as hydrodrive (src/model/*.rs settles every point MODEL.md leaves open), one function
+This is the model a user would write from docs/model.md to solve it with scipy or SUNDIALS: the same
+equations as hydrodrive (crates/hydrodrive-core/src/model/*.rs), one function
 per element, SI inside, the preset read from `hydrodrive presets show NAME` (the fully resolved
 TOML), so both sides use the same numbers.
 
@@ -292,7 +292,7 @@ class Drive:
         return [k * self.dt_sample for k in range(n + 1)]
 
 
-# ---- stages (src/model/stages.rs) ----------------------------------------------------------
+# ---- stages (crates/hydrodrive-core/src/model/stages.rs) ----------------------------------------------------------
 
 SHUT_LPM = 0.5
 SHUT_HOLD_S = 0.1

@@ -33,7 +33,7 @@ impl From<&ParamsError> for Problem {
 /// One slider row of a grid for `row`, labelled `label` with hover text `hover`. Returns
 /// whether it moved.
 fn knob_as(ui: &mut egui::Ui, p: &mut Params, row: &Row, label: &str, hover: &str) -> bool {
-    let Some(knob) = row.knob else {
+    let Some(knob) = row.knob() else {
         return false;
     };
     let label = ui.label(label).on_hover_text(hover);
@@ -60,7 +60,7 @@ fn knob(ui: &mut egui::Ui, p: &mut Params, row: &Row) -> bool {
 /// The knobs of every row of `group` that `keep` accepts, in table order.
 fn knobs(ui: &mut egui::Ui, p: &mut Params, group: Group, keep: impl Fn(&Row) -> bool) -> bool {
     let mut changed = false;
-    for row in table::group_rows(group).filter(|r| r.knob.is_some() && keep(r)) {
+    for row in table::group_rows(group).filter(|r| r.knob().is_some() && keep(r)) {
         changed |= knob(ui, p, row);
     }
     changed
@@ -229,7 +229,7 @@ fn valve_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
             c = true;
         }
         let pilot = p.valve.kind == ValveKind::Pilot;
-        for row in table::group_rows(Group::Valve).filter(|r| r.knob.is_some()) {
+        for row in table::group_rows(Group::Valve).filter(|r| r.knob().is_some()) {
             if is_pilot_stage(row) {
                 continue;
             }

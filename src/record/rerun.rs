@@ -15,7 +15,7 @@
 //! the viewer out like the GUI: one time-series view per quantity, the flows together.
 
 use hydrodrive_core::model::stages::Stages;
-use hydrodrive_core::params::Params;
+use hydrodrive_core::params::{Params, ROWS};
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::trace::Trace;
 use rerun::blueprint::{Blueprint, TextDocumentView, TextLogView, TimeSeriesView, Vertical};
@@ -124,11 +124,37 @@ pub fn log_run_header(rec: &RecordingStream, run: &RunRecord) -> Result<(), Reru
     rec.log_static(
         format!("{}preset", run.prefix),
         &rerun::TextDocument::from_markdown(format!(
-            "# {}\n\n{}\n\nThe fully resolved preset this run was made with:\n\n```toml\n{toml}```\n",
-            run.params.name, run.params.description
+            "# {}\n\n{}\n\n{}\nThe fully resolved preset this run was made with:\n\n```toml\n{toml}```\n",
+            run.params.name,
+            run.params.description,
+            parameter_table(run.params)
         )),
     )?;
     Ok(())
+}
+
+/// The run's parameters as a markdown table, from the parameter table's rows: symbol, value
+/// with its unit, key, and where the default comes from (a value set away from the default is
+/// marked).
+fn parameter_table(p: &Params) -> String {
+    let mut out = String::from("| symbol | value | key | default from |\n|---|---|---|---|\n");
+    for row in ROWS {
+        let value = row.value(p);
+        let changed = if value.to_bits() == row.default.to_bits() {
+            String::new()
+        } else {
+            format!(" (set; default {})", row.default)
+        };
+        out.push_str(&format!(
+            "| {} | {value}{} | `{}` | {}: {}{changed} |\n",
+            row.symbol,
+            row.unit.suffix(),
+            row.key,
+            row.origin.word(),
+            row.source
+        ));
+    }
+    out
 }
 
 /// Sends rows `from..` of the trace as whole columns.

@@ -17,7 +17,7 @@ import rerun as rr
 from rerun.experimental import RrdReader
 
 EXPECTED_VERSION = "0.36.3"
-# CSV column -> entity path, as src/signals.rs writes them.
+# CSV column -> entity path, as crates/hydrodrive-core/src/signals.rs writes them.
 COLUMNS = {
     "p1_mpa": "/pressure/p1",
     "m2_nm": "/torque/m2",

@@ -1,4 +1,4 @@
-//! The outputs of MODEL.md as one table: name, unit, colour, Rerun entity path, and the value
+//! The outputs of the model as one table: name, unit, colour, Rerun entity path, and the value
 //! in engineering units. The plots, the CSV and the Rerun recordings all read it, so a signal
 //! looks and reads the same everywhere.
 

@@ -2,7 +2,7 @@
 
 use crate::model::Outputs;
 
-/// One column per output of MODEL.md; `t_s[i]` is the time of row i.
+/// One column per output of the model; `t_s[i]` is the time of row i.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trace {
     pub t_s: Vec<f64>,

@@ -18,7 +18,7 @@
 //! law seen across p1 − pc, and Q3 in the node is what leaves p1 for the valve (main port plus
 //! balancing orifice), while the output q3 is what reaches the tank (main port plus pilot).
 //!
-//! The outputs (MODEL.md) add the two flows the paper plots:
+//! The outputs (`docs/model.md`) add the two flows the paper plots:
 //! q1 = Q10 − Q11 − Q12 − Q14 − (V1 + V10)/(2E)·dp1/dt (pump delivery) and
 //! q2 = Q20 + Q21 + Q22 + Q24 + (V2 + V20)/(2E)·dp1/dt (flow into the motor).
 //!
@@ -99,7 +99,7 @@ pub struct Drive {
     pub outlet_pa: f64,
 }
 
-/// Every output of MODEL.md at one instant, in SI.
+/// Every output of the model (`docs/model.md`) at one instant, in SI.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
     /// Line pressure p1 [Pa].
@@ -335,7 +335,7 @@ impl Drive {
         f.modulus_pa / self.node_volume_m3() * f.net()
     }
 
-    /// The outputs of MODEL.md at `(t, y)` in `mode`.
+    /// The outputs at `(t, y)` in `mode`.
     pub fn outputs(&self, mode: Mode, t_s: f64, y: &State) -> Outputs {
         self.outputs_from(&self.flows(mode, t_s, y), y)
     }

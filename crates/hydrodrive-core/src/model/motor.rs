@@ -9,7 +9,7 @@
 //! ```
 //!
 //! Q24 takes |ω2| so that a shaft driven backwards by an active load still loses, not gains,
-//! fluid to compression (MODEL.md writes ω2; the two agree for ω2 ≥ 0). The motor's cavity
+//! fluid to compression (the paper writes ω2; the two agree for ω2 ≥ 0). The motor's cavity
 //! (V2 + V20)/2 is part of the compressed volume. The shaft's motion and the load are in
 //! load.rs and the pressure node in mod.rs.
 //!

@@ -8,7 +8,7 @@
 //! ```
 //!
 //! V1 follows from the rated feed: V1 = 2π·Q10/ω1 at e = 1. The paper gives C11, C12 unitless;
-//! kL (the circuit's leakage unit) turns them into conductances (MODEL.md). The pump's own
+//! kL (the circuit's leakage unit) turns them into conductances (`docs/model.md`). The pump's own
 //! cavity (V1 + V10)/2 is part of the compressed volume of the pressure node.
 //!
 //! Discontinuities: none (the feed ripple's kinks are breakpoints of feed.rs).

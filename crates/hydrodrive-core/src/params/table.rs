@@ -9,7 +9,8 @@
 //!
 //! Adding a parameter: a field in its section struct (`params/mod.rs`), a row here, and its use
 //! in the model (`model::Drive::from_params`). The table test (`tests/params`) then checks that
-//! the row parses, round-trips, has a knob or says it has none, and that its default is in range.
+//! the row parses, round-trips, has a control or says it has none, and that its default is in
+//! range.
 
 use super::Params;
 use super::units::{self, Unit};
@@ -116,8 +117,19 @@ pub struct Knob {
     pub scale: Scale,
 }
 
-const fn linear(min: f64, max: f64) -> Option<Knob> {
-    Some(Knob {
+/// How the explorer lets a user set a key.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Control {
+    /// A slider in the key's group.
+    Slider(Knob),
+    /// A control made by hand for it (the motor size: a choice of the seven PRG-22 sizes).
+    Custom,
+    /// None: the key is set in a preset file or with `--set` only.
+    PresetOnly,
+}
+
+const fn linear(min: f64, max: f64) -> Control {
+    Control::Slider(Knob {
         min,
         max,
         scale: Scale::Linear,
@@ -196,9 +208,8 @@ pub struct Row {
     /// What it does physically: the knob's hover text.
     pub help: &'static str,
     pub group: Group,
-    /// The explorer's knob; `None` for keys set only in a preset (or, like the motor size,
-    /// through a hand-made control).
-    pub knob: Option<Knob>,
+    /// How the explorer sets it: a slider, a hand-made control, or not at all.
+    pub control: Control,
     /// The range a sweep over this key starts from; `None` if the explorer does not offer it.
     pub sweep: Option<(f64, f64)>,
     pub origin: Origin,
@@ -232,6 +243,14 @@ impl Row {
     /// A place to edit the key's value in `p`.
     pub fn value_mut<'a>(&self, p: &'a mut Params) -> &'a mut f64 {
         (self.get_mut)(p)
+    }
+
+    /// The slider, if the explorer has one for this key.
+    pub fn knob(&self) -> Option<Knob> {
+        match self.control {
+            Control::Slider(k) => Some(k),
+            Control::Custom | Control::PresetOnly => None,
+        }
     }
 
     /// "x0 preload": the symbol and label, as a knob shows them.
@@ -296,7 +315,7 @@ const BLANK: Row = Row {
     name: "",
     help: "",
     group: Group::Run,
-    knob: None,
+    control: Control::PresetOnly,
     sweep: None,
     origin: Origin::Paper,
     source: "",
@@ -334,7 +353,7 @@ pub static ROWS: &[Row] = &[
     row!(pump.feed_lpm {
         unit: units::LITRE_PER_MIN, default: 100.0, range: Range::positive(10_000.0),
         symbol: "Q10", label: "feed", name: "feed", group: Feed, origin: Paper,
-        knob: linear(10.0, 300.0), sweep: Some((50.0, 150.0)),
+        control: linear(10.0, 300.0), sweep: Some((50.0, 150.0)),
         help: "Geometric pump feed at full control (e = 1): how much oil the pump pushes per minute. More feed fills the line faster: a higher, earlier start-up peak and a faster motor.",
         source: "section 5",
     }),
@@ -378,7 +397,7 @@ pub static ROWS: &[Row] = &[
     row!(motor.displacement_cm3 {
         unit: units::CM3_PER_REV, default: 160.0, range: Range::positive(1e5),
         symbol: "V2", label: "size", name: "motor size", group: Motor, origin: Paper,
-        sweep: Some((160.0, 630.0)),
+        control: Control::Custom, sweep: Some((160.0, 630.0)),
         help: "PRG-22 planetary motor size (working volume per revolution). The explorer picks it from the seven sizes, which also sets V20 = 0.3·V2 and the resistance moment section 5 lists for it.",
         source: "section 5",
     }),
@@ -397,7 +416,7 @@ pub static ROWS: &[Row] = &[
     row!(motor.c21 {
         unit: units::NUMBER, default: 1.5, range: Range::closed(0.0, 1e4),
         symbol: "C21", name: "motor leakage coefficient", group: Motor, origin: Paper,
-        help: "Motor leakage to its case, Q21 = C21·kL·p1.",
+        help: "Motor leakage to its case (drain), Q21 = C21·kL·(p1 − p0').",
         source: "section 5 (times circuit.leak_unit_lpm_per_mpa)",
     }),
     row!(motor.c22 {
@@ -409,14 +428,14 @@ pub static ROWS: &[Row] = &[
     row!(motor.inertia_kg_m2 {
         unit: units::KG_M2, default: 3.6, range: Range::positive(1e6),
         symbol: "J", label: "inertia", name: "inertia", group: Motor, origin: Paper,
-        knob: linear(0.1, 20.0),
+        control: linear(0.1, 20.0),
         help: "Moment of inertia of everything the motor turns. More inertia: a longer run-up with the valve open.",
         source: "section 5",
     }),
     row!(motor.mech_efficiency {
         unit: units::NUMBER, default: 0.9, range: Range::above(0.0, 1.0),
         symbol: "ηm", label: "efficiency", name: "mechanical efficiency", group: Motor, origin: Paper,
-        knob: linear(0.5, 1.0),
+        control: linear(0.5, 1.0),
         help: "Mechanical efficiency: the share of p1·V2/2π that reaches the shaft as torque.",
         source: "section 5",
     }),
@@ -424,28 +443,28 @@ pub static ROWS: &[Row] = &[
     row!(load.torque_nm {
         unit: units::NM, default: 365.0, range: Range::closed(0.0, 1e6),
         symbol: "Mc0", label: "load", name: "load", group: Load, origin: Paper,
-        knob: linear(0.0, 3000.0), sweep: Some((100.0, 1500.0)),
+        control: linear(0.0, 3000.0), sweep: Some((100.0, 1500.0)),
         help: "Steady resistance moment on the motor shaft. The pressure in steady running is what the motor needs to carry it: p1 = 2π·Mc/(V2·ηm).",
         source: "the Mc of the paper's simulations of the 160 cm³ motor",
     }),
     row!(load.rise_time_s {
         unit: units::SECOND, default: 0.0, range: Range::closed(0.0, 100.0),
         symbol: "T", label: "rise", name: "load rise time", group: Load, origin: Paper,
-        knob: linear(0.0, 0.5),
+        control: linear(0.0, 0.5),
         help: "Time constant of the load's exponential rise, eq. (12); 0 is a step load.",
         source: "ideal conditions: a step load",
     }),
     row!(load.ripple_nm {
         unit: units::NM, default: 0.0, range: Range::closed(0.0, 1e6),
         symbol: "Mω", label: "ripple", name: "load ripple", group: Load, origin: Calibrated,
-        knob: linear(0.0, 1000.0),
+        control: linear(0.0, 1000.0),
         help: "Amplitude of the load's sinusoidal ripple, eq. (12).",
         source: "ideal conditions: no load ripple",
     }),
     row!(load.ripple_hz {
         unit: units::HERTZ, default: 2.0, range: Range::closed(0.0, 1e4),
         symbol: "ΩL/2π", name: "load ripple frequency", group: Load, origin: Calibrated,
-        knob: linear(0.0, 50.0),
+        control: linear(0.0, 50.0),
         help: "Frequency of the load ripple.",
         source: "ΩL = 2π·2 Hz; only active with ripple_nm > 0",
     }),
@@ -453,21 +472,21 @@ pub static ROWS: &[Row] = &[
     row!(feed_ripple.depth {
         unit: units::NUMBER, default: 0.0, range: Range::closed(0.0, 1.0),
         symbol: "k", label: "ripple depth", name: "ripple depth", group: Feed, origin: Calibrated,
-        knob: linear(0.0, 1.0), sweep: Some((0.0, 1.0)),
+        control: linear(0.0, 1.0), sweep: Some((0.0, 1.0)),
         help: "How uneven the pump feed is: 0 is a constant feed (the paper's ideal conditions), 1 is eq. (11) in full, two rectified half-sines. The ripple shakes the pressure in steady running.",
         source: "ideal conditions: constant feed (k = 0)",
     }),
     row!(feed_ripple.omega_rad_s {
         unit: units::RAD_PER_S, default: 125.0, range: Range::positive(1e5),
         symbol: "Ωf", label: "ripple", name: "feed ripple frequency", group: Feed, origin: Calibrated,
-        knob: linear(10.0, 1000.0),
+        control: linear(10.0, 1000.0),
         help: "Angular frequency of the feed ripple's half-sines (the pump shaft speed in the paper's operating case).",
         source: "Ωf = ω1; only active with depth > 0",
     }),
     row!(feed_ripple.shift_s {
         unit: units::SECOND, default: 0.05, range: Range::closed(0.0, 10.0),
         symbol: "τ", label: "shift", name: "feed ripple shift", group: Feed, origin: Paper,
-        knob: linear(0.0, 0.1),
+        control: linear(0.0, 0.1),
         help: "Time shift between the two half-sines of eq. (11).",
         source: "eq. (11)",
     }),
@@ -475,49 +494,49 @@ pub static ROWS: &[Row] = &[
     row!(valve.spring_rate_n_per_mm {
         unit: units::N_PER_MM, default: 196.133, range: Range::positive(1e6),
         symbol: "Cs", label: "spring", name: "valve spring rate", group: Valve, origin: Paper,
-        knob: linear(5.0, 1000.0),
+        control: linear(5.0, 1000.0),
         help: "Spring rate. A stiffer spring raises the cracking pressure and the pressure the valve holds while it relieves.",
         source: "Cs = 200 kgf/cm, section 5",
     }),
     row!(valve.preload_mm {
         unit: units::MM, default: 1.25, range: Range::closed(0.0, 1e3),
         symbol: "x0", label: "preload", name: "valve preload", group: Valve, origin: Paper,
-        knob: linear(0.0, 20.0), sweep: Some((0.5, 3.0)),
+        control: linear(0.0, 20.0), sweep: Some((0.5, 3.0)),
         help: "Spring compression at rest. The spool lifts off its seat when S·p1 exceeds Cs·x0.",
         source: "x0 = 0.125 cm, section 5",
     }),
     row!(valve.overlap_mm {
         unit: units::MM, default: 5.3, range: Range::closed(0.0, 1e3),
         symbol: "xz", label: "overlap", name: "valve overlap", group: Valve, origin: Paper,
-        knob: linear(0.0, 10.0),
+        control: linear(0.0, 10.0),
         help: "Positive overlap: how far the spool travels before the port opens. It is the valve's lag: the pressure overshoots while the spool covers it.",
         source: "xz = 0.53 cm, section 5",
     }),
     row!(valve.stroke_mm {
         unit: units::MM, default: 12.0, range: Range::positive(1e3),
         symbol: "xmax", label: "stroke", name: "valve stroke", group: Valve, origin: Calibrated,
-        knob: linear(1.0, 30.0),
+        control: linear(1.0, 30.0),
         help: "Stroke stop. It must be longer than the overlap, or the port could never open.",
         source: "the stroke stop",
     }),
     row!(valve.diameter_mm {
         unit: units::MM, default: 8.0, range: Range::positive(1e3),
         symbol: "d", label: "diameter", name: "valve diameter", group: Valve, origin: Calibrated,
-        knob: linear(2.0, 30.0),
+        control: linear(2.0, 30.0),
         help: "Spool diameter: the area π·d²/4 the pressure pushes on, and the port's width.",
         source: "with Cs, x0, xz it puts the cracking pressure at 25.6 MPa",
     }),
     row!(valve.mass_kg {
         unit: units::KG, default: 0.05, range: Range::positive(1e3),
         symbol: "m", label: "mass", name: "valve mass", group: Valve, origin: Calibrated,
-        knob: linear(0.005, 1.0),
+        control: linear(0.005, 1.0),
         help: "Moving mass of the spool and its spring. Heavier spools react later.",
         source: "the spool and half the spring",
     }),
     row!(valve.damping_n_s_per_m {
         unit: units::N_S_PER_M, default: 2500.0, range: Range::closed(0.0, 1e8),
         symbol: "b", label: "damping", name: "valve damping", group: Valve, origin: Calibrated,
-        knob: linear(0.0, 20_000.0), sweep: Some((500.0, 10_000.0)),
+        control: linear(0.0, 20_000.0), sweep: Some((500.0, 10_000.0)),
         help: "Viscous damping of the spool. With the spring it sets the valve's time constant b/Cs and so how far the start-up pressure overshoots.",
         source: "sets the valve lag behind the start-up peak",
     }),
@@ -536,21 +555,21 @@ pub static ROWS: &[Row] = &[
     row!(valve.pilot_spring_rate_n_per_mm {
         unit: units::N_PER_MM, default: 50.0, range: Range::positive(1e6),
         symbol: "kp", label: "pilot spring", name: "pilot spring rate", group: Valve, origin: Extension,
-        knob: linear(5.0, 500.0),
+        control: linear(5.0, 500.0),
         help: "The pilot poppet's spring: with its preload it sets the pressure, kp·x0p/Ap.",
         source: "the pilot valve of paper-160-pilot",
     }),
     row!(valve.pilot_preload_mm {
         unit: units::MM, default: 2.36264, range: Range::closed(0.0, 1e3),
         symbol: "x0p", label: "pilot preload", name: "pilot preload", group: Valve, origin: Extension,
-        knob: linear(0.0, 10.0),
+        control: linear(0.0, 10.0),
         help: "The pilot spring's compression at rest: the knob that sets the valve's pressure.",
         source: "kp·x0p/Ap sets the pressure",
     }),
     row!(valve.pilot_seat_diameter_mm {
         unit: units::MM, default: 2.5, range: Range::positive(1e3),
         symbol: "dp", label: "pilot seat", name: "pilot seat diameter", group: Valve, origin: Extension,
-        knob: linear(0.5, 10.0),
+        control: linear(0.5, 10.0),
         help: "The pilot poppet's seat diameter: a small area, so a small spring holds a high pressure.",
         source: "Ap = π·dp²/4",
     }),
@@ -569,21 +588,21 @@ pub static ROWS: &[Row] = &[
     row!(valve.pilot_damping_n_s_per_m {
         unit: units::N_S_PER_M, default: 40.0, range: Range::closed(0.0, 1e8),
         symbol: "bp", label: "pilot damping", name: "pilot damping", group: Valve, origin: Extension,
-        knob: linear(0.0, 1000.0),
+        control: linear(0.0, 1000.0),
         help: "Viscous damping of the pilot poppet.",
         source: "the pilot valve of paper-160-pilot",
     }),
     row!(valve.orifice_diameter_mm {
         unit: units::MM, default: 0.8, range: Range::positive(1e3),
         symbol: "do", label: "orifice", name: "balancing orifice diameter", group: Valve, origin: Extension,
-        knob: linear(0.1, 3.0),
+        control: linear(0.1, 3.0),
         help: "The balancing orifice from the inlet into the chamber behind the main spool. The pilot flow through it makes the pressure difference that opens the main stage.",
         source: "from p1 into the chamber",
     }),
     row!(valve.pilot_chamber_cm3 {
         unit: units::CM3, default: 2.0, range: Range::positive(1e6),
         symbol: "Vc", label: "chamber", name: "pilot chamber volume", group: Valve, origin: Extension,
-        knob: linear(0.1, 50.0),
+        control: linear(0.1, 50.0),
         help: "Volume of the chamber between the stages: its compressibility delays the main spool.",
         source: "between the stages",
     }),
@@ -597,21 +616,21 @@ pub static ROWS: &[Row] = &[
     row!(fluid.air_content_pct {
         unit: units::PERCENT, default: 0.925, range: Range::below(0.0, 100.0),
         symbol: "m0", label: "air", name: "air content", group: Fluid, origin: Paper,
-        knob: linear(0.0, 20.0), sweep: Some((0.0, 20.0)),
+        control: linear(0.0, 20.0), sweep: Some((0.0, 20.0)),
         help: "Undissolved air by volume at atmospheric pressure. Air makes the oil soft at low pressure: the pressure builds more slowly, the start-up peak drops, the drive gets springier.",
         source: "m0 = 0.925, read as % by volume (docs/model.md)",
     }),
     row!(fluid.polytropic_index {
         unit: units::NUMBER, default: 1.2, range: Range::closed(1.0, 1.4),
         symbol: "K", label: "polytropic", name: "polytropic index", group: Fluid, origin: Paper,
-        knob: linear(1.0, 1.4),
+        control: linear(1.0, 1.4),
         help: "Polytropic index of the air: 1 isothermal, 1.4 adiabatic.",
         source: "section 5",
     }),
     row!(fluid.modulus_mpa {
         unit: units::MPA, default: 1740.0, range: Range::closed(100.0, 1e5),
         symbol: "B", label: "oil modulus", name: "oil modulus", group: Fluid, origin: Paper,
-        knob: linear(500.0, 3000.0),
+        control: linear(500.0, 3000.0),
         help: "Bulk modulus of the air-free oil at zero gauge pressure (it grows by A·p1).",
         source: "section 5",
     }),

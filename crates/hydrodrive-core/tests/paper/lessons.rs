@@ -1,4 +1,4 @@
-//! The lessons shipped with presets (issue 6): there are at least four, each says what to look
+//! The lessons shipped with presets: there are at least four, each says what to look
 //! at, what to try and what happens and why, ties itself to the paper's figures — and the
 //! numbers it quotes are what the model gives.
 

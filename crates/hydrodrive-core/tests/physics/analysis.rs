@@ -1,4 +1,4 @@
-//! Seeing why (issue 6): the linearised drive's natural frequency against the loss-free formula
+//! Seeing why: the linearised drive's natural frequency against the loss-free formula
 //! and against the oscillation of the 630 cm³ start-up, and the steady spectrum's peaks against
 //! the ripples that cause them.
 

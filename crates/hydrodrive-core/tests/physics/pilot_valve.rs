@@ -1,4 +1,4 @@
-//! The pilot-operated safety valve and the active load, as first-class choices (issue 7).
+//! The pilot-operated safety valve and the active load, as first-class choices.
 
 use crate::common::preset;
 use hydrodrive_core::params::{LoadKind, ValveKind};

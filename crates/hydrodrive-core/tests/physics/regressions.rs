@@ -1,4 +1,4 @@
-//! Every preset in `tests/regressions/` is a failure a property test once found, shrunk and kept:
+//! Every preset in `tests/physics/regressions/` is a failure a property test once found, shrunk and kept:
 //! each must now run to its end within the physical bounds the invariants demand.
 
 use hydrodrive_core::params::{LoadKind, PresetSource};

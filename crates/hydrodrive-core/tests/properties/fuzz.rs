@@ -10,7 +10,7 @@
 //! In `cargo test` each generator runs a fixed number of cases. For a longer, time-bounded run:
 //!
 //! ```text
-//! HYDRODRIVE_FUZZ_SECS=300 cargo test --release --test fuzz -- --nocapture
+//! HYDRODRIVE_FUZZ_SECS=300 cargo test --release -p hydrodrive-core --test properties fuzz -- --nocapture
 //! ```
 //!
 //! which keeps drawing new cases from each generator for that many seconds (split evenly) and
