@@ -80,6 +80,11 @@ pub struct RunArgs {
     /// Simulated duration [s]; the same as --set run.t_end_s=S.
     #[arg(long, value_name = "S")]
     pub t_end: Option<f64>,
+    /// Change a key at time T [s] of the run, as turning a knob in the explorer's Live mode does
+    /// at that instant: the run goes on from its state with the new value (repeatable, e.g.
+    /// --change 1.0:load.torque_nm=500).
+    #[arg(long = "change", value_name = "T:KEY=VALUE")]
+    pub changes: Vec<String>,
     /// Write the trace as CSV.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
@@ -220,12 +225,37 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
     for w in params.warnings() {
         eprintln!("warning: {w}");
     }
+    let source = PresetSource::find(&args.preset)?;
+    let changes = parse_changes(&args.changes)?;
+    // The parameters from each change on: every earlier change applied too.
+    let mut staged = Vec::new();
+    for (i, (t, _)) in changes.iter().enumerate() {
+        if *t >= params.run.t_end_s {
+            return Err(Failure::Input(format!(
+                "--change at {t} s: the run ends at {} s",
+                params.run.t_end_s
+            )));
+        }
+        let mut upto = sets.clone();
+        upto.extend(changes[..=i].iter().map(|(_, kv)| kv.clone()));
+        staged.push((*t, source.resolve(&upto)?));
+    }
     let mut best = f64::INFINITY;
     let mut last = None;
     for _ in 0..args.repeat {
         let started = std::time::Instant::now();
         let mut sim = Simulation::new(params.clone()).map_err(|e| Failure::Input(e.to_string()))?;
-        let failure = sim.run_to_end().err();
+        let mut failure = None;
+        for (t, p) in &staged {
+            if let Err(e) = sim.step_to(*t).and_then(|()| sim.set_params(p.clone())) {
+                failure = Some(e);
+                break;
+            }
+        }
+        let failure = match failure {
+            Some(e) => Some(e),
+            None => sim.run_to_end().err(),
+        };
         best = best.min(started.elapsed().as_secs_f64());
         last = Some((sim, failure));
     }
@@ -272,6 +302,30 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
         Some(e @ SimError::Solver(_)) => Err(Failure::Run(e.to_string())),
         Some(e) => Err(Failure::Input(e.to_string())),
     }
+}
+
+/// `T:KEY=VALUE` changes, in time order; a time outside the run or a malformed one is refused.
+fn parse_changes(texts: &[String]) -> Result<Vec<(f64, String)>, Failure> {
+    let mut out = Vec::new();
+    for text in texts {
+        let bad = |why: &str| Failure::Input(format!("--change '{text}': {why}"));
+        let (t, kv) = text
+            .split_once(':')
+            .ok_or_else(|| bad("expected T:KEY=VALUE, e.g. 1.0:load.torque_nm=500"))?;
+        let t: f64 = t
+            .trim()
+            .parse()
+            .map_err(|_| bad("the time must be a number of seconds"))?;
+        if !(t.is_finite() && t > 0.0) {
+            return Err(bad("the time must be after the start, in seconds"));
+        }
+        if !kv.contains('=') {
+            return Err(bad("expected T:KEY=VALUE, e.g. 1.0:load.torque_nm=500"));
+        }
+        out.push((t, kv.trim().to_owned()));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(out)
 }
 
 fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {

@@ -132,3 +132,47 @@ fn an_hour_under_operating_conditions_does_not_drift() {
     let (early, late) = live_run("paper-160-operating", 3600.0);
     assert_no_drift("paper-160-operating", early, late, 1e-3);
 }
+
+/// `run --change T:KEY=VALUE` is the live engine's knob turned at T: the same steps, the same
+/// numbers (the FMU's input step is checked against it by `tests/fmu/check_fmu.py`).
+#[test]
+fn a_change_at_an_instant_is_the_live_engines_knob_turned_then() {
+    let p = preset("paper-160-ideal");
+    let mut engine = Engine::new(p.clone(), RunMode::Live).expect("valid");
+    let mut out = Vec::new();
+    engine.handle(Command::Step(1.0), &mut out);
+    let mut heavier = p;
+    heavier.load.torque_nm = 500.0;
+    engine.handle(Command::SetParams(Box::new(heavier)), &mut out);
+    engine.handle(Command::Step(0.5), &mut out);
+    let live = engine.simulation().trace();
+
+    let dir = std::env::temp_dir().join(format!("hydrodrive-change-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temp dir");
+    let csv = dir.join("change.csv");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
+        .args(["run", "--change", "1.0:load.torque_nm=500", "--csv"])
+        .arg(&csv)
+        .output()
+        .expect("runs");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).expect("written");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+        .collect();
+    assert_eq!(rows.len(), live.len(), "the same samples");
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row[0].to_bits(), live.t_s[i].to_bits(), "t at row {i}");
+        assert_eq!(row[2].to_bits(), live.m2_nm[i].to_bits(), "M2 at row {i}");
+        assert_eq!(row[3].to_bits(), live.n2_rpm(i).to_bits(), "n2 at row {i}");
+    }
+    let last = rows.last().expect("rows");
+    assert!(last[2] > 450.0, "M2 carries the heavier load: {}", last[2]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -20,9 +20,11 @@
 //! - [`paper`]: the paper's reproduction table.
 
 pub mod analysis;
+pub mod fit;
 pub mod model;
 pub mod paper;
 pub mod params;
+pub mod sensitivity;
 pub mod signals;
 pub mod sim;
 pub mod solver;

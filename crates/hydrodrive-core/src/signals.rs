@@ -2,7 +2,8 @@
 //! in engineering units. The plots, the CSV and the Rerun recordings all read it, so a signal
 //! looks and reads the same everywhere.
 
-use crate::trace::{M3_S_TO_LPM, Trace};
+use crate::model::Outputs;
+use crate::trace::{M3_S_TO_LPM, RAD_S_TO_RPM, Trace};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Signal {
@@ -97,6 +98,37 @@ impl Signal {
             Self::ValveX => [140, 86, 75],
             Self::E => [127, 127, 127],
             Self::Mc => [188, 128, 34],
+        }
+    }
+
+    /// The column's name in a CSV, an FMU's output and `--json`: the name with its unit.
+    pub fn column_name(self) -> &'static str {
+        match self {
+            Self::P1 => "p1_mpa",
+            Self::M2 => "m2_nm",
+            Self::N2 => "n2_rpm",
+            Self::Q1 => "q1_lpm",
+            Self::Q2 => "q2_lpm",
+            Self::Q3 => "q3_lpm",
+            Self::ValveX => "valve_x_mm",
+            Self::E => "e_mpa",
+            Self::Mc => "mc_nm",
+        }
+    }
+
+    /// This signal of the outputs at one instant, in its unit (the same arithmetic as
+    /// [`Self::value`], so an instant and a trace row agree to the bit).
+    pub fn of(self, o: &Outputs) -> f64 {
+        match self {
+            Self::P1 => o.p1_pa * 1e-6,
+            Self::M2 => o.m2_nm,
+            Self::N2 => o.omega2_rad_s * RAD_S_TO_RPM,
+            Self::Q1 => o.q1_m3_s * M3_S_TO_LPM,
+            Self::Q2 => o.q2_m3_s * M3_S_TO_LPM,
+            Self::Q3 => o.q3_m3_s * M3_S_TO_LPM,
+            Self::ValveX => o.valve_x_m * 1e3,
+            Self::E => o.e_pa * 1e-6,
+            Self::Mc => o.mc_nm,
         }
     }
 

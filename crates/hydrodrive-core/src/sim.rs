@@ -10,7 +10,9 @@ use crate::model::balance::Ledger;
 use crate::model::load::ShaftMode;
 use crate::model::relief_valve::SpoolMode;
 use crate::model::stages::Stages;
-use crate::model::{Drive, Mode, NSTATE, OMEGA2, P1, PC, State, V, VP, X, XP, pad, shrink};
+use crate::model::{
+    Drive, Inputs, Mode, NSTATE, OMEGA2, Outputs, P1, PC, State, V, VP, X, XP, pad, shrink,
+};
 use crate::params::{LoadKind, Params, ParamsError};
 use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
 use crate::trace::Trace;
@@ -33,6 +35,8 @@ pub enum SimError {
     Params(#[from] ParamsError),
     #[error("the solver stopped: {0} (the trace is kept up to there)")]
     Solver(#[from] SolverError),
+    #[error("t = {t_s} s is no longer held: the simulation is at {now_s} s")]
+    NotHeld { t_s: f64, now_s: f64 },
 }
 
 pub struct Simulation {
@@ -49,6 +53,12 @@ pub struct Simulation {
     peak_p1: (f64, f64),
     /// Volumes and energies since t = 0, booked on every step.
     ledger: Ledger,
+    /// Whether accepted steps are sampled into the trace (a co-simulation or a fit that reads
+    /// the state itself keeps none).
+    keep_trace: bool,
+    /// The last accepted step, widened to the full state: what [`Self::outputs_at`] reads
+    /// between the steps' ends.
+    last_step: Option<Segment<NSTATE, Mode>>,
 }
 
 fn solver_options(p: &Params) -> Options {
@@ -76,6 +86,8 @@ impl Simulation {
             stats_before: Stats::default(),
             peak_p1: (0.0, f64::NEG_INFINITY),
             ledger: Ledger::default(),
+            keep_trace: true,
+            last_step: None,
         };
         me.reserve_trace();
         me.push_sample_now();
@@ -157,6 +169,71 @@ impl Simulation {
         Stages::from_trace(&self.trace, self.drive.valve.overlap_m)
     }
 
+    /// Stops (or starts again) sampling the trace: without it the memory a run takes does not
+    /// grow with its length, and its steps cost no sampling. The samples kept so far are
+    /// dropped; the books, the peak and the state go on.
+    pub fn set_keep_trace(&mut self, keep: bool) {
+        self.keep_trace = keep;
+        if !keep {
+            self.trace = Trace::default();
+        }
+    }
+
+    /// Integrates until the solver's steps have passed `t_s`, each step aimed at `horizon_s`
+    /// (≥ `t_s`), so the steps are where the solver wants them, whatever `t_s` is: stepping on
+    /// to a string of instants gives the same steps as one call to `horizon_s`.
+    pub fn advance_past(&mut self, t_s: f64, horizon_s: f64) -> Result<(), SimError> {
+        let horizon = horizon_s.max(t_s);
+        let tol = self.params.run.sample_interval_s * 1e-6;
+        while self.integ.t() < t_s - tol {
+            with_integrator!(&mut self.integ, i => {
+                let seg = i.step(&self.drive, horizon)?;
+                self.take_step(&seg);
+            });
+        }
+        Ok(())
+    }
+
+    /// The mode and state at `t_s`: the current ones, or from the last step's interpolant when
+    /// `t_s` lies inside it. `None` for a time the simulation no longer holds.
+    pub fn state_at(&self, t_s: f64) -> Option<(Mode, State)> {
+        let now = self.integ.t();
+        let tol = self.params.run.sample_interval_s * 1e-6;
+        if (t_s - now).abs() <= tol {
+            return Some((self.integ.mode(), self.integ.y()));
+        }
+        self.last_step
+            .as_ref()
+            .filter(|seg| seg.t0 - tol <= t_s && t_s <= seg.t1 + tol)
+            .map(|seg| (seg.mode, seg.state_at(t_s)))
+    }
+
+    /// The outputs at `t_s` ([`Self::state_at`]).
+    pub fn outputs_at(&self, t_s: f64) -> Option<Outputs> {
+        self.state_at(t_s)
+            .map(|(mode, y)| self.drive.outputs(mode, t_s, &y))
+    }
+
+    /// Sets the inputs from `t_s` on, `t_s` being now or inside the last step (the solver is
+    /// taken back there and goes on with the new inputs, as for new parameters).
+    pub fn set_inputs_at(&mut self, t_s: f64, inputs: Inputs) -> Result<(), SimError> {
+        if inputs == self.drive.inputs {
+            return Ok(());
+        }
+        let (mode, y) = self.state_at(t_s).ok_or(SimError::NotHeld {
+            t_s,
+            now_s: self.integ.t(),
+        })?;
+        let mut drive = self.drive.clone();
+        drive.inputs = inputs;
+        self.ledger.close_epoch(&self.drive, y[P1]);
+        self.stats_before += self.integ.stats();
+        self.integ = Integ::new(&drive, mode, t_s, y, solver_options(&self.params))?;
+        self.drive = drive;
+        self.last_step = None;
+        Ok(())
+    }
+
     /// Integrates to `t_s`, sampling the trace on the way. On a solver error the trace holds
     /// every sample up to the time reached.
     pub fn step_to(&mut self, t_s: f64) -> Result<(), SimError> {
@@ -182,6 +259,18 @@ impl Simulation {
         if pp > self.peak_p1.1 {
             self.peak_p1 = (tp, pp);
         }
+        self.last_step = Some(Segment {
+            t0: seg.t0,
+            t1: seg.t1,
+            y0: pad(&seg.y0),
+            y1: pad(&seg.y1),
+            f0: pad(&seg.f0),
+            f1: pad(&seg.f1),
+            mode: seg.mode,
+        });
+        if !self.keep_trace {
+            return;
+        }
         loop {
             let k = self.samples_since_base + 1;
             let tk = self.sample_base_s + k as f64 * dt;
@@ -198,7 +287,8 @@ impl Simulation {
     /// new valve's travel if it shrank) and the mode made consistent with it.
     pub fn set_params(&mut self, params: Params) -> Result<(), SimError> {
         params.validate(&format!("preset '{}'", params.name))?;
-        let drive = Drive::from_params(&params);
+        let mut drive = Drive::from_params(&params);
+        drive.inputs = self.drive.inputs;
         let t = self.integ.t();
         self.ledger.close_epoch(&self.drive, self.integ.y()[P1]);
         let (mode, y) = reconcile(&drive, self.integ.mode(), self.integ.y());
@@ -211,6 +301,7 @@ impl Simulation {
         std::mem::swap(&mut self.integ, &mut integ);
         self.params = params;
         self.drive = drive;
+        self.last_step = None;
         Ok(())
     }
 
@@ -221,6 +312,7 @@ impl Simulation {
         self.stats_before = Stats::default();
         self.peak_p1 = (0.0, f64::NEG_INFINITY);
         self.ledger = Ledger::default();
+        self.last_step = None;
         self.trace.clear();
         self.sample_base_s = 0.0;
         self.samples_since_base = 0;

@@ -17,14 +17,14 @@ fn resolve(text: &str, sets: &[String]) -> Result<Params, ParamsError> {
 /// default of zero.
 fn other_value(row: &Row) -> f64 {
     let d = row.default;
-    let candidates = if d == 0.0 {
+    let candidates = if d.abs() < f64::MIN_POSITIVE {
         vec![0.5 * (row.range.min.max(-1.0) + row.range.max.min(1.0))]
     } else {
         vec![d * 1.1, d * 0.9]
     };
     candidates
         .into_iter()
-        .find(|&v| v != d && row.range.contains(v))
+        .find(|&v| v.to_bits() != d.to_bits() && row.range.contains(v))
         .unwrap_or_else(|| panic!("{}: no other legal value near {d}", row.key))
 }
 

@@ -97,6 +97,18 @@ pub struct Drive {
     pub suction_pa: f64,
     pub drain_pa: f64,
     pub outlet_pa: f64,
+    /// Values set from outside (an FMU's importer) in place of the preset's laws.
+    pub inputs: Inputs,
+}
+
+/// Inputs that replace a law of the preset while they are set: the load torque in place of
+/// eq. (12), the pump's geometric feed in place of V1/(2π)·ω1·e·r(t). `None` follows the law.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Inputs {
+    /// The resistance moment Mc [N·m] (clamped at ≥ 0, like the law).
+    pub load_torque_nm: Option<f64>,
+    /// The geometric feed Q10 [m³/s].
+    pub feed_m3_s: Option<f64>,
 }
 
 /// Every output of the model (`docs/model.md`) at one instant, in SI.
@@ -230,6 +242,31 @@ impl Drive {
             suction_pa: MPA.to_si(p.circuit.suction_mpa),
             drain_pa: MPA.to_si(p.circuit.drain_mpa),
             outlet_pa: MPA.to_si(p.circuit.outlet_mpa),
+            inputs: Inputs::default(),
+        }
+    }
+
+    /// The geometric feed Q10(t) [m³/s]: the input if set, else eq. (11)'s law.
+    pub fn feed_m3_s(&self, t_s: f64) -> f64 {
+        match self.inputs.feed_m3_s {
+            Some(q) => q,
+            None => self.pump.geometric_feed(self.feed.factor(t_s)),
+        }
+    }
+
+    /// The resistance moment Mc(t) [N·m]: the input if set, else eq. (12)'s law.
+    pub fn load_torque_nm(&self, t_s: f64) -> f64 {
+        match self.inputs.load_torque_nm {
+            Some(m) => m.max(0.0),
+            None => self.load.resistance_nm(t_s),
+        }
+    }
+
+    /// The next kink of the feed law after `t` (none while the feed is an input).
+    fn next_feed_kink(&self, t: f64) -> Option<f64> {
+        match self.inputs.feed_m3_s {
+            Some(_) => None,
+            None => self.feed.next_kink(t),
         }
     }
 
@@ -309,7 +346,7 @@ impl Drive {
             }
         };
         Flows {
-            q10: self.pump.geometric_feed(self.feed.factor(t_s)),
+            q10: self.feed_m3_s(t_s),
             q11: self.pump.leakage(p1, self.drain_pa),
             q12: self.pump.flow_over(p1, self.suction_pa),
             q14: self.pump.compression_flow(dp, e),
@@ -326,7 +363,7 @@ impl Drive {
             },
             modulus_pa: e,
             m2_nm: self.motor.torque(dp),
-            mc_nm: self.load.resistance_nm(t_s),
+            mc_nm: self.load_torque_nm(t_s),
         }
     }
 
@@ -453,9 +490,12 @@ impl Drive {
             jac[(3, 2)] = a_x;
             jac[(3, 3)] = a_v;
         }
-        let q10_t =
-            pm.displacement_m3_per_rad * pm.shaft_speed_rad_s * pm.control * self.feed.rate(t);
-        let omega_t = if turning {
+        let q10_t = if self.inputs.feed_m3_s.is_some() {
+            0.0
+        } else {
+            pm.displacement_m3_per_rad * pm.shaft_speed_rad_s * pm.control * self.feed.rate(t)
+        };
+        let omega_t = if turning && self.inputs.load_torque_nm.is_none() {
             -self.load.resistance_rate(t) / mm.inertia_kg_m2
         } else {
             0.0
@@ -476,7 +516,7 @@ impl Drive {
         }
         if self.load.kind == LoadKind::Reactive {
             let m2 = self.motor.torque(dp);
-            let mc = self.load.resistance_nm(t);
+            let mc = self.load_torque_nm(t);
             if let Some(gs) = self.load.event(mode.shaft, y[OMEGA2], m2, mc) {
                 g[n] = gs;
                 return n + 1;
@@ -569,7 +609,7 @@ impl OdeSystem<4> for Drive {
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        self.feed.next_kink(t)
+        self.next_feed_kink(t)
     }
 }
 
@@ -594,7 +634,7 @@ impl OdeSystem<NSTATE> for Drive {
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        self.feed.next_kink(t)
+        self.next_feed_kink(t)
     }
 }
 

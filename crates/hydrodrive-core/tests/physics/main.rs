@@ -6,7 +6,9 @@ mod common;
 
 mod analysis;
 mod convergence;
+mod fitting;
 mod pilot_valve;
 mod reference_solutions;
 mod regressions;
+mod sensitivity;
 mod simulation;

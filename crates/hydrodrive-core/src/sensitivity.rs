@@ -1,0 +1,311 @@
+//! Which parameter matters: the normalised local sensitivity S = (θ/F)·∂F/∂θ of each key
+//! figure F of a run to each model parameter θ of the table, by central differences.
+//!
+//! The derivatives are taken on runs at a tight tolerance ([`SENSITIVITY_REL_TOL`]) with a
+//! relative step of [`RELATIVE_STEP`]: the solver's error in a figure is about the tolerance
+//! times the figure, so the step's truncation error (≈ step²) and the solver's noise
+//! (≈ tolerance / step) are both near 1e-5 of S. A parameter whose value is 0 gets ∂F/∂θ per
+//! unit instead (marked `per_unit`), with a step of the same fraction of its knob's (or
+//! range's) span. A step that would leave the parameter's range is taken on one side only.
+//! t_steady is a sample time of the trace, so its S resolves changes of one sample interval
+//! only (`quantised`).
+
+use crate::params::table::{Origin, ROWS, Row};
+use crate::params::{Params, ValveKind};
+use crate::sim::{SimError, Simulation};
+use crate::summary::Summary;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// The solver's relative tolerance of the runs a derivative is taken from.
+pub const SENSITIVITY_REL_TOL: f64 = 1e-8;
+/// The step, as a fraction of the parameter's value.
+pub const RELATIVE_STEP: f64 = 1e-3;
+
+/// A key figure of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Figure {
+    PeakP1,
+    PeakP1Time,
+    TClose,
+    TSteady,
+    SteadyP1,
+    SteadyN2,
+    NaturalFrequency,
+    SteadyP1Amplitude,
+}
+
+impl Figure {
+    pub const ALL: [Self; 8] = [
+        Self::PeakP1,
+        Self::PeakP1Time,
+        Self::TClose,
+        Self::TSteady,
+        Self::SteadyP1,
+        Self::SteadyN2,
+        Self::NaturalFrequency,
+        Self::SteadyP1Amplitude,
+    ];
+
+    /// The figure's name, with its unit, as `--json` writes it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::PeakP1 => "peak_p1_mpa",
+            Self::PeakP1Time => "peak_p1_time_s",
+            Self::TClose => "t_close_s",
+            Self::TSteady => "t_steady_s",
+            Self::SteadyP1 => "steady_p1_mpa",
+            Self::SteadyN2 => "steady_n2_rpm",
+            Self::NaturalFrequency => "natural_frequency_hz",
+            Self::SteadyP1Amplitude => "steady_p1_amplitude_mpa",
+        }
+    }
+
+    /// In words, with its unit.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::PeakP1 => "peak p1 [MPa]",
+            Self::PeakP1Time => "time of the peak [s]",
+            Self::TClose => "t_close [s]",
+            Self::TSteady => "t_steady [s]",
+            Self::SteadyP1 => "steady p1 [MPa]",
+            Self::SteadyN2 => "steady n2 [rpm]",
+            Self::NaturalFrequency => "natural frequency f_n [Hz]",
+            Self::SteadyP1Amplitude => "steady p1 amplitude [MPa]",
+        }
+    }
+
+    pub fn unit(self) -> &'static str {
+        match self {
+            Self::PeakP1 | Self::SteadyP1 | Self::SteadyP1Amplitude => "MPa",
+            Self::PeakP1Time | Self::TClose | Self::TSteady => "s",
+            Self::SteadyN2 => "rpm",
+            Self::NaturalFrequency => "Hz",
+        }
+    }
+
+    /// The figure of a run; `None` where the run does not have it (no t_close, no oscillating
+    /// pair).
+    pub fn of(self, s: &Summary) -> Option<f64> {
+        match self {
+            Self::PeakP1 => Some(s.peak_p1_mpa),
+            Self::PeakP1Time => Some(s.peak_p1_time_s),
+            Self::TClose => s.stages.t_close_s,
+            Self::TSteady => s.stages.t_steady_s,
+            Self::SteadyP1 => Some(s.steady_p1_mpa.mean),
+            Self::SteadyN2 => Some(s.steady_n2_rpm.mean),
+            Self::NaturalFrequency => s.linearised.natural_frequency_hz,
+            Self::SteadyP1Amplitude => Some(s.steady_p1_mpa.amplitude),
+        }
+    }
+
+    /// Whether the figure is asked of a run with these parameters: the steady amplitude only
+    /// under ripple.
+    pub fn applies(self, p: &Params) -> bool {
+        self != Self::SteadyP1Amplitude || p.feed_ripple.depth > 0.0 || p.load.ripple_nm > 0.0
+    }
+}
+
+/// The parameters a sensitivity is taken to: every numeric row but the run's settings, and
+/// (with a direct valve) but the pilot stage's, which a direct valve does not read.
+pub fn parameters(p: &Params) -> Vec<&'static Row> {
+    ROWS.iter()
+        .filter(|r| r.origin != Origin::Setting)
+        .filter(|r| {
+            p.valve.kind == ValveKind::Pilot
+                || !(r.field().starts_with("pilot_") || r.field().starts_with("orifice_"))
+        })
+        .filter(|r| p.valve.kind == ValveKind::Direct || r.key != "valve.flow_force_coeff")
+        .collect()
+}
+
+/// One parameter's effect on one figure.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Entry {
+    pub key: &'static str,
+    /// S = (θ/F)·∂F/∂θ, or ∂F/∂θ [figure's unit per parameter's unit] when `per_unit`;
+    /// `None` where a perturbed run lacks the figure.
+    pub value: Option<f64>,
+    /// The parameter is 0: the derivative per unit, not normalised.
+    pub per_unit: bool,
+    /// Taken on one side only (the parameter sits at its range's bound).
+    pub one_sided: bool,
+}
+
+/// One figure's sensitivities, ranked by magnitude.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FigureSensitivity {
+    pub figure: Figure,
+    /// The figure of the base run; `None`: the run does not have it, and nothing is ranked.
+    pub value: Option<f64>,
+    /// Ranked by |value|, largest first; entries without a value last.
+    pub entries: Vec<Entry>,
+    /// The figure moves in steps of the sample interval (t_steady).
+    pub quantised: bool,
+}
+
+impl serde::Serialize for Figure {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.key())
+    }
+}
+
+/// The whole table for one set of parameters.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Sensitivity {
+    pub preset: String,
+    pub rel_tol: f64,
+    pub relative_step: f64,
+    pub figures: Vec<FigureSensitivity>,
+    /// Runs solved, the base included.
+    pub solves: usize,
+}
+
+impl Sensitivity {
+    /// The sensitivities of `figure`, if it was asked.
+    pub fn of(&self, figure: Figure) -> Option<&FigureSensitivity> {
+        self.figures.iter().find(|f| f.figure == figure)
+    }
+}
+
+/// Why a sensitivity table was not made.
+#[derive(Debug, thiserror::Error)]
+pub enum SensitivityError {
+    #[error("the base run failed: {0}")]
+    Base(#[from] SimError),
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// The step for `row` at value `x`, and whether the parameter is 0 (per unit).
+fn step_of(row: &Row, x: f64) -> (f64, bool) {
+    if x != 0.0 {
+        return (RELATIVE_STEP * x.abs(), false);
+    }
+    let span = match row.knob() {
+        Some(k) => k.max - k.min,
+        None => (row.range.max.min(1e3) - row.range.min.max(-1e3)).abs(),
+    };
+    (RELATIVE_STEP * span.max(1e-9), true)
+}
+
+fn with_value(base: &Params, row: &Row, x: f64) -> Option<Params> {
+    let mut p = base.clone();
+    *row.value_mut(&mut p) = x;
+    p.validate("sensitivity").is_ok().then_some(p)
+}
+
+fn summary_of(p: Params) -> Option<Summary> {
+    Simulation::run(p).ok().map(|sim| Summary::of(&sim))
+}
+
+/// The sensitivity table of `base` (solved at [`SENSITIVITY_REL_TOL`]) on all cores; `progress`
+/// is called with (done, total) after each run; `cancel` stops it between runs.
+pub fn compute(
+    base: &Params,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Sensitivity, SensitivityError> {
+    compute_rows(base, &parameters(base), progress, cancel)
+}
+
+/// [`compute`] for the chosen `rows` only.
+pub fn compute_rows(
+    base: &Params,
+    rows: &[&'static Row],
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Sensitivity, SensitivityError> {
+    let mut tight = base.clone();
+    tight.run.rel_tol = base.run.rel_tol.min(SENSITIVITY_REL_TOL);
+    let figures: Vec<Figure> = Figure::ALL
+        .into_iter()
+        .filter(|f| f.applies(base))
+        .collect();
+    let total = 1 + 2 * rows.len();
+    let done = AtomicUsize::new(0);
+    let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+    let centre = Summary::of(&Simulation::run(tight.clone())?);
+    tick();
+    type Side = Option<(f64, Summary)>;
+    let sides: Vec<(Side, Side, bool)> = rows
+        .par_iter()
+        .map(|row| {
+            let x = row.value(&tight);
+            let (h, per_unit) = step_of(row, x);
+            let run = |xs: f64| -> Side {
+                if cancel.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let s = with_value(&tight, row, xs)
+                    .and_then(summary_of)
+                    .map(|s| (xs, s));
+                tick();
+                s
+            };
+            (run(x + h), run(x - h), per_unit)
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return Err(SensitivityError::Cancelled);
+    }
+    let figures = figures
+        .into_iter()
+        .map(|figure| {
+            let f0 = figure.of(&centre);
+            let mut entries: Vec<Entry> = rows
+                .iter()
+                .zip(&sides)
+                .map(|(row, (up, down, per_unit))| {
+                    let x = row.value(&tight);
+                    let point = |side: &Side| {
+                        side.as_ref()
+                            .and_then(|(xs, s)| figure.of(s).map(|v| (*xs, v)))
+                    };
+                    let (up, down) = (point(up), point(down));
+                    let centre_point = f0.map(|v| (x, v));
+                    let (a, b, one_sided) = match (up, down) {
+                        (Some(u), Some(d)) => (Some(d), Some(u), false),
+                        (Some(u), None) => (centre_point, Some(u), true),
+                        (None, Some(d)) => (Some(d), centre_point, true),
+                        (None, None) => (None, None, true),
+                    };
+                    let derivative = match (a, b) {
+                        (Some((xa, fa)), Some((xb, fb))) if (xb - xa).abs() > 0.0 => {
+                            Some((fb - fa) / (xb - xa))
+                        }
+                        _ => None,
+                    };
+                    let value = match (derivative, f0) {
+                        (Some(d), _) if *per_unit => Some(d),
+                        (Some(d), Some(f)) if f != 0.0 => Some(x / f * d),
+                        _ => None,
+                    };
+                    Entry {
+                        key: row.key,
+                        value: f0.and(value),
+                        per_unit: *per_unit,
+                        one_sided,
+                    }
+                })
+                .collect();
+            entries.sort_by(|a, b| {
+                let m = |e: &Entry| e.value.map_or(-1.0, f64::abs);
+                m(b).total_cmp(&m(a))
+            });
+            FigureSensitivity {
+                figure,
+                value: f0,
+                entries,
+                quantised: figure == Figure::TSteady,
+            }
+        })
+        .collect();
+    Ok(Sensitivity {
+        preset: base.name.clone(),
+        rel_tol: tight.run.rel_tol,
+        relative_step: RELATIVE_STEP,
+        figures,
+        solves: done.load(Ordering::Relaxed),
+    })
+}

@@ -1,0 +1,202 @@
+//! `modelDescription.xml`, generated from the variables (and so from the parameter table),
+//! with a GUID that is a hash of everything else in it: a binary and a description that do not
+//! belong together are refused at `fmi2Instantiate`.
+
+use crate::variables::{self, Variable};
+use hydrodrive_core::params::table::Range;
+use hydrodrive_core::params::{DEFAULT_PRESET, Params};
+use std::fmt::Write as _;
+
+/// The model identifier: the shared library's name in `binaries/<platform>/`.
+pub const MODEL_IDENTIFIER: &str = "hydrodrive";
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A number as the XML schema's `xs:double` reads it back exactly.
+fn number(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// The bounds an FMI `min`/`max` can say: FMI's are inclusive, so an open bound is given as
+/// its limit and the FMU itself refuses the limit.
+fn bounds(r: &Range) -> String {
+    format!(" min=\"{}\" max=\"{}\"", number(r.min), number(r.max))
+}
+
+fn unit_attr(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" unit=\"{}\"", escape(unit))
+    }
+}
+
+/// The body of the description with `GUID` in place of the GUID.
+fn body() -> String {
+    let defaults = Params::default();
+    let vars = variables::all();
+    let mut units: Vec<&str> = Vec::new();
+    let mut mv = String::new();
+    let mut outputs = Vec::new();
+    for (index, (vr, var)) in vars.iter().enumerate() {
+        let name = escape(var.name());
+        match var {
+            Variable::Preset => {
+                let _ = writeln!(
+                    mv,
+                    "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"parameter\" variability=\"fixed\" description=\"The shipped preset the parameters start from; the parameters set override it\">\n      <String start=\"{DEFAULT_PRESET}\"/>\n    </ScalarVariable>"
+                );
+            }
+            Variable::Parameter(row) => {
+                let unit = row.unit.symbol;
+                if !unit.is_empty() && !units.contains(&unit) {
+                    units.push(unit);
+                }
+                let description = format!(
+                    "{} {} ({}: {})",
+                    row.symbol,
+                    row.name,
+                    row.origin.word(),
+                    row.source
+                );
+                let _ = writeln!(
+                    mv,
+                    "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"parameter\" variability=\"fixed\" description=\"{}\">\n      <Real start=\"{}\"{}{}/>\n    </ScalarVariable>",
+                    escape(&description),
+                    number(row.value(&defaults)),
+                    unit_attr(unit),
+                    bounds(&row.range)
+                );
+            }
+            Variable::LoadTorque | Variable::PumpFeed => {
+                let (unit, start, description) = if *var == Variable::LoadTorque {
+                    (
+                        "N·m",
+                        defaults.load.torque_nm,
+                        "Load torque Mc on the motor shaft; while not set, the preset's law of eq. (12)",
+                    )
+                } else {
+                    (
+                        "l/min",
+                        defaults.pump.feed_lpm,
+                        "Pump geometric feed Q10; while not set, the preset's feed with its ripple, eq. (11)",
+                    )
+                };
+                if !units.contains(&unit) {
+                    units.push(unit);
+                }
+                let _ = writeln!(
+                    mv,
+                    "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"input\" variability=\"continuous\" description=\"{description}\">\n      <Real start=\"{}\"{} min=\"0.0\"/>\n    </ScalarVariable>",
+                    number(start),
+                    unit_attr(unit)
+                );
+            }
+            Variable::Output(signal) => {
+                let unit = signal.unit();
+                if !units.contains(&unit) {
+                    units.push(unit);
+                }
+                let _ = writeln!(
+                    mv,
+                    "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"output\" variability=\"continuous\" description=\"{} {}\">\n      <Real{}/>\n    </ScalarVariable>",
+                    signal.name(),
+                    escape(signal.description()),
+                    unit_attr(unit)
+                );
+                outputs.push(index + 1);
+            }
+            Variable::Stage => {
+                let _ = writeln!(
+                    mv,
+                    "    <ScalarVariable name=\"{name}\" valueReference=\"{vr}\" causality=\"output\" variability=\"discrete\" description=\"Stage of the start-up (1 acceleration, 2 valve relieving, 3 run-up, 4 steady); 0 where it is not known\">\n      <Integer/>\n    </ScalarVariable>"
+                );
+                outputs.push(index + 1);
+            }
+        }
+    }
+    let mut unit_defs = String::new();
+    for u in &units {
+        let _ = writeln!(unit_defs, "    <Unit name=\"{}\"/>", escape(u));
+    }
+    let unknowns: String = outputs
+        .iter()
+        .map(|i| format!("      <Unknown index=\"{i}\"/>\n"))
+        .collect();
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="hydrodrive"
+  guid="GUID"
+  description="A gear pump feeding a planetary hydraulic motor with a safety valve; the oil's stiffness depends on pressure and air content. Solved by hydrodrive's own stiff integrator with located events."
+  generationTool="hydrodrive-fmu {version}"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="0">
+  <CoSimulation
+    modelIdentifier="{MODEL_IDENTIFIER}"
+    needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="false"
+    canSerializeFMUstate="false"
+    providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+{unit_defs}  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: a refused value, a wrong call order, a solver failure"/>
+    <Category name="logStatusWarning" description="Warnings: legal values with an outcome a user may not expect"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="{stop}" tolerance="{tol}" stepSize="{step}"/>
+  <ModelVariables>
+{mv}  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+{unknowns}    </Outputs>
+    <InitialUnknowns>
+{unknowns}    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"#,
+        version = env!("CARGO_PKG_VERSION"),
+        stop = number(defaults.run.t_end_s),
+        tol = number(defaults.run.rel_tol),
+        step = number(defaults.run.sample_interval_s),
+    )
+}
+
+/// FNV-1a, 64 bits, from `seed`.
+fn fnv1a(bytes: &[u8], seed: u64) -> u64 {
+    bytes.iter().fold(seed, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The GUID: a 128-bit hash of the description's body, written as a GUID.
+pub fn guid() -> String {
+    let b = body();
+    let h1 = fnv1a(b.as_bytes(), 0xcbf2_9ce4_8422_2325);
+    let h2 = fnv1a(b.as_bytes(), h1 ^ 0x9e37_79b9_7f4a_7c15);
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        h1 >> 32,
+        (h1 >> 16) & 0xffff,
+        h1 & 0xffff,
+        h2 >> 48,
+        h2 & 0xffff_ffff_ffff
+    )
+}
+
+/// The whole `modelDescription.xml`.
+pub fn model_description_xml() -> String {
+    body().replacen("guid=\"GUID\"", &format!("guid=\"{}\"", guid()), 1)
+}

@@ -1,0 +1,478 @@
+//! One FMU instance in safe Rust: the FMI 2.0 co-simulation state machine around a
+//! [`Simulation`] that keeps no trace. The C boundary (`ffi.rs`) only converts arguments and
+//! calls these methods; every refusal is an [`FmuError`] whose text reaches the importer's
+//! logger.
+
+use crate::variables::Variable;
+use hydrodrive_core::model::Inputs;
+use hydrodrive_core::model::stages::Stages;
+use hydrodrive_core::params::units::LITRE_PER_MIN;
+use hydrodrive_core::params::{DEFAULT_PRESET, Params, PresetSource, row};
+use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::trace::M3_S_TO_LPM;
+
+/// Where an instance is in the FMI 2.0 co-simulation state machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// After `fmi2Instantiate` (and `fmi2SetupExperiment`): parameters may be set.
+    Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    Initialization,
+    /// Stepping.
+    StepComplete,
+    /// After `fmi2Terminate`: only getters, `fmi2Reset` and `fmi2FreeInstance` remain.
+    Terminated,
+    /// After an error: only getters, `fmi2Reset` and `fmi2FreeInstance` remain.
+    Failed,
+}
+
+/// Why a call was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FmuError {
+    #[error("{call} is not allowed {phase}")]
+    Order { call: &'static str, phase: String },
+    #[error("no {kind} variable has value reference {vr}")]
+    UnknownReference { kind: &'static str, vr: u32 },
+    #[error("{name} cannot be set: it is an output")]
+    SetOutput { name: &'static str },
+    #[error(
+        "{name} is a fixed parameter: set it before fmi2ExitInitializationMode (or call fmi2Reset)"
+    )]
+    Fixed { name: &'static str },
+    #[error("{name} = {value}{unit} is refused: {why}")]
+    BadValue {
+        name: &'static str,
+        value: f64,
+        unit: String,
+        why: String,
+    },
+    #[error("{0}")]
+    Params(String),
+    #[error("the simulation failed at t = {t_s} s: {reason}")]
+    Solver { t_s: f64, reason: String },
+    #[error("fmi2DoStep from t = {given} s, but the FMU is at t = {at} s")]
+    Time { given: f64, at: f64 },
+    #[error("{what} is not supported by this FMU: {why}")]
+    Unsupported {
+        what: &'static str,
+        why: &'static str,
+    },
+    #[error("this FMU is for co-simulation; it cannot be instantiated for model exchange")]
+    NotCoSimulation,
+    #[error(
+        "the GUID {given} is not this FMU's ({expected}): the binary and modelDescription.xml do not belong together"
+    )]
+    Guid { given: String, expected: String },
+    #[error("the drive starts cold at t = 0 s; a start time of {0} s is not supported")]
+    StartTime(f64),
+}
+
+/// One FMU instance.
+pub struct Instance {
+    phase: Phase,
+    preset: String,
+    /// Parameters set by the importer, as `key=value` overrides of the preset.
+    overrides: Vec<(&'static str, f64)>,
+    tolerance: Option<f64>,
+    stop_time_s: Option<f64>,
+    /// What the importer set the inputs to; `None` follows the preset's law.
+    load_torque_nm: Option<f64>,
+    pump_feed_lpm: Option<f64>,
+    sim: Option<Simulation>,
+    /// The communication point reached [s].
+    t_s: f64,
+    /// The stages of the start-up the preset runs by its own laws, and until when they hold
+    /// (the first instant an input was set, after which the future is the importer's).
+    preview: Option<(Stages, f64)>,
+}
+
+/// The longest run the stage preview is solved for [s]: a start-up's stages lie in its first
+/// seconds, and the preview's trace stays under a few megabytes.
+const PREVIEW_MAX_S: f64 = 60.0;
+
+/// Two times closer than this (relative, at least 1 s) are one communication point.
+const TIME_TOLERANCE: f64 = 1e-9;
+
+impl Default for Instance {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Instance {
+    pub fn new() -> Self {
+        Self {
+            phase: Phase::Instantiated,
+            preset: DEFAULT_PRESET.to_owned(),
+            overrides: Vec::new(),
+            tolerance: None,
+            stop_time_s: None,
+            load_torque_nm: None,
+            pump_feed_lpm: None,
+            sim: None,
+            t_s: 0.0,
+            preview: None,
+        }
+    }
+
+    /// Checks the arguments of `fmi2Instantiate`.
+    pub fn instantiate(co_simulation: bool, guid: &str) -> Result<Self, FmuError> {
+        if !co_simulation {
+            return Err(FmuError::NotCoSimulation);
+        }
+        let expected = crate::description::guid();
+        if guid != expected {
+            return Err(FmuError::Guid {
+                given: guid.to_owned(),
+                expected,
+            });
+        }
+        Ok(Self::new())
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    fn order(&self, call: &'static str) -> FmuError {
+        let phase = match self.phase {
+            Phase::Instantiated => "before fmi2EnterInitializationMode",
+            Phase::Initialization => "in initialization mode",
+            Phase::StepComplete => "while stepping",
+            Phase::Terminated => "after fmi2Terminate",
+            Phase::Failed => "after an error (call fmi2Reset or fmi2FreeInstance)",
+        };
+        FmuError::Order {
+            call,
+            phase: phase.to_owned(),
+        }
+    }
+
+    fn require(&self, call: &'static str, allowed: &[Phase]) -> Result<(), FmuError> {
+        if allowed.contains(&self.phase) {
+            Ok(())
+        } else {
+            Err(self.order(call))
+        }
+    }
+
+    /// Marks the instance failed when `result` is an error, so later calls are refused.
+    fn failing<T>(&mut self, result: Result<T, FmuError>) -> Result<T, FmuError> {
+        if result.is_err() && self.phase == Phase::StepComplete {
+            self.phase = Phase::Failed;
+        }
+        result
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time_s: f64,
+        stop_time_s: Option<f64>,
+    ) -> Result<(), FmuError> {
+        self.require("fmi2SetupExperiment", &[Phase::Instantiated])?;
+        if start_time_s != 0.0 {
+            return Err(FmuError::StartTime(start_time_s));
+        }
+        if let Some(tol) = tolerance {
+            let r = row("run.rel_tol").map(|r| r.range);
+            if !r.is_some_and(|r| r.contains(tol)) {
+                return Err(FmuError::BadValue {
+                    name: "tolerance",
+                    value: tol,
+                    unit: String::new(),
+                    why: "the solver's relative tolerance must lie in [1e-12, 0.01]".to_owned(),
+                });
+            }
+        }
+        if let Some(stop) = stop_time_s
+            && !(stop.is_finite() && stop > 0.0)
+        {
+            return Err(FmuError::BadValue {
+                name: "stopTime",
+                value: stop,
+                unit: " s".to_owned(),
+                why: "the stop time must be after the start".to_owned(),
+            });
+        }
+        self.tolerance = tolerance;
+        self.stop_time_s = stop_time_s;
+        Ok(())
+    }
+
+    pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        self.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
+        self.phase = Phase::Initialization;
+        Ok(())
+    }
+
+    /// The parameters the instance runs: the preset with the importer's values and tolerance.
+    pub fn params(&self) -> Result<Params, FmuError> {
+        let mut sets: Vec<String> = self
+            .overrides
+            .iter()
+            .map(|(k, v)| format!("{k}={v:?}"))
+            .collect();
+        if let Some(tol) = self.tolerance {
+            sets.push(format!("run.rel_tol={tol:?}"));
+        }
+        if let Some(stop) = self.stop_time_s {
+            sets.push(format!("run.t_end_s={stop:?}"));
+        }
+        PresetSource::find(&self.preset)
+            .and_then(|s| s.resolve(&sets))
+            .map_err(|e| FmuError::Params(e.to_string()))
+    }
+
+    fn inputs(&self) -> Inputs {
+        Inputs {
+            load_torque_nm: self.load_torque_nm,
+            feed_m3_s: self.pump_feed_lpm.map(|q| LITRE_PER_MIN.to_si(q)),
+        }
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        self.require("fmi2ExitInitializationMode", &[Phase::Initialization])?;
+        let params = self.params()?;
+        let fresh = self.load_torque_nm.is_none() && self.pump_feed_lpm.is_none();
+        self.preview = match self.stop_time_s {
+            Some(stop) if fresh && stop <= PREVIEW_MAX_S => Simulation::run(params.clone())
+                .ok()
+                .map(|s| (s.stages(), f64::INFINITY)),
+            _ => None,
+        };
+        let mut sim = Simulation::new(params).map_err(|e| FmuError::Params(e.to_string()))?;
+        sim.set_keep_trace(false);
+        sim.set_inputs_at(0.0, self.inputs())
+            .map_err(|e| FmuError::Params(e.to_string()))?;
+        self.sim = Some(sim);
+        self.t_s = 0.0;
+        self.phase = Phase::StepComplete;
+        Ok(())
+    }
+
+    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), FmuError> {
+        self.require("fmi2DoStep", &[Phase::StepComplete])?;
+        let result = self.step_inner(t_s, h_s);
+        self.failing(result)
+    }
+
+    fn step_inner(&mut self, t_s: f64, h_s: f64) -> Result<(), FmuError> {
+        let tol = TIME_TOLERANCE * t_s.abs().max(1.0);
+        if (t_s - self.t_s).abs() > tol {
+            return Err(FmuError::Time {
+                given: t_s,
+                at: self.t_s,
+            });
+        }
+        if !(h_s.is_finite() && h_s >= 0.0) {
+            return Err(FmuError::BadValue {
+                name: "communicationStepSize",
+                value: h_s,
+                unit: " s".to_owned(),
+                why: "a step must be finite and not negative".to_owned(),
+            });
+        }
+        let inputs = self.inputs();
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(self.order("fmi2DoStep"));
+        };
+        if inputs != sim.drive().inputs {
+            if let Some((_, until)) = &mut self.preview {
+                *until = until.min(self.t_s);
+            }
+            sim.set_inputs_at(self.t_s, inputs)
+                .map_err(|e| FmuError::Solver {
+                    t_s: self.t_s,
+                    reason: e.to_string(),
+                })?;
+        }
+        let target = self.t_s + h_s;
+        let horizon = self
+            .stop_time_s
+            .unwrap_or(target + sim.params().run.t_end_s)
+            .max(target);
+        sim.advance_past(target, horizon)
+            .map_err(|e| FmuError::Solver {
+                t_s: sim.t_s(),
+                reason: e.to_string(),
+            })?;
+        self.t_s = target;
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> Result<(), FmuError> {
+        self.require(
+            "fmi2Terminate",
+            &[Phase::StepComplete, Phase::Initialization, Phase::Failed],
+        )?;
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// Back to the state after `fmi2Instantiate`: everything set is forgotten.
+    pub fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<(), FmuError> {
+        let var = Variable::real(vr).ok_or(FmuError::UnknownReference { kind: "Real", vr })?;
+        match var {
+            Variable::Parameter(r) => {
+                self.require(
+                    "fmi2SetReal on a parameter",
+                    &[Phase::Instantiated, Phase::Initialization],
+                )
+                .map_err(|_| FmuError::Fixed { name: r.key })?;
+                if !r.range.contains(value) {
+                    return Err(FmuError::BadValue {
+                        name: r.key,
+                        value,
+                        unit: r.unit.suffix(),
+                        why: format!("allowed {}{}", r.range.describe(), r.unit.suffix()),
+                    });
+                }
+                self.overrides.retain(|(k, _)| *k != r.key);
+                self.overrides.push((r.key, value));
+                Ok(())
+            }
+            Variable::LoadTorque | Variable::PumpFeed => {
+                self.require(
+                    "fmi2SetReal on an input",
+                    &[
+                        Phase::Instantiated,
+                        Phase::Initialization,
+                        Phase::StepComplete,
+                    ],
+                )?;
+                if !(value.is_finite() && value >= 0.0) {
+                    return Err(FmuError::BadValue {
+                        name: var.name(),
+                        value,
+                        unit: if var == Variable::LoadTorque {
+                            " N·m"
+                        } else {
+                            " l/min"
+                        }
+                        .to_owned(),
+                        why: "an input must be finite and not negative".to_owned(),
+                    });
+                }
+                if var == Variable::LoadTorque {
+                    self.load_torque_nm = Some(value);
+                } else {
+                    self.pump_feed_lpm = Some(value);
+                }
+                Ok(())
+            }
+            Variable::Output(_) | Variable::Stage | Variable::Preset => {
+                Err(FmuError::SetOutput { name: var.name() })
+            }
+        }
+    }
+
+    pub fn get_real(&self, vr: u32) -> Result<f64, FmuError> {
+        let var = Variable::real(vr).ok_or(FmuError::UnknownReference { kind: "Real", vr })?;
+        match var {
+            Variable::Parameter(r) => Ok(match &self.sim {
+                Some(sim) => r.value(sim.params()),
+                None => self
+                    .overrides
+                    .iter()
+                    .find(|(k, _)| *k == r.key)
+                    .map(|(_, v)| *v)
+                    .map_or_else(|| self.params().map(|p| r.value(&p)), Ok)?,
+            }),
+            Variable::LoadTorque => Ok(match (&self.sim, self.load_torque_nm) {
+                (_, Some(m)) => m,
+                (Some(sim), None) => sim.drive().load_torque_nm(self.t_s),
+                (None, None) => self.params()?.load.torque_nm,
+            }),
+            Variable::PumpFeed => Ok(match (&self.sim, self.pump_feed_lpm) {
+                (_, Some(q)) => q,
+                (Some(sim), None) => sim.drive().feed_m3_s(self.t_s) * M3_S_TO_LPM,
+                (None, None) => self.params()?.pump.feed_lpm,
+            }),
+            Variable::Output(signal) => {
+                let sim = self.sim.as_ref().ok_or_else(|| FmuError::Order {
+                    call: "fmi2GetReal on an output",
+                    phase: "before fmi2ExitInitializationMode".to_owned(),
+                })?;
+                let o = sim.outputs_at(self.t_s).ok_or(FmuError::Solver {
+                    t_s: self.t_s,
+                    reason: "the state at the communication point is not held".to_owned(),
+                })?;
+                Ok(signal.of(&o))
+            }
+            Variable::Stage | Variable::Preset => {
+                Err(FmuError::UnknownReference { kind: "Real", vr })
+            }
+        }
+    }
+
+    pub fn get_integer(&self, vr: u32) -> Result<i32, FmuError> {
+        if vr != crate::variables::VR_STAGE {
+            return Err(FmuError::UnknownReference {
+                kind: "Integer",
+                vr,
+            });
+        }
+        Ok(match &self.preview {
+            Some((stages, until)) if self.sim.is_some() && self.t_s <= *until => {
+                // A communication point within the time tolerance of a stage boundary (a sample
+                // time of the preview) is at it: a sum of steps is not k·Δt to the bit.
+                i32::from(stages.stage_at(self.t_s + TIME_TOLERANCE * self.t_s.abs().max(1.0)))
+            }
+            _ => 0,
+        })
+    }
+
+    pub fn set_integer(&mut self, vr: u32, _value: i32) -> Result<(), FmuError> {
+        if vr == crate::variables::VR_STAGE {
+            Err(FmuError::SetOutput { name: "stage" })
+        } else {
+            Err(FmuError::UnknownReference {
+                kind: "Integer",
+                vr,
+            })
+        }
+    }
+
+    pub fn get_string(&self, vr: u32) -> Result<&str, FmuError> {
+        if vr == crate::variables::VR_PRESET {
+            Ok(&self.preset)
+        } else {
+            Err(FmuError::UnknownReference { kind: "String", vr })
+        }
+    }
+
+    pub fn set_string(&mut self, vr: u32, value: &str) -> Result<(), FmuError> {
+        if vr != crate::variables::VR_PRESET {
+            return Err(FmuError::UnknownReference { kind: "String", vr });
+        }
+        self.require(
+            "fmi2SetString on preset",
+            &[Phase::Instantiated, Phase::Initialization],
+        )
+        .map_err(|_| FmuError::Fixed { name: "preset" })?;
+        PresetSource::find(value).map_err(|e| FmuError::Params(e.to_string()))?;
+        value.clone_into(&mut self.preset);
+        Ok(())
+    }
+
+    /// After a failure inside a call (a panic caught at the boundary): only getters, reset and
+    /// free remain.
+    pub fn fail(&mut self) {
+        self.phase = Phase::Failed;
+    }
+
+    /// The last communication point reached [s].
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    /// Warnings about the parameters (legal values with an outcome a user may not expect).
+    pub fn warnings(&self) -> Vec<String> {
+        self.params().map(|p| p.warnings()).unwrap_or_default()
+    }
+}

@@ -1,0 +1,22 @@
+//! hydrodrive's drive as an FMI 2.0 co-simulation FMU.
+//!
+//! The project's own integrator runs inside `fmi2DoStep`: its steps are where the solver wants
+//! them (aimed at the experiment's stop time, so independent of the communication interval),
+//! valve and shaft events are located inside a communication step, and the outputs at a
+//! communication point come from the step's interpolant. No trace is kept, so the memory is flat
+//! over any number of steps.
+//!
+//! - [`variables`]: the variables, generated from the parameter table and the signals.
+//! - [`description`]: `modelDescription.xml` and its GUID.
+//! - [`instance`]: one instance's state machine, in safe Rust.
+//! - `ffi`: the C functions of the standard, the one module with `unsafe`.
+//!
+//! `cargo xtask fmu` packs the shared library and the description into `target/fmu/hydrodrive.fmu`.
+
+pub mod description;
+mod ffi;
+pub mod instance;
+pub mod variables;
+
+pub use description::{MODEL_IDENTIFIER, guid, model_description_xml};
+pub use instance::{FmuError, Instance, Phase};

@@ -1,0 +1,184 @@
+"""The FMU as an importer sees it, through FMPy: validated, simulated against `hydrodrive run`,
+driven by an input step against the live engine's change at the same instant, refused with a
+message (and the Python process living on), and run for 600 s of co-simulation with flat memory.
+
+    python tests/fmu/check_fmu.py target/fmu/hydrodrive.fmu target/debug/hydrodrive
+"""
+
+import csv
+import os
+import subprocess
+import sys
+import tempfile
+
+from ctypes import byref
+
+import fmpy.fmi2
+import numpy as np
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.logging import addLoggerProxy
+from fmpy.validation import validate_fmu
+
+FMU, BINARY = sys.argv[1], sys.argv[2]
+OUTPUTS = ["p1_mpa", "m2_nm", "n2_rpm", "q1_lpm", "q2_lpm", "q3_lpm", "valve_x_mm", "e_mpa", "mc_nm"]
+TOLERANCE = 1e-4  # of each signal's range
+# A feed no line could take: the pressure runs away until the solver cannot step.
+SOLVER_BREAKING_FEED_LPM = 1e300
+results = []
+
+
+def check(name, ok, detail=""):
+    results.append(ok)
+    print(f"{'ok' if ok else 'FAILED'}: {name}{': ' + detail if detail else ''}", flush=True)
+
+
+def run_csv(args):
+    """The columns of `hydrodrive run ARGS --csv`."""
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "run.csv")
+        subprocess.run([BINARY, "run", *args, "--csv", path], check=True, capture_output=True)
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def compare(name, fmu_result, reference, columns, rows=None):
+    """Every column within TOLERANCE of its range, on the reference's time grid."""
+    t = reference["t_s"]
+    assert len(fmu_result["time"]) == len(t), (len(fmu_result["time"]), len(t))
+    assert np.max(np.abs(fmu_result["time"] - t)) < 1e-9
+    worst = []
+    for c in columns:
+        ref, got = reference[c], np.asarray(fmu_result[c], dtype=float)
+        if rows is not None:
+            ref, got = ref[rows], got[rows]
+        span = max(np.ptp(reference[c]), 1e-12)
+        err = np.max(np.abs(got - ref)) / span
+        worst.append((err, c))
+    err, c = max(worst)
+    check(name, err <= TOLERANCE, f"worst column {c}: {err:.2e} of its range (allowed {TOLERANCE:.0e})")
+
+
+# 1. The archive and its modelDescription.xml.
+problems = validate_fmu(FMU)
+check("fmpy validate", not problems, "; ".join(problems))
+
+# 2. Unconnected, the FMU reproduces `hydrodrive run`, the stage column too.
+for preset, sets in [
+    ("paper-160-ideal", {}),
+    ("paper-630-operating", {}),
+    ("paper-160-operating", {"fluid.air_content_pct": 2.5, "valve.damping_n_s_per_m": 4000.0}),
+]:
+    start = {"preset": preset, **sets}
+    result = simulate_fmu(FMU, start_values=start, stop_time=1.5, output_interval=5e-4,
+                          output=OUTPUTS + ["stage"])
+    reference = run_csv(["--preset", preset, *sum((["--set", f"{k}={v}"] for k, v in sets.items()), [])])
+    compare(f"{preset} {sets or ''} against `hydrodrive run --csv`".replace("  ", " "), result,
+            reference, OUTPUTS + ["stage"])
+
+# 3. A step of the load-torque input at t = 1 s, against the live engine's change at 1 s
+#    (`run --change`, which is the live engine's step: tests/engine.rs checks the two agree).
+step = np.array([(0.0, 365.0), (1.0, 365.0), (1.0, 500.0), (1.5, 500.0)],
+                dtype=[("time", np.float64), ("load_torque_nm", np.float64)])
+result = simulate_fmu(FMU, start_values={"preset": "paper-160-ideal"}, stop_time=1.5,
+                      output_interval=5e-4, input=step, output=OUTPUTS)
+reference = run_csv(["--preset", "paper-160-ideal", "--change", "1.0:load.torque_nm=500"])
+compare("load torque step 365 -> 500 N·m at 1 s against the live engine's change", result, reference,
+        ["m2_nm", "n2_rpm", "p1_mpa", "mc_nm"])
+after = reference["t_s"] > 1.05
+check("the step moves M2 and n2", reference["m2_nm"][after].mean() > 450 and
+      result["n2_rpm"][-1] < reference["n2_rpm"][reference["t_s"] < 1.0][-1] - 1.0)
+
+# 4. Refusals come back as fmi2Error with a message through the importer's logger; the Python
+#    process lives on.
+md = read_model_description(FMU)
+unzipped = extract(FMU)
+messages = []
+
+
+def logger(_env, _name, status, _category, message):
+    messages.append((status, message.decode() if isinstance(message, bytes) else str(message)))
+
+
+callbacks = fmpy.fmi2.fmi2CallbackFunctions()
+callbacks.logger = fmpy.fmi2.fmi2CallbackLoggerTYPE(logger)
+callbacks.allocateMemory = fmpy.fmi2.fmi2CallbackAllocateMemoryTYPE(fmpy.fmi2.calloc)
+callbacks.freeMemory = fmpy.fmi2.fmi2CallbackFreeMemoryTYPE(fmpy.fmi2.free)
+addLoggerProxy(byref(callbacks))
+
+
+def slave(name):
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    s.instantiate(loggingOn=True, callbacks=callbacks)
+    return s
+
+
+def refused(name, call, needle):
+    messages.clear()
+    try:
+        call()
+        check(name, False, "no error was returned")
+    except Exception as e:  # FMPy raises on fmi2Error
+        text = " | ".join(m for st, m in messages if st == 3)
+        check(name, needle in text, f"{type(e).__name__}, logged: {text}")
+
+
+vr = {v.name: v.valueReference for v in md.modelVariables}
+
+s = slave("bad-value")
+refused("a parameter out of range", lambda: s.setReal([vr["valve.preload_mm"]], [-1.0]), "valve.preload_mm")
+s.freeInstance()
+
+s = slave("after-terminate")
+s.setupExperiment(startTime=0.0, stopTime=0.1)
+s.enterInitializationMode()
+s.exitInitializationMode()
+s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+s.terminate()
+refused("fmi2DoStep after fmi2Terminate",
+        lambda: s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01), "after fmi2Terminate")
+s.freeInstance()
+
+s = slave("solver-failure")
+s.setupExperiment(startTime=0.0, stopTime=1.0)
+s.enterInitializationMode()
+s.exitInitializationMode()
+s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+s.setReal([vr["pump_feed_lpm"]], [SOLVER_BREAKING_FEED_LPM])
+refused("a solver failure",
+        lambda: s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01), "the simulation failed")
+s.freeInstance()
+check("the Python process lives on after the errors", True)
+
+# 5. 600 s of co-simulation at 1 ms communication steps: the memory stays flat.
+
+
+def rss_kb():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS"))
+
+
+s = slave("long")
+s.setupExperiment(startTime=0.0)
+s.enterInitializationMode()
+s.setString([vr["preset"]], ["paper-160-operating"])
+s.exitInitializationMode()
+h, t, marks = 1e-3, 0.0, {}
+outputs = [vr[c] for c in OUTPUTS]
+for k in range(600_000):
+    s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+    t = (k + 1) * h
+    values = s.getReal(outputs)
+    if k + 1 in (60_000, 600_000):
+        marks[k + 1] = rss_kb()
+s.terminate()
+s.freeInstance()
+growth = marks[600_000] - marks[60_000]
+check("600 s at 1 ms steps keeps memory flat", growth < 2048 and np.all(np.isfinite(values)),
+      f"RSS {marks[60_000]} kB at 60 s, {marks[600_000]} kB at 600 s ({growth:+d} kB)")
+
+failed = results.count(False)
+print(f"{len(results) - failed} passed, {failed} failed")
+sys.exit(1 if failed else 0)
