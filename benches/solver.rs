@@ -5,7 +5,9 @@
 //!   recompute for every shipped preset together with the plot data the UI thread builds for the
 //!   new run and three pinned runs (target: both inside one 16 ms frame);
 //! - a sweep of the 7 PRG-22 sizes × 21 air contents (147 runs, target under 1 s on 2 cores);
-//! - what a recording costs next to the solve.
+//! - what a recording costs next to the solve;
+//! - calibration: the full sensitivity table of `paper-160-ideal`, and a two-parameter fit of a
+//!   1.5 s recording.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hydrodrive_core::params::PresetSource;
@@ -144,9 +146,53 @@ fn recording(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+fn calibration(c: &mut Criterion) {
+    use hydrodrive_core::fit::{FitOptions, Measured, fit, model_at};
+    use hydrodrive_core::sensitivity::compute;
+    use hydrodrive_core::signals::Signal;
+    use std::sync::atomic::AtomicBool;
+    let base = PresetSource::find("paper-160-ideal")
+        .and_then(|s| s.resolve(&[]))
+        .expect("resolves");
+    let never = AtomicBool::new(false);
+    let mut group = c.benchmark_group("calibration paper-160-ideal");
+    group.sample_size(10);
+    group.bench_function("sensitivity table (every parameter, 8 figures)", |b| {
+        b.iter(|| compute(black_box(&base), &|_, _| {}, &never).expect("solves"))
+    });
+    // A recording of p1 and n2 every 2 ms over 1.5 s, made with two values changed.
+    let truth = PresetSource::find("paper-160-ideal")
+        .and_then(|s| {
+            s.resolve(&[
+                "fluid.air_content_pct=1.5".into(),
+                "valve.damping_n_s_per_m=3500".into(),
+            ])
+        })
+        .expect("resolves");
+    let mut data = Measured {
+        t_s: (0..=750).map(|i| f64::from(i) * 2e-3).collect(),
+        columns: vec![(Signal::P1, Vec::new()), (Signal::N2, Vec::new())],
+    };
+    let clean = model_at(&truth, &data).expect("solves");
+    for ((_, col), values) in data.columns.iter_mut().zip(clean) {
+        *col = values;
+    }
+    let opts = FitOptions {
+        free: vec![
+            "fluid.air_content_pct".into(),
+            "valve.damping_n_s_per_m".into(),
+        ],
+        sigma: vec![("p1_mpa".into(), 0.2), ("n2_rpm".into(), 1.0)],
+    };
+    group.bench_function("fit of 2 parameters to a 1.5 s recording (p1, n2)", |b| {
+        b.iter(|| fit(black_box(&base), &data, &opts, &|_| {}, &never).expect("fits"))
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = start_up, live_frame, transient_frame, sweep, recording
+    targets = start_up, live_frame, transient_frame, sweep, recording, calibration
 }
 criterion_main!(benches);

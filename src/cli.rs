@@ -29,6 +29,8 @@ macro_rules! outln {
     };
 }
 
+mod calibrate;
+
 #[derive(Parser, Debug)]
 #[command(
     name = "hydrodrive",
@@ -61,6 +63,12 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Which parameter matters: the normalised sensitivity S = (θ/F)·∂F/∂θ of each key figure
+    /// to each model parameter, by central differences on tight runs.
+    Sensitivity(calibrate::SensitivityArgs),
+    /// Fit free parameters to a measured recording (least squares, Levenberg-Marquardt), with
+    /// 95 % intervals, their correlation and the residuals.
+    Fit(calibrate::FitArgs),
     /// Open the explorer (the same as no command): on the last parameters, or on --preset.
     Gui {
         /// A shipped preset's name or a path to a preset TOML file.
@@ -137,7 +145,7 @@ pub enum PresetsAction {
 }
 
 /// A failure and the exit status it earns.
-enum Failure {
+pub(crate) enum Failure {
     Input(String),
     Run(String),
     /// Standard output was closed by its reader: nothing more to say.
@@ -201,6 +209,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
         }
         Some(Command::Reproduce { out, json }) => reproduce(out, json),
         Some(Command::Sweep(args)) => sweep(args),
+        Some(Command::Sensitivity(args)) => calibrate::sensitivity(&args),
+        Some(Command::Fit(args)) => calibrate::fit(&args),
     }
 }
 

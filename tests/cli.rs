@@ -330,3 +330,97 @@ fn a_stalled_drive_reads_as_stalled() {
         stderr(&o)
     );
 }
+
+#[test]
+fn sensitivity_ranks_every_parameter_per_figure_with_json() {
+    let o = hydrodrive(&["sensitivity", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    assert_eq!(v["preset"], "paper-160-ideal");
+    let peak = &v["sensitivity"]["peak_p1_mpa"];
+    let air = peak["fluid.air_content_pct"].as_f64().expect("a number");
+    assert!(
+        air < 0.0,
+        "air softens the fluid and lowers the peak: S = {air}"
+    );
+    assert!(v["sensitivity"]["t_close_s"].is_object());
+    assert!(
+        v["per_unit"]["peak_p1_mpa"]
+            .as_array()
+            .is_some_and(|a| a.iter().any(|k| k == "load.ripple_nm")),
+        "a parameter at 0 is per unit"
+    );
+    let o = hydrodrive(&["sensitivity", "--top", "3"]);
+    let text = stdout(&o);
+    assert!(
+        o.status.success()
+            && text.contains("peak p1 [MPa] = 85.77")
+            && text.contains("valve.diameter_mm")
+            && text.contains("smaller not shown"),
+        "{text}"
+    );
+}
+
+#[test]
+fn fit_recovers_a_value_from_a_recording_and_refuses_bad_data_in_one_line() {
+    let data = temp("measured.csv");
+    let o = hydrodrive(&[
+        "run",
+        "--set",
+        "fluid.air_content_pct=1.5",
+        "--csv",
+        data.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = temp("fitted.toml");
+    let o = hydrodrive(&[
+        "fit",
+        "--data",
+        data.to_str().expect("utf-8"),
+        "--free",
+        "fluid.air_content_pct",
+        "--json",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    let air = v["fitted"]["fluid.air_content_pct"]["value"]
+        .as_f64()
+        .expect("a value");
+    assert!((air - 1.5).abs() < 1e-3, "{air}");
+    let ci = v["fitted"]["fluid.air_content_pct"]["ci95"]
+        .as_array()
+        .expect("an interval");
+    assert!(ci[0].as_f64() <= Some(air) && Some(air) <= ci[1].as_f64());
+    assert!(v["rms"]["p1_mpa"].is_number() && v["solves"].as_u64() > Some(1));
+    let fitted = hydrodrive_core::params::PresetSource::find(out.to_str().expect("utf-8"))
+        .and_then(|s| s.resolve(&[]))
+        .expect("the fitted preset reads back");
+    assert!((fitted.fluid.air_content_pct - air).abs() < 1e-12);
+    assert!(
+        (fitted.run.rel_tol - 1e-5).abs() < 1e-18,
+        "the preset's own tolerance"
+    );
+
+    for (text, needle) in [
+        ("t_s,p1_mpa\n0,1\n0.1,NaN\n", "row 3, column p1_mpa"),
+        ("t_s,p1_mpa\n0,1\n0,2\n", "time must increase"),
+        ("t_s,pressure\n0,1\n", "unknown column 'pressure'"),
+        ("t_s\n0\n1\n", "no column the model has"),
+    ] {
+        std::fs::write(&data, text).expect("written");
+        let o = hydrodrive(&[
+            "fit",
+            "--data",
+            data.to_str().expect("utf-8"),
+            "--free",
+            "fluid.air_content_pct",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{text}");
+        let err = stderr(&o);
+        assert!(err.contains(needle) && err.lines().count() == 1, "{err}");
+    }
+    let _ = std::fs::remove_file(&data);
+    let _ = std::fs::remove_file(&out);
+}

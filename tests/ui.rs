@@ -581,3 +581,139 @@ fn the_plots_follow_a_knob_and_a_change_of_mode() {
     let x = h.state().plot_bounds()[0].x;
     assert!(x.0 <= 0.0 && x.1 >= 1.5 && x.1 < 2.0, "time axis {x:?}");
 }
+
+/// Waits (in real time, at most a minute) until `busy` says the background work is done.
+fn wait_for(h: &mut Harness<'_, ExplorerApp>, busy: impl Fn(&mut ExplorerApp) -> bool) {
+    for _ in 0..3000 {
+        h.run_steps(1);
+        if !busy(h.state_mut()) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    h.run_steps(3);
+}
+
+/// The Sensitivity view: the table computed in the background, the largest first, and a click
+/// on a bar opens that knob.
+#[test]
+fn the_sensitivity_view_ranks_the_parameters_and_a_bar_opens_its_knob() {
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Sensitivity").click();
+    h.run_steps(1);
+    assert!(
+        h.state_mut().sensitivity_panel().running(),
+        "in the background"
+    );
+    wait_for(&mut h, |app| app.sensitivity_panel().running());
+    let panel = h.state_mut().sensitivity_panel();
+    assert!(panel.error.is_none(), "{:?}", panel.error);
+    let bars = panel.bars.clone();
+    assert!(bars.len() >= 8, "{bars:?}");
+    assert!(
+        bars.windows(2).all(|w| w[0].1.abs() >= w[1].1.abs()),
+        "ranked by |S|: {bars:?}"
+    );
+    let (_, table) = panel.result.as_ref().expect("computed");
+    let peak = table
+        .of(hydrodrive_core::sensitivity::Figure::PeakP1)
+        .expect("asked");
+    assert_eq!(bars[0].0, peak.entries[0].key, "the chart shows the table");
+    h.snapshot_options(
+        "sensitivity_view",
+        &SnapshotOptions::new().output_path("screenshots"),
+    );
+
+    // Click the largest bar, the valve's diameter: the valve group (closed until now) opens
+    // and its knob is marked.
+    let panel = h.state_mut().sensitivity_panel();
+    let n = panel.bars.len();
+    let (i, (_, s)) = panel
+        .bars
+        .iter()
+        .enumerate()
+        .find(|(_, (k, _))| *k == "valve.diameter_mm")
+        .expect("the valve's diameter ranks in the top twelve");
+    let at = panel
+        .transform
+        .as_ref()
+        .expect("drawn")
+        .position_from_point(&egui_plot::PlotPoint::new(s * 0.5, (n - 1 - i) as f64));
+    h.hover_at(at);
+    h.run_steps(1);
+    h.drag_at(at);
+    h.run_steps(1);
+    h.drop_at(at);
+    h.run_steps(4);
+    h.get_by_role_and_label(egui::accesskit::Role::Label, "» d diameter");
+}
+
+/// A measured recording drawn over the plots and fitted: the knob lands on the value that made
+/// the recording, with its interval shown.
+#[test]
+fn a_measured_recording_is_drawn_over_the_plots_and_fitted() {
+    use hydrodrive_core::fit::{Measured, model_at};
+    use hydrodrive_core::signals::Signal;
+    let truth = PresetSource::find("paper-160-ideal")
+        .and_then(|s| s.resolve(&["fluid.air_content_pct=1.6".to_owned()]))
+        .expect("valid");
+    let mut grid = Measured {
+        t_s: (0..=300).map(|i| f64::from(i) * 5e-3).collect(),
+        columns: vec![(Signal::P1, Vec::new()), (Signal::N2, Vec::new())],
+    };
+    let values = model_at(&truth, &grid).expect("solves");
+    for ((_, col), v) in grid.columns.iter_mut().zip(values) {
+        *col = v;
+    }
+    let mut text = String::from("t_s,p1_mpa,n2_rpm\n");
+    for (i, t) in grid.t_s.iter().enumerate() {
+        text += &format!("{t},{},{}\n", grid.columns[0].1[i], grid.columns[1].1[i]);
+    }
+    let dir = std::env::temp_dir().join(format!("hydrodrive-ui-fit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("measured.csv");
+    std::fs::write(&path, text).expect("written");
+
+    let mut h = harness("paper-160-ideal", RunMode::Transient);
+    h.get_by_label("Open measured…").click();
+    h.run_steps(2);
+    h.get_by_role_and_label(
+        egui::accesskit::Role::TextInput,
+        "Path of the CSV file (t_s and any of p1_mpa, m2_nm, n2_rpm, q1_lpm, …):",
+    )
+    .set_text_value_accesskit(&path.display().to_string());
+    h.run_steps(2);
+    h.get_by_label("Open").click();
+    h.run_steps(2);
+    assert!(h.state_mut().fit_panel().measured.is_some(), "loaded");
+    h.get_by_label("Fit…").click();
+    h.run_steps(2);
+    h.get_by_label("m0 air content").click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state_mut().fit_panel().free().collect::<Vec<_>>(),
+        ["fluid.air_content_pct"],
+        "ticked"
+    );
+    h.get_by_label("Fit").click();
+    h.run_steps(1);
+    assert!(h.state_mut().fit_panel().running(), "in the background");
+    wait_for(&mut h, |app| app.fit_panel().running());
+    h.run_steps(4);
+    let air = h.state().params().fluid.air_content_pct;
+    assert!(
+        (air - 1.6).abs() < 1e-3,
+        "the knob is set to the fit: {air}"
+    );
+    let r = h.state_mut().fit_panel().result.clone().expect("a result");
+    let f = &r.fitted[0];
+    assert!(
+        r.converged && f.ci95[0] <= f.value && f.value <= f.ci95[1],
+        "{f:?}"
+    );
+    h.snapshot_options(
+        "fitted_overlay",
+        &SnapshotOptions::new().output_path("screenshots"),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

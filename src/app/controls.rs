@@ -8,6 +8,7 @@
 //! stage's keys differently and adds its pilot knobs), the motor sizes (a choice of seven), and
 //! the two `kind` switches.
 
+use super::calibrate::{FOCUS_ID, FOCUS_OPEN_ID};
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Line, Plot, PlotPoints};
 use hydrodrive_core::model::fluid::Fluid;
@@ -36,7 +37,26 @@ fn knob_as(ui: &mut egui::Ui, p: &mut Params, row: &Row, label: &str, hover: &st
     let Some(knob) = row.knob() else {
         return false;
     };
-    let label = ui.label(label).on_hover_text(hover);
+    let focused = focus(ui.ctx()) == Some(row.key);
+    let text = if focused {
+        RichText::new(format!("» {label}"))
+            .strong()
+            .color(Color32::from_rgb(31, 119, 180))
+    } else {
+        RichText::new(label)
+    };
+    let label = ui.label(text).on_hover_text(hover);
+    if focused
+        && ui
+            .ctx()
+            .data(|d| d.get_temp::<bool>(egui::Id::unique(FOCUS_OPEN_ID)))
+            == Some(false)
+    {
+        // Its group has just been opened for it: bring it into view, once.
+        label.scroll_to_me(Some(egui::Align::Center));
+        ui.ctx()
+            .data_mut(|d| d.remove::<bool>(egui::Id::unique(FOCUS_OPEN_ID)));
+    }
     let mut slider = egui::Slider::new(row.value_mut(p), knob.min..=knob.max)
         .clamping(egui::SliderClamping::Always)
         .logarithmic(knob.scale == Scale::Log);
@@ -81,6 +101,11 @@ fn problem_ui(ui: &mut egui::Ui, problem: Option<&Problem>, group: Group) {
     }
 }
 
+/// The knob a click in the Sensitivity view asked for, if any.
+fn focus(ctx: &egui::Context) -> Option<&'static str> {
+    ctx.data(|d| d.get_temp::<&'static str>(egui::Id::unique(FOCUS_ID)))
+}
+
 fn group_ui(
     ui: &mut egui::Ui,
     group: Group,
@@ -88,8 +113,21 @@ fn group_ui(
     body: impl FnOnce(&mut egui::Ui) -> bool,
 ) -> bool {
     let title = group.title();
+    // A knob asked for opens its group once, and is scrolled into view as it is drawn.
+    let open_now = focus(ui.ctx())
+        .and_then(table::row)
+        .is_some_and(|r| r.group == group)
+        && ui
+            .ctx()
+            .data(|d| d.get_temp::<bool>(egui::Id::unique(FOCUS_OPEN_ID)))
+            == Some(true);
+    if open_now {
+        ui.ctx()
+            .data_mut(|d| d.insert_temp(egui::Id::unique(FOCUS_OPEN_ID), false));
+    }
     egui::CollapsingHeader::new(RichText::new(title).strong())
         .default_open(open)
+        .open(open_now.then_some(true))
         .show(ui, |ui| {
             egui::Grid::new(("knobs", title))
                 .num_columns(2)

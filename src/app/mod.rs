@@ -5,6 +5,7 @@
 //! a status line at the bottom. The simulation runs in [`engine::Engine`] on a worker thread;
 //! the UI only reads the updates it sends, so it never waits on the solver.
 
+pub mod calibrate;
 pub mod controls;
 pub mod engine;
 pub mod plots;
@@ -57,9 +58,17 @@ pub struct Pin {
     pub trace: Trace,
 }
 
-/// The Open…/Save as… dialog.
+/// What the file dialog is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum DialogKind {
+    OpenPreset,
+    SavePreset,
+    OpenMeasured,
+}
+
+/// The Open…/Save as…/Open measured… dialog.
 struct FileDialog {
-    saving: bool,
+    kind: DialogKind,
     path: String,
     error: Option<String>,
 }
@@ -102,6 +111,10 @@ pub struct ExplorerApp {
     scrub_t: Option<f64>,
     /// The sweep view's setup, job and result.
     sweep: sweep_view::SweepPanel,
+    /// The Sensitivity view's table, recomputed in the background.
+    sensitivity: calibrate::SensitivityPanel,
+    /// A measured recording, drawn over the plots, and fitting to it.
+    fit: calibrate::FitPanel,
     /// Smoothed time between frames [s] (the fps shown is its inverse).
     frame_dt_s: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
@@ -187,6 +200,8 @@ impl ExplorerApp {
             view: views::View::Traces,
             scrub_t: None,
             sweep: sweep_view::SweepPanel::default(),
+            sensitivity: calibrate::SensitivityPanel::default(),
+            fit: calibrate::FitPanel::default(),
             frame_dt_s: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
         }
@@ -196,6 +211,21 @@ impl ExplorerApp {
     /// The sweep view's state.
     pub fn sweep_panel(&mut self) -> &mut sweep_view::SweepPanel {
         &mut self.sweep
+    }
+
+    /// The Sensitivity view's state.
+    pub fn sensitivity_panel(&mut self) -> &mut calibrate::SensitivityPanel {
+        &mut self.sensitivity
+    }
+
+    /// The measured recording and the fit.
+    pub fn fit_panel(&mut self) -> &mut calibrate::FitPanel {
+        &mut self.fit
+    }
+
+    /// Shows `view` in the central panel.
+    pub fn set_view(&mut self, view: views::View) {
+        self.view = view;
     }
 
     /// The instant the schematic shows on a finished run [s].
@@ -406,10 +436,19 @@ impl ExplorerApp {
                 self.problem = Some(controls::Problem::from(&e));
             }
             if ui.button("Open…").on_hover_text("Load a preset TOML file").clicked() {
-                self.dialog = Some(FileDialog { saving: false, path: String::new(), error: None });
+                self.dialog = Some(FileDialog { kind: DialogKind::OpenPreset, path: String::new(), error: None });
             }
             if ui.button("Save as…").on_hover_text("Write the current parameters as a preset TOML file").clicked() {
-                self.dialog = Some(FileDialog { saving: true, path: format!("{}.toml", self.params.name), error: None });
+                self.dialog = Some(FileDialog { kind: DialogKind::SavePreset, path: format!("{}.toml", self.params.name), error: None });
+            }
+            if ui.button("Open measured…").on_hover_text("Draw a recording (CSV: t_s and any of p1_mpa, n2_rpm, …) over the plots, to fit the model to it").clicked() {
+                self.dialog = Some(FileDialog { kind: DialogKind::OpenMeasured, path: String::new(), error: None });
+            }
+            if ui.add_enabled(self.fit.measured.is_some(), egui::Button::new("Fit…"))
+                .on_hover_text("Fit free parameters to the measured recording")
+                .clicked()
+            {
+                self.fit.open = true;
             }
             ui.separator();
             let mut mode = self.run_mode;
@@ -455,6 +494,8 @@ impl ExplorerApp {
                 .on_hover_text("Vary one or two parameters over ranges, in the background, and compare the runs");
             ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
                 .on_hover_text("Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked");
+            ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
+                .on_hover_text("Which parameter matters: each key figure's sensitivity to every parameter, recomputed as the knobs move");
             ui.separator();
             if ui.button("Restart").on_hover_text("Back to t = 0 with the current knobs").clicked() {
                 self.backend.send(Command::Restart);
@@ -595,31 +636,43 @@ impl ExplorerApp {
             return;
         };
         let mut keep = true;
-        let title = if d.saving {
-            "Save parameters as a preset"
-        } else {
-            "Open a preset file"
+        let title = match d.kind {
+            DialogKind::SavePreset => "Save parameters as a preset",
+            DialogKind::OpenPreset => "Open a preset file",
+            DialogKind::OpenMeasured => "Open a measured recording",
         };
         egui::Window::new(title)
             .collapsible(false)
             .resizable(false)
             .show(ctx, |ui| {
-                let label = ui.label("Path of the TOML file:");
+                let label = ui.label(if d.kind == DialogKind::OpenMeasured {
+                    "Path of the CSV file (t_s and any of p1_mpa, m2_nm, n2_rpm, q1_lpm, …):"
+                } else {
+                    "Path of the TOML file:"
+                });
                 ui.text_edit_singleline(&mut d.path).labelled_by(label.id);
                 if let Some(e) = &d.error {
                     ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
                 }
                 ui.horizontal(|ui| {
-                    let ok = if d.saving { "Save" } else { "Open" };
+                    let ok = if d.kind == DialogKind::SavePreset {
+                        "Save"
+                    } else {
+                        "Open"
+                    };
                     if ui.button(ok).clicked() {
-                        let result = if d.saving {
-                            let text = self.params.to_toml();
-                            write_atomically(std::path::Path::new(&d.path), |w| {
-                                w.write_all(text.as_bytes())
-                            })
-                            .map_err(|e| e.to_string())
-                        } else {
-                            self.load_preset(&d.path.clone()).map_err(|e| e.to_string())
+                        let result = match d.kind {
+                            DialogKind::SavePreset => {
+                                let text = self.params.to_toml();
+                                write_atomically(std::path::Path::new(&d.path), |w| {
+                                    w.write_all(text.as_bytes())
+                                })
+                                .map_err(|e| e.to_string())
+                            }
+                            DialogKind::OpenPreset => {
+                                self.load_preset(&d.path.clone()).map_err(|e| e.to_string())
+                            }
+                            DialogKind::OpenMeasured => self.fit.load(&d.path),
                         };
                         match result {
                             Ok(()) => keep = false,
@@ -698,6 +751,7 @@ impl ExplorerApp {
                     self.plot_bounds = plots::traces_ui(
                         ui,
                         &runs,
+                        self.fit.measured.as_ref().map(|(_, m)| m),
                         self.stages
                             .as_ref()
                             .filter(|_| self.run_mode == RunMode::Transient),
@@ -716,6 +770,11 @@ impl ExplorerApp {
                     views::energy_ui(ui, &self.trace, &self.params, self.summary.as_ref())
                 }
                 views::View::Spectrum => views::spectrum_ui(ui, &self.trace, &self.params),
+                views::View::Sensitivity => {
+                    if let Some(key) = self.sensitivity.ui(ui, &self.params) {
+                        calibrate::focus_knob(ui.ctx(), key);
+                    }
+                }
                 views::View::Sweep => {
                     if let Some(p) = self.sweep.ui(ui, &self.params) {
                         self.apply_params(p);
@@ -725,6 +784,9 @@ impl ExplorerApp {
             }
         });
         self.dialog_ui(&ctx);
+        if let Some(p) = self.fit.window_ui(&ctx, &self.params) {
+            self.apply_params(p);
+        }
         if self.run_mode == RunMode::Live && !self.paused {
             ctx.request_repaint();
         } else if self.stream_pending.is_some() || self.streamer.is_some() {

@@ -4,6 +4,7 @@
 
 use eframe::egui::{self, Color32, Id};
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, Span, VLine};
+use hydrodrive_core::fit::Measured;
 use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::trace::Trace;
@@ -19,6 +20,9 @@ pub struct Run<'a> {
     /// `None` draws each signal in its own colour (the current run).
     pub colour: Option<Color32>,
 }
+
+/// The colour of a measured recording drawn over the plots (dashed, light on the dark plots).
+pub const MEASURED_COLOUR: Color32 = Color32::from_rgb(235, 235, 235);
 
 pub fn colour(rgb: [u8; 3]) -> Color32 {
     Color32::from_rgb(rgb[0], rgb[1], rgb[2])
@@ -211,6 +215,7 @@ fn stage_spans(stages: &Stages, t_end: f64) -> Vec<(usize, f64, f64)> {
 pub fn traces_ui(
     ui: &mut egui::Ui,
     runs: &[Run],
+    measured: Option<&Measured>,
     stages: Option<&Stages>,
     x_range: Option<(f64, f64)>,
     reset_view: bool,
@@ -298,6 +303,29 @@ pub fn traces_ui(
                         .color(c)
                         .width(if signal == Signal::Mc { 1.0 } else { width });
                     plot_ui.line(line);
+                }
+            }
+            if let Some(m) = measured {
+                for (signal, values) in &m.columns {
+                    if !panel.signals.contains(signal) {
+                        continue;
+                    }
+                    let rows = match x_range {
+                        Some((a, b)) => {
+                            m.t_s.partition_point(|t| *t < a)..m.t_s.partition_point(|t| *t <= b)
+                        }
+                        None => 0..m.t_s.len(),
+                    };
+                    let pts = thinned(rows, max_points, |i| [m.t_s[i], values[i]]);
+                    for p in &pts {
+                        (lo, hi) = (lo.min(p[1]), hi.max(p[1]));
+                    }
+                    plot_ui.line(
+                        Line::new(format!("measured {}", signal.name()), PlotPoints::from(pts))
+                            .color(MEASURED_COLOUR)
+                            .style(LineStyle::dashed_dense())
+                            .width(1.2),
+                    );
                 }
             }
             // Fitted every frame (egui_plot's own fit is switched off for good by the first

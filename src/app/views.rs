@@ -18,6 +18,7 @@ pub enum View {
     Energy,
     Spectrum,
     Sweep,
+    Sensitivity,
 }
 
 /// Power of the pump, the motor shaft, the valve and the leakages [kW], each thinned to

@@ -138,7 +138,8 @@ pub struct FigureSensitivity {
     pub figure: Figure,
     /// The figure of the base run; `None`: the run does not have it, and nothing is ranked.
     pub value: Option<f64>,
-    /// Ranked by |value|, largest first; entries without a value last.
+    /// Ranked by |value|, largest first: the normalised entries, then the per-unit ones, then
+    /// entries without a value.
     pub entries: Vec<Entry>,
     /// The figure moves in steps of the sample interval (t_steady).
     pub quantised: bool,
@@ -289,9 +290,13 @@ pub fn compute_rows(
                     }
                 })
                 .collect();
+            // Normalised entries first, by |S|; then the per-unit ones (in other units, so
+            // ranked only among themselves); entries without a value last.
             entries.sort_by(|a, b| {
                 let m = |e: &Entry| e.value.map_or(-1.0, f64::abs);
-                m(b).total_cmp(&m(a))
+                (a.value.is_none(), a.per_unit)
+                    .cmp(&(b.value.is_none(), b.per_unit))
+                    .then(m(b).total_cmp(&m(a)))
             });
             FigureSensitivity {
                 figure,

@@ -1,0 +1,493 @@
+//! The explorer's calibration: the Sensitivity view (a tornado chart of one figure's
+//! sensitivities, recomputed in the background whenever a knob moves; a click on a bar opens
+//! that knob), and fitting to a measured recording (drawn over the trace plots; Fit runs in the
+//! background with progress and cancel, then sets the knobs and shows the intervals).
+
+use eframe::egui::{self, Color32, RichText};
+use egui_plot::{Bar, BarChart, GridMark, Legend, Plot, PlotTransform};
+use hydrodrive_core::fit::{self, FitError, FitOptions, FitResult, Measured};
+use hydrodrive_core::params::Params;
+use hydrodrive_core::params::table::{Group, Origin, ROWS, row};
+use hydrodrive_core::sensitivity::{self, Figure, Sensitivity, SensitivityError};
+use std::collections::BTreeSet;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::thread::JoinHandle;
+
+/// Where the knob a click asked for is kept (egui's temporary memory): the knobs panel opens its
+/// group and marks it.
+pub const FOCUS_ID: &str = "hydrodrive-knob-focus";
+/// Whether the focused knob's group still has to be opened (consumed by the group).
+pub const FOCUS_OPEN_ID: &str = "hydrodrive-knob-focus-open";
+
+/// Asks the knobs panel to open and mark `key`'s knob.
+pub fn focus_knob(ctx: &egui::Context, key: &'static str) {
+    ctx.data_mut(|d| {
+        d.insert_temp(egui::Id::unique(FOCUS_ID), key);
+        d.insert_temp(egui::Id::unique(FOCUS_OPEN_ID), true);
+    });
+}
+
+/// A computation on its own thread, with a counter of the runs done and a cancel flag.
+struct Job<T> {
+    handle: JoinHandle<T>,
+    done: Arc<AtomicUsize>,
+    cancel: Arc<AtomicBool>,
+}
+
+impl<T: Send + 'static> Job<T> {
+    fn spawn(f: impl FnOnce(&AtomicUsize, &AtomicBool) -> T + Send + 'static) -> Self {
+        let done = Arc::new(AtomicUsize::new(0));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (d, c) = (done.clone(), cancel.clone());
+        Self {
+            handle: std::thread::spawn(move || f(&d, &c)),
+            done,
+            cancel,
+        }
+    }
+
+    fn finished(&self) -> bool {
+        self.handle.is_finished()
+    }
+}
+
+/// The Sensitivity view's state.
+pub struct SensitivityPanel {
+    figure: Figure,
+    /// The parameters being computed, and the computation.
+    job: Option<(Params, Job<Result<Sensitivity, SensitivityError>>)>,
+    /// The last table and the parameters it is of.
+    pub result: Option<(Params, Sensitivity)>,
+    pub error: Option<String>,
+    /// The bars as drawn, top to bottom: key and S.
+    pub bars: Vec<(&'static str, f64)>,
+    /// Where the chart drew last: plot coordinates to screen points.
+    pub transform: Option<PlotTransform>,
+}
+
+impl Default for SensitivityPanel {
+    fn default() -> Self {
+        Self {
+            figure: Figure::PeakP1,
+            job: None,
+            result: None,
+            error: None,
+            bars: Vec::new(),
+            transform: None,
+        }
+    }
+}
+
+/// How many parameters the tornado shows.
+const BARS: usize = 12;
+
+impl SensitivityPanel {
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Starts computing the table of `params` unless it is computed or computing; a
+    /// computation of other parameters is cancelled.
+    pub fn ensure(&mut self, params: &Params) {
+        if self.result.as_ref().is_some_and(|(p, _)| p == params)
+            || self.job.as_ref().is_some_and(|(p, _)| p == params)
+        {
+            return;
+        }
+        if let Some((_, old)) = self.job.take() {
+            old.cancel.store(true, Ordering::Relaxed);
+        }
+        let p = params.clone();
+        let job = Job::spawn(move |done, cancel| {
+            sensitivity::compute(&p, &|n, _| done.store(n, Ordering::Relaxed), cancel)
+        });
+        self.job = Some((params.clone(), job));
+    }
+
+    fn poll(&mut self) {
+        if self.job.as_ref().is_some_and(|(_, j)| j.finished())
+            && let Some((p, job)) = self.job.take()
+        {
+            match job.handle.join() {
+                Ok(Ok(table)) => {
+                    self.result = Some((p, table));
+                    self.error = None;
+                }
+                Ok(Err(SensitivityError::Cancelled)) => {}
+                Ok(Err(e)) => self.error = Some(e.to_string()),
+                Err(_) => self.error = Some("the sensitivity computation failed".to_owned()),
+            }
+        }
+    }
+
+    /// The view; returns the key of a bar clicked.
+    pub fn ui(&mut self, ui: &mut egui::Ui, params: &Params) -> Option<&'static str> {
+        self.ensure(params);
+        self.poll();
+        let mut clicked = None;
+        ui.horizontal(|ui| {
+            ui.label("figure");
+            egui::ComboBox::from_id_salt("sensitivity-figure")
+                .selected_text(self.figure.label())
+                .show_ui(ui, |ui| {
+                    for f in Figure::ALL.into_iter().filter(|f| f.applies(params)) {
+                        ui.selectable_value(&mut self.figure, f, f.label());
+                    }
+                });
+            if let Some((_, job)) = &self.job {
+                let total = 1 + 2 * sensitivity::parameters(params).len();
+                ui.spinner();
+                ui.label(format!(
+                    "recomputing: {} of {total} runs",
+                    job.done.load(Ordering::Relaxed)
+                ));
+                ui.ctx()
+                    .request_repaint_after(std::time::Duration::from_millis(100));
+            }
+        });
+        if let Some(e) = &self.error {
+            ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
+        }
+        let Some((computed_for, table)) = &self.result else {
+            ui.label("Computing the first table…");
+            return None;
+        };
+        let stale = computed_for != params;
+        let Some(fs) = table.of(self.figure) else {
+            ui.label(format!(
+                "{} is not asked of this run (no ripple).",
+                self.figure.label()
+            ));
+            return None;
+        };
+        let Some(value) = fs.value else {
+            ui.label(format!(
+                "This run has no {}: nothing to rank.",
+                self.figure.label()
+            ));
+            return None;
+        };
+        ui.label(format!(
+            "S = (θ/F)·∂F/∂θ of {} = {value:.4} {} to each parameter, by central differences at ±{} % on runs at rel_tol {:e} ({} runs){}. A 1 % larger θ moves F by S %. Click a bar to open its knob.",
+            self.figure.label(),
+            self.figure.unit(),
+            table.relative_step * 100.0,
+            table.rel_tol,
+            table.solves,
+            if stale { "; shown for the previous knobs while it recomputes" } else { "" }
+        ));
+        self.bars = fs
+            .entries
+            .iter()
+            .filter(|e| !e.per_unit)
+            .filter_map(|e| e.value.filter(|v| *v != 0.0).map(|v| (e.key, v)))
+            .take(BARS)
+            .collect();
+        let n = self.bars.len();
+        let names: Vec<String> = self
+            .bars
+            .iter()
+            .map(|(k, _)| {
+                row(k).map_or_else(|| (*k).to_owned(), |r| format!("{} {}", r.symbol, r.name))
+            })
+            .collect();
+        // Largest at the top: bar i sits at y = n − 1 − i.
+        let bar = |i: usize, v: f64| Bar::new((n - 1 - i) as f64, v).width(0.7);
+        let (pos, neg): (Vec<_>, Vec<_>) = self
+            .bars
+            .iter()
+            .enumerate()
+            .partition(|(_, (_, v))| *v > 0.0);
+        let up = BarChart::new(
+            "raises F",
+            pos.iter().map(|(i, (_, v))| bar(*i, *v)).collect(),
+        )
+        .horizontal()
+        .color(Color32::from_rgb(31, 119, 180));
+        let down = BarChart::new(
+            "lowers F",
+            neg.iter().map(|(i, (_, v))| bar(*i, *v)).collect(),
+        )
+        .horizontal()
+        .color(Color32::from_rgb(214, 39, 40));
+        let label_of = move |mark: GridMark, _: &std::ops::RangeInclusive<f64>| {
+            let k = mark.value.round();
+            if (mark.value - k).abs() > 1e-6 || k < 0.0 || k as usize >= n {
+                return String::new();
+            }
+            names[n - 1 - k as usize].clone()
+        };
+        let spacer = move |_input: egui_plot::GridInput| {
+            (0..n)
+                .map(|i| GridMark {
+                    value: i as f64,
+                    step_size: 1.0,
+                })
+                .collect::<Vec<_>>()
+        };
+        let shown = Plot::new("sensitivity-tornado")
+            .legend(Legend::default().position(egui_plot::Corner::RightBottom))
+            .x_axis_label("S (normalised sensitivity)")
+            .y_axis_formatter(label_of)
+            .y_grid_spacer(spacer)
+            .y_axis_min_width(190.0)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .include_x(0.0)
+            .show(ui, |pu| {
+                pu.bar_chart(up);
+                pu.bar_chart(down);
+            });
+        self.transform = Some(shown.transform);
+        if shown.response.clicked()
+            && let Some(pos) = shown.response.interact_pointer_pos()
+        {
+            let y = shown.transform.value_from_position(pos).y.round();
+            if y >= 0.0 && (y as usize) < n {
+                clicked = Some(self.bars[n - 1 - y as usize].0);
+            }
+        }
+        clicked
+    }
+}
+
+/// Fitting to a measured recording.
+#[derive(Default)]
+pub struct FitPanel {
+    /// The recording and where it came from.
+    pub measured: Option<(String, Measured)>,
+    /// Whether the Fit window is open.
+    pub open: bool,
+    free: BTreeSet<&'static str>,
+    job: Option<Job<Result<FitResult, FitError>>>,
+    pub result: Option<FitResult>,
+    pub error: Option<String>,
+}
+
+impl FitPanel {
+    /// Reads a recording (CSV with `t_s` and output columns).
+    pub fn load(&mut self, path: &str) -> Result<(), String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{path}: cannot read the file: {e}"))?;
+        let m = Measured::parse(&text, path).map_err(|e| e.to_string())?;
+        self.measured = Some((path.to_owned(), m));
+        self.result = None;
+        self.error = None;
+        Ok(())
+    }
+
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// The keys ticked to fit.
+    pub fn free(&self) -> impl Iterator<Item = &'static str> + '_ {
+        self.free.iter().copied()
+    }
+
+    /// Marks `key` as free (or not).
+    pub fn set_free(&mut self, key: &'static str, free: bool) {
+        if free {
+            self.free.insert(key);
+        } else {
+            self.free.remove(key);
+        }
+    }
+
+    /// Starts a fit of the free keys from `base`.
+    pub fn start(&mut self, base: &Params) {
+        let Some((_, data)) = &self.measured else {
+            return;
+        };
+        let data = data.clone();
+        let base = base.clone();
+        let opts = FitOptions {
+            free: self.free.iter().map(|k| (*k).to_owned()).collect(),
+            sigma: Vec::new(),
+        };
+        self.error = None;
+        self.job = Some(Job::spawn(move |done, cancel| {
+            fit::fit(
+                &base,
+                &data,
+                &opts,
+                &|n| done.store(n, Ordering::Relaxed),
+                cancel,
+            )
+        }));
+    }
+
+    pub fn cancel(&mut self) {
+        if let Some(job) = &self.job {
+            job.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Collects a finished fit: the fitted parameters, to set the knobs to.
+    fn poll(&mut self, base: &Params) -> Option<Params> {
+        if !self.job.as_ref().is_some_and(Job::finished) {
+            return None;
+        }
+        let job = self.job.take()?;
+        match job.handle.join() {
+            Ok(Ok(r)) => {
+                let mut p = r.params.clone();
+                p.run.rel_tol = base.run.rel_tol;
+                if !r.converged {
+                    self.error = Some(format!(
+                        "the fit did not converge ({}); the knobs are set to its best point",
+                        r.termination
+                    ));
+                }
+                self.result = Some(r);
+                Some(p)
+            }
+            Ok(Err(e)) => {
+                self.error = Some(e.to_string());
+                None
+            }
+            Err(_) => {
+                self.error = Some("the fit failed".to_owned());
+                None
+            }
+        }
+    }
+
+    /// The Fit window; returns the fitted parameters when a fit has just finished.
+    pub fn window_ui(&mut self, ctx: &egui::Context, params: &Params) -> Option<Params> {
+        let fitted = self.poll(params);
+        if !self.open {
+            return fitted;
+        }
+        let mut open = self.open;
+        let title = match &self.measured {
+            Some((path, m)) => {
+                let name = std::path::Path::new(path)
+                    .file_name()
+                    .map_or_else(|| path.clone(), |n| n.to_string_lossy().into_owned());
+                format!("Fit to {name} ({} samples)", m.t_s.len())
+            }
+            None => "Fit".to_owned(),
+        };
+        egui::Window::new(title)
+            .id(egui::Id::unique("fit-window"))
+            .default_pos(egui::pos2(860.0, 420.0))
+            .open(&mut open)
+            .default_width(420.0)
+            .show(ctx, |ui| {
+                ui.label("Free parameters (the others keep the knobs' values):");
+                egui::ScrollArea::vertical()
+                    .max_height(220.0)
+                    .show(ui, |ui| {
+                        // The unknowns a bench drive usually has first: the fluid's, then the valve's.
+                        for group in [
+                            Group::Fluid,
+                            Group::Valve,
+                            Group::Circuit,
+                            Group::Motor,
+                            Group::Load,
+                            Group::Feed,
+                        ] {
+                            let rows: Vec<_> = ROWS
+                                .iter()
+                                .filter(|r| r.group == group && r.origin != Origin::Setting)
+                                .collect();
+                            egui::CollapsingHeader::new(group.title())
+                                .id_salt(("fit-group", group.title()))
+                                .default_open(group == Group::Fluid)
+                                .show(ui, |ui| {
+                                    for r in rows {
+                                        let mut on = self.free.contains(r.key);
+                                        if ui
+                                            .checkbox(&mut on, format!("{} {}", r.symbol, r.name))
+                                            .on_hover_text(r.key)
+                                            .changed()
+                                        {
+                                            self.set_free(r.key, on);
+                                        }
+                                    }
+                                });
+                        }
+                    });
+                ui.horizontal(|ui| {
+                    let can = !self.free.is_empty() && self.measured.is_some() && !self.running();
+                    if ui.add_enabled(can, egui::Button::new("Fit")).clicked() {
+                        self.start(params);
+                    }
+                    if let Some(job) = &self.job {
+                        ui.spinner();
+                        ui.label(format!("{} runs", job.done.load(Ordering::Relaxed)));
+                        if ui.button("Cancel").clicked() {
+                            job.cancel.store(true, Ordering::Relaxed);
+                        }
+                        ctx.request_repaint_after(std::time::Duration::from_millis(100));
+                    }
+                });
+                if let Some(e) = &self.error {
+                    ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
+                }
+                if let Some(r) = &self.result {
+                    result_ui(ui, r);
+                }
+            });
+        self.open = open;
+        fitted
+    }
+}
+
+fn result_ui(ui: &mut egui::Ui, r: &FitResult) {
+    ui.separator();
+    ui.label(
+        RichText::new(format!(
+            "{} after {} runs",
+            if r.converged {
+                "Converged"
+            } else {
+                "Did not converge"
+            },
+            r.solves
+        ))
+        .strong(),
+    );
+    egui::Grid::new("fit-result").num_columns(3).show(ui, |ui| {
+        for f in &r.fitted {
+            let label =
+                row(f.key).map_or_else(|| f.key.to_owned(), |x| format!("{} {}", x.symbol, x.name));
+            let unit = if f.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", f.unit)
+            };
+            ui.label(label);
+            ui.label(RichText::new(format!("{:.4}{unit}", f.value)).strong());
+            ui.label(format!(
+                "95 % [{:.4}, {:.4}]  (from {:.4})",
+                f.ci95[0], f.ci95[1], f.start
+            ));
+            ui.end_row();
+        }
+    });
+    for (a, b, c) in &r.confounded {
+        ui.label(
+            RichText::new(format!(
+                "{} and {} cannot be told apart by this recording (r = {c:.3})",
+                r.fitted[*a].key, r.fitted[*b].key
+            ))
+            .color(Color32::from_rgb(190, 120, 0)),
+        );
+    }
+    let unit = |c: &str| {
+        hydrodrive_core::signals::Signal::ALL
+            .into_iter()
+            .find(|s| s.column_name() == c)
+            .map_or("", |s| s.unit())
+    };
+    let rms: Vec<String> = r
+        .rms
+        .iter()
+        .map(|(c, v)| format!("{c} {v:.3} {}", unit(c)))
+        .collect();
+    ui.label(format!("residual RMS: {}", rms.join(", ")));
+}

@@ -1,0 +1,333 @@
+//! `hydrodrive sensitivity` and `hydrodrive fit`: which parameter matters, and which values
+//! make the model match a recording.
+
+use super::Failure;
+use hydrodrive_core::fit::{self, FitOptions, Measured};
+use hydrodrive_core::params::{DEFAULT_PRESET, PresetSource, row};
+use hydrodrive_core::sensitivity::{self, Entry};
+use hydrodrive_core::summary::fixed;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+
+#[derive(clap::Args, Debug)]
+pub struct SensitivityArgs {
+    /// A shipped preset's name or a path to a preset TOML file.
+    #[arg(long, default_value = DEFAULT_PRESET)]
+    pub preset: String,
+    /// Override one key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Print the table as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Parameters shown per figure, largest |S| first (0: all).
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    /// The recording: a CSV with `t_s` and any of the output columns (`p1_mpa`, `n2_rpm`, …), in
+    /// their units.
+    #[arg(long, value_name = "PATH")]
+    pub data: PathBuf,
+    /// The keys to fit, comma-separated (e.g. fluid.air_content_pct,valve.damping_n_s_per_m).
+    #[arg(long, value_name = "KEYS", value_delimiter = ',', required = true)]
+    pub free: Vec<String>,
+    /// The preset the fit starts from (name or path).
+    #[arg(long, default_value = DEFAULT_PRESET)]
+    pub preset: String,
+    /// Override one key before fitting (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// A column's noise level in its unit (repeatable; the others are estimated from the data).
+    #[arg(long, value_name = "COLUMN=SIGMA")]
+    pub sigma: Vec<String>,
+    /// Write the fitted preset as TOML.
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<PathBuf>,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A value with the unit of `key`, as a table shows it.
+fn with_unit(key: &str, x: f64) -> String {
+    let unit = row(key).map_or(String::new(), |r| r.unit.suffix());
+    format!("{}{unit}", significant(x))
+}
+
+/// Four significant digits, without a sign on zero.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return fixed(x, 0);
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    if x.abs() >= 1e6 || x.abs() < 1e-4 {
+        format!("{x:.3e}")
+    } else {
+        fixed(x, digits)
+    }
+}
+
+pub(super) fn sensitivity(args: &SensitivityArgs) -> Result<ExitCode, Failure> {
+    let params = PresetSource::find(&args.preset)?.resolve(&args.sets)?;
+    let started = std::time::Instant::now();
+    let table = sensitivity::compute(&params, &|_, _| {}, &AtomicBool::new(false))
+        .map_err(|e| Failure::Run(e.to_string()))?;
+    let wall = started.elapsed().as_secs_f64();
+    if args.json {
+        let mut figures = serde_json::Map::new();
+        let mut values = serde_json::Map::new();
+        let mut per_unit = serde_json::Map::new();
+        for f in &table.figures {
+            let entries: serde_json::Map<String, serde_json::Value> = f
+                .entries
+                .iter()
+                .map(|e| (e.key.to_owned(), serde_json::json!(e.value)))
+                .collect();
+            figures.insert(f.figure.key().to_owned(), entries.into());
+            values.insert(f.figure.key().to_owned(), serde_json::json!(f.value));
+            let keys: Vec<&str> = f
+                .entries
+                .iter()
+                .filter(|e| e.per_unit)
+                .map(|e| e.key)
+                .collect();
+            per_unit.insert(f.figure.key().to_owned(), serde_json::json!(keys));
+        }
+        let doc = serde_json::json!({
+            "preset": table.preset,
+            "sensitivity": figures,
+            "figures": values,
+            "per_unit": per_unit,
+            "rel_tol": table.rel_tol,
+            "relative_step": table.relative_step,
+            "solves": table.solves,
+        });
+        outln!("{doc}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    outln!(
+        "sensitivity of {}: S = (θ/F)·∂F/∂θ by central differences at ±{} % of each parameter, on runs at rel_tol {:e} ({} runs, {:.2} s)",
+        table.preset,
+        table.relative_step * 100.0,
+        table.rel_tol,
+        table.solves,
+        wall
+    );
+    outln!(
+        "(a parameter at 0 shows ∂F/∂θ per unit instead, marked *; one-sided differences are marked ¹)"
+    );
+    for f in &table.figures {
+        outln!();
+        let Some(value) = f.value else {
+            outln!(
+                "{}: undefined for this run (nothing to rank)",
+                f.figure.label()
+            );
+            continue;
+        };
+        outln!(
+            "{} = {} {}{}",
+            f.figure.label(),
+            significant(value),
+            f.figure.unit(),
+            if f.quantised {
+                " (moves in steps of the sample interval: S resolves changes of one sample)"
+            } else {
+                ""
+            }
+        );
+        let shown: Vec<&Entry> = f
+            .entries
+            .iter()
+            .filter(|e| e.value.is_some_and(|v| v != 0.0))
+            .collect();
+        let limit = if args.top == 0 {
+            shown.len()
+        } else {
+            args.top.min(shown.len())
+        };
+        for e in &shown[..limit] {
+            let v = e.value.unwrap_or(f64::NAN);
+            let mark = format!(
+                "{}{}",
+                if e.per_unit { "*" } else { "" },
+                if e.one_sided { "¹" } else { "" }
+            );
+            let per = if e.per_unit {
+                format!(
+                    "  ({} per {})",
+                    f.figure.unit(),
+                    row(e.key).map_or("unit", |r| if r.unit.symbol.is_empty() {
+                        "unit"
+                    } else {
+                        r.unit.symbol
+                    })
+                )
+            } else {
+                String::new()
+            };
+            outln!(
+                "  {:>10}{mark:<3} {:<36} at {}{per}",
+                significant(v),
+                e.key,
+                with_unit(e.key, row(e.key).map_or(0.0, |r| r.value(&params)))
+            );
+        }
+        let zero = f.entries.iter().filter(|e| e.value == Some(0.0)).count();
+        let none = f.entries.iter().filter(|e| e.value.is_none()).count();
+        let rest = shown.len() - limit;
+        let mut notes = Vec::new();
+        if rest > 0 {
+            notes.push(format!("{rest} smaller not shown (--top 0 shows all)"));
+        }
+        if zero > 0 {
+            notes.push(format!("{zero} with no effect"));
+        }
+        if none > 0 {
+            notes.push(format!("{none} whose perturbed runs lack the figure"));
+        }
+        if !notes.is_empty() {
+            outln!("  ({})", notes.join("; "));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
+    let base = PresetSource::find(&args.preset)?.resolve(&args.sets)?;
+    let source_name = args.data.display().to_string();
+    let text = std::fs::read_to_string(&args.data)
+        .map_err(|e| Failure::Input(format!("{source_name}: cannot read the file: {e}")))?;
+    let data = Measured::parse(&text, &source_name).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut sigma = Vec::new();
+    for s in &args.sigma {
+        let bad = |why: &str| Failure::Input(format!("--sigma '{s}': {why}"));
+        let (c, v) = s
+            .split_once('=')
+            .ok_or_else(|| bad("expected COLUMN=SIGMA, e.g. p1_mpa=0.2"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad("the noise level must be a number"))?;
+        sigma.push((c.trim().to_owned(), v));
+    }
+    if let Some(path) = &args.out {
+        crate::record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
+    }
+    let opts = FitOptions {
+        free: args.free.iter().map(|k| k.trim().to_owned()).collect(),
+        sigma,
+    };
+    let started = std::time::Instant::now();
+    let result =
+        fit::fit(&base, &data, &opts, &|_| {}, &AtomicBool::new(false)).map_err(|e| match e {
+            fit::FitError::Start(_) | fit::FitError::Cancelled { .. } => {
+                Failure::Run(e.to_string())
+            }
+            _ => Failure::Input(e.to_string()),
+        })?;
+    let wall = started.elapsed().as_secs_f64();
+    let mut fitted = result.params.clone();
+    fitted.run.rel_tol = base.run.rel_tol;
+    fitted.description = format!("{} — fitted to {source_name}", base.description);
+    if args.json {
+        let values: serde_json::Map<String, serde_json::Value> = result
+            .fitted
+            .iter()
+            .map(|f| (f.key.to_owned(), serde_json::json!({"value": f.value, "ci95": f.ci95, "unit": f.unit, "start": f.start})))
+            .collect();
+        let rms: serde_json::Map<String, serde_json::Value> = result
+            .rms
+            .iter()
+            .map(|(c, v)| ((*c).to_owned(), serde_json::json!(v)))
+            .collect();
+        let doc = serde_json::json!({
+            "fitted": values,
+            "rms": rms,
+            "solves": result.solves,
+            "converged": result.converged,
+            "termination": result.termination,
+            "correlation": result.correlation,
+            "sigma": result.weights,
+        });
+        outln!("{doc}");
+    } else {
+        let columns: Vec<&str> = data.columns.iter().map(|(s, _)| s.column_name()).collect();
+        outln!(
+            "fit of {} to {source_name} ({} samples of {}): {} after {} runs ({:.2} s)",
+            base.name,
+            data.t_s.len(),
+            columns.join(", "),
+            if result.converged {
+                "converged"
+            } else {
+                "did NOT converge"
+            },
+            result.solves,
+            wall
+        );
+        for f in &result.fitted {
+            outln!(
+                "  {:<34} {:>14}   95 % [{}, {}]   (start {})",
+                f.key,
+                with_unit(f.key, f.value),
+                significant(f.ci95[0]),
+                significant(f.ci95[1]),
+                with_unit(f.key, f.start)
+            );
+        }
+        if result.fitted.len() > 1 && !result.correlation.is_empty() {
+            outln!("correlation of the free parameters:");
+            for (i, r) in result.correlation.iter().enumerate() {
+                let cells: Vec<String> = r.iter().map(|c| format!("{c:>6.2}")).collect();
+                outln!("  {:<34} {}", result.fitted[i].key, cells.join(" "));
+            }
+            for (a, b, r) in &result.confounded {
+                outln!(
+                    "  ! {} and {} cannot be told apart by this recording (r = {r:.3}): fix one, or record more",
+                    result.fitted[*a].key,
+                    result.fitted[*b].key
+                );
+            }
+        }
+        let rms: Vec<String> = result
+            .rms
+            .iter()
+            .zip(&result.weights)
+            .map(|((c, v), w)| {
+                let unit = hydrodrive_core::signals::Signal::ALL
+                    .into_iter()
+                    .find(|s| s.column_name() == *c)
+                    .map_or("", |s| s.unit());
+                format!(
+                    "{c} {} {unit} (σ {} {unit}, {})",
+                    significant(*v),
+                    significant(w.sigma),
+                    if w.estimated { "estimated" } else { "given" }
+                )
+            })
+            .collect();
+        outln!("residual RMS: {}", rms.join("; "));
+        if !result.converged {
+            outln!(
+                "the optimiser stopped ({}); the values above are its best point",
+                result.termination
+            );
+        }
+    }
+    if let Some(path) = &args.out {
+        crate::record::write_atomically(path, |w| w.write_all(fitted.to_toml().as_bytes()))
+            .map_err(|e| Failure::Run(e.to_string()))?;
+        eprintln!("wrote the fitted preset to {}", path.display());
+    }
+    Ok(if result.converged {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
