@@ -74,6 +74,9 @@ pub enum Command {
         /// A shipped preset's name or a path to a preset TOML file.
         #[arg(long)]
         preset: Option<String>,
+        /// Open in Live mode at 1× (the plant running in simulated time): a demo in one command.
+        #[arg(long)]
+        live: bool,
     },
 }
 
@@ -187,8 +190,8 @@ pub fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
     match cli.command {
-        None => explorer(None),
-        Some(Command::Gui { preset }) => explorer(preset.as_deref()),
+        None => explorer(None, false),
+        Some(Command::Gui { preset, live }) => explorer(preset.as_deref(), live),
         Some(Command::Run(args)) => run(args),
         Some(Command::Presets { action: None }) => {
             for (name, _) in SHIPPED_PRESETS {
@@ -214,12 +217,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
     }
 }
 
-fn explorer(preset: Option<&str>) -> Result<ExitCode, Failure> {
+fn explorer(preset: Option<&str>, live: bool) -> Result<ExitCode, Failure> {
     let params = match preset {
         Some(name) => Some(PresetSource::find(name)?.resolve(&[])?),
         None => None,
     };
-    crate::app::run_explorer(params).map_err(|e| Failure::Run(e.to_string()))?;
+    crate::app::run_explorer(params, live).map_err(|e| Failure::Run(e.to_string()))?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -115,6 +115,9 @@ pub struct ExplorerApp {
     sensitivity: calibrate::SensitivityPanel,
     /// A measured recording, drawn over the plots, and fitting to it.
     fit: calibrate::FitPanel,
+    /// The app's own CPU time per frame, smoothed [s] (eframe's `cpu_usage`: the UI pass and
+    /// tessellation, not the renderer's acquire and present).
+    frame_cpu_s: f32,
     /// Smoothed time between frames [s] (the fps shown is its inverse).
     frame_dt_s: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
@@ -126,9 +129,10 @@ const START_UP_VIEW_S: f64 = 0.06;
 
 impl ExplorerApp {
     /// The app with the engine on a worker thread that wakes `ctx` when it has news.
-    pub fn new(cc: &eframe::CreationContext<'_>, preset: Option<Params>) -> Self {
+    /// `live`: open in Live mode at 1×, whatever was stored.
+    pub fn new(cc: &eframe::CreationContext<'_>, preset: Option<Params>, live: bool) -> Self {
         let stored: Option<Settings> = cc.storage.and_then(|s| eframe::get_value(s, STORAGE_KEY));
-        let settings = match (preset, stored) {
+        let mut settings = match (preset, stored) {
             (Some(p), _) => Settings {
                 preset: p.name.clone(),
                 params: p,
@@ -138,6 +142,10 @@ impl ExplorerApp {
             (None, Some(s)) if s.params.validate("stored settings").is_ok() => s,
             (None, _) => default_settings(),
         };
+        if live {
+            settings.run_mode = RunMode::Live;
+            settings.rate = Rate::RealTime;
+        }
         let ctx = cc.egui_ctx.clone();
         let make = |s: &Settings| Engine::new(s.params.clone(), s.run_mode);
         let (engine, settings) = match make(&settings) {
@@ -203,6 +211,7 @@ impl ExplorerApp {
             sensitivity: calibrate::SensitivityPanel::default(),
             fit: calibrate::FitPanel::default(),
             frame_dt_s: 0.0,
+            frame_cpu_s: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
         }
     }
@@ -566,8 +575,12 @@ impl ExplorerApp {
     fn status_ui(&self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             if self.show_timing {
-                ui.label(format!("{:.0} fps", fps_of(self.frame_dt_s)))
-                    .on_hover_text("Frames per second of this window");
+                ui.label(format!(
+                    "{:.0} fps · {:.1} ms CPU",
+                    fps_of(self.frame_dt_s),
+                    self.frame_cpu_s * 1e3
+                ))
+                .on_hover_text("Frames per second of this window");
                 ui.separator();
             }
             ui.label(format!("t = {:.3} s", self.status.t_s));
@@ -821,7 +834,14 @@ fn unreachable_engine() -> Engine {
 }
 
 impl eframe::App for ExplorerApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        if let Some(cpu) = frame.info().cpu_usage {
+            self.frame_cpu_s = if self.frame_cpu_s > 0.0 {
+                0.9 * self.frame_cpu_s + 0.1 * cpu
+            } else {
+                cpu
+            };
+        }
         self.explorer_ui(ui);
     }
 
@@ -874,7 +894,7 @@ pub enum ExplorerError {
 }
 
 /// Opens the explorer window. Without a display it says so in one line (the error).
-pub fn run_explorer(preset: Option<Params>) -> Result<(), ExplorerError> {
+pub fn run_explorer(preset: Option<Params>, live: bool) -> Result<(), ExplorerError> {
     #[cfg(target_os = "linux")]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
         return Err(ExplorerError::NoDisplay);
@@ -894,7 +914,7 @@ pub fn run_explorer(preset: Option<Params>) -> Result<(), ExplorerError> {
     eframe::run_native(
         "hydrodrive",
         options,
-        Box::new(move |cc| Ok(Box::new(ExplorerApp::new(cc, preset)))),
+        Box::new(move |cc| Ok(Box::new(ExplorerApp::new(cc, preset, live)))),
     )
     .map_err(ExplorerError::from)
 }
