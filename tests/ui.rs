@@ -32,6 +32,16 @@ fn harness(name: &str, mode: RunMode) -> Harness<'static, ExplorerApp> {
     h
 }
 
+/// A real pointer click at a screen point: hover, press, release.
+fn press_at(h: &mut Harness<'_, ExplorerApp>, at: egui::Pos2) {
+    h.hover_at(at);
+    h.run_steps(1);
+    h.drag_at(at);
+    h.run_steps(1);
+    h.drop_at(at);
+    h.run_steps(4);
+}
+
 fn snapshot(h: &mut Harness<'_, ExplorerApp>, name: &str) {
     h.snapshot_options(name, &SnapshotOptions::new());
 }
@@ -516,12 +526,7 @@ fn a_sweep_runs_in_the_background_and_draws_a_curve_family() {
         .as_ref()
         .expect("drawn")
         .position_from_point(&egui_plot::PlotPoint::new(p.x, y));
-    h.hover_at(at);
-    h.run_steps(1);
-    h.drag_at(at);
-    h.run_steps(1);
-    h.drop_at(at);
-    h.run_steps(4);
+    press_at(&mut h, at);
     let app = h.state();
     assert!(
         (app.params().fluid.air_content_pct - 6.0).abs() < 1e-9,
@@ -639,12 +644,7 @@ fn the_sensitivity_view_ranks_the_parameters_and_a_bar_opens_its_knob() {
         .as_ref()
         .expect("drawn")
         .position_from_point(&egui_plot::PlotPoint::new(s * 0.5, (n - 1 - i) as f64));
-    h.hover_at(at);
-    h.run_steps(1);
-    h.drag_at(at);
-    h.run_steps(1);
-    h.drop_at(at);
-    h.run_steps(4);
+    press_at(&mut h, at);
     h.get_by_role_and_label(egui::accesskit::Role::Label, "» d diameter");
 }
 
