@@ -8,7 +8,7 @@ use hydrodrive_core::model::Inputs;
 use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::units::LITRE_PER_MIN;
 use hydrodrive_core::params::{DEFAULT_PRESET, Params, PresetSource, row};
-use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::sim::{SimError, Simulation};
 use hydrodrive_core::trace::M3_S_TO_LPM;
 
 /// Where an instance is in the FMI 2.0 co-simulation state machine.
@@ -84,6 +84,14 @@ pub struct Instance {
     /// The stages of the start-up the preset runs by its own laws, and until when they hold
     /// (the first instant an input was set, after which the future is the importer's).
     preview: Option<(Stages, f64)>,
+}
+
+/// Why the simulation stopped, in the FMU's words (it keeps no trace to speak of).
+fn solver_reason(e: &SimError) -> String {
+    match e {
+        SimError::Solver(s) => s.to_string(),
+        other => other.to_string(),
+    }
 }
 
 /// The longest run the stage preview is solved for [s]: a start-up's stages lie in its first
@@ -284,7 +292,7 @@ impl Instance {
             sim.set_inputs_at(self.t_s, inputs)
                 .map_err(|e| FmuError::Solver {
                     t_s: self.t_s,
-                    reason: e.to_string(),
+                    reason: solver_reason(&e),
                 })?;
         }
         let target = self.t_s + h_s;
@@ -295,7 +303,7 @@ impl Instance {
         sim.advance_past(target, horizon)
             .map_err(|e| FmuError::Solver {
                 t_s: sim.t_s(),
-                reason: e.to_string(),
+                reason: solver_reason(&e),
             })?;
         self.t_s = target;
         Ok(())
