@@ -717,3 +717,146 @@ fn a_measured_recording_is_drawn_over_the_plots_and_fitted() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Any clicking leaves the explorer working: seeded random events (clicks on every button,
+/// checkbox, radio and combo box, drags across knobs and plots, slider values, Escape, mode, view
+/// and preset switches, pins, Live runs paused and restarted), then no panic, every drawn value
+/// finite and memory bounded. `HYDRODRIVE_CLICKS=50000 cargo test --release --test ui clicking`
+/// runs a longer one.
+#[test]
+fn any_clicking_leaves_the_explorer_working() {
+    use egui::accesskit::Role;
+    use egui_kittest::kittest::NodeT;
+    use hydrodrive::app::views::View;
+    let events: usize = std::env::var("HYDRODRIVE_CLICKS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2500);
+    let params = preset("paper-160-ideal");
+    // No renderer: the UI logic alone, so thousands of frames take seconds.
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_max_steps(4)
+        .build_eframe(move |_cc| ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0));
+    h.run_steps(2);
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    // What a click may not do in a test: write files into the tree, or start a Rerun viewer.
+    let harmless = |label: &str| !matches!(label, "Save" | "Stream to Rerun");
+    let views = [
+        View::Traces,
+        View::Schematic,
+        View::Energy,
+        View::Spectrum,
+        View::Sweep,
+        View::Sensitivity,
+    ];
+    let presets: Vec<&str> = hydrodrive_core::params::SHIPPED_PRESETS
+        .iter()
+        .map(|(n, _)| *n)
+        .collect();
+    for _ in 0..events {
+        let r = next();
+        match r % 12 {
+            0..=3 => {
+                let roles = [
+                    Role::Button,
+                    Role::CheckBox,
+                    Role::RadioButton,
+                    Role::ComboBox,
+                ];
+                let role = roles[(r >> 8) as usize % roles.len()];
+                let nodes: Vec<_> = h
+                    .query_all_by_role(role)
+                    .filter(|n| harmless(n.accesskit_node().label().as_deref().unwrap_or("")))
+                    .collect();
+                if !nodes.is_empty() {
+                    nodes[(r >> 16) as usize % nodes.len()].click();
+                }
+            }
+            4 | 5 => {
+                let at = |v: u64| {
+                    egui::pos2(
+                        (v % SIZE[0] as u64) as f32,
+                        ((v >> 20) % SIZE[1] as u64) as f32,
+                    )
+                };
+                let (a, b) = (at(r >> 4), at(next()));
+                h.hover_at(a);
+                h.drag_at(a);
+                h.run_steps(1);
+                h.hover_at(b);
+                h.run_steps(1);
+                h.drop_at(b);
+            }
+            6 => {
+                let sliders: Vec<_> = h.query_all_by_role(Role::Slider).collect();
+                if !sliders.is_empty() {
+                    let s = &sliders[(r >> 16) as usize % sliders.len()];
+                    let node = s.accesskit_node();
+                    let (lo, hi) = (
+                        node.min_numeric_value().unwrap_or(0.0),
+                        node.max_numeric_value().unwrap_or(1.0),
+                    );
+                    let f = ((r >> 24) % 1001) as f64 / 1000.0;
+                    s.set_value_accesskit(lo + f * (hi - lo));
+                }
+            }
+            7 => h.key_press(egui::Key::Escape),
+            8 => h
+                .state_mut()
+                .set_view(views[(r >> 8) as usize % views.len()]),
+            9 => {
+                let mode = if r & 0x100 == 0 {
+                    RunMode::Live
+                } else {
+                    RunMode::Transient
+                };
+                h.state_mut().set_run_mode(mode);
+            }
+            10 => {
+                let name = presets[(r >> 8) as usize % presets.len()];
+                h.state_mut().load_preset(name).expect("ships");
+            }
+            _ => {
+                if r & 0x100 == 0 {
+                    h.state_mut().pin_current();
+                } else {
+                    h.state_mut().unpin_last();
+                }
+            }
+        }
+        h.run_steps(1);
+    }
+    h.run_steps(3);
+    let app = h.state_mut();
+    let tr = app.trace();
+    for c in tr.columns() {
+        assert!(
+            c.iter().all(|x| x.is_finite()),
+            "every drawn value is finite"
+        );
+    }
+    let window_rows = 2 * (hydrodrive::app::engine::LIVE_WINDOW_S / 5e-4) as usize + 1000;
+    assert!(
+        tr.len() <= window_rows,
+        "the trace stays bounded: {} rows",
+        tr.len()
+    );
+    assert!(
+        app.pins().len() <= hydrodrive::app::MAX_PINS,
+        "pins are bounded: {}",
+        app.pins().len()
+    );
+    for pin in app.pins() {
+        assert!(pin.trace.len() <= window_rows);
+    }
+    if let Some(s) = app.summary() {
+        assert!(s.peak_p1_mpa.is_finite() && s.steady_n2_rpm.mean.is_finite());
+    }
+}

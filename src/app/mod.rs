@@ -51,6 +51,9 @@ pub struct Settings {
     pub rate: Rate,
 }
 
+/// The most runs kept pinned at once; pinning one more lets the oldest go.
+pub const MAX_PINS: usize = 12;
+
 /// A run kept on the plots for comparison.
 pub struct Pin {
     pub label: String,
@@ -314,11 +317,20 @@ impl ExplorerApp {
                 trace: Box::new(self.trace.clone()),
             });
         }
+        if self.pins.len() >= MAX_PINS {
+            // The oldest makes way: a pin keeps a whole run (a live one up to 6.4 MB).
+            self.pins.remove(0);
+        }
         self.pins.push(Pin {
             label,
             colour,
             trace: self.trace.clone(),
         });
+    }
+
+    /// Removes the newest pin, if any.
+    pub fn unpin_last(&mut self) {
+        self.pins.pop();
     }
 
     /// Turns "Stream to Rerun" on (to `stream_url`) or off.
