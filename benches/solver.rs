@@ -183,6 +183,7 @@ fn calibration(c: &mut Criterion) {
             "valve.damping_n_s_per_m".into(),
         ],
         sigma: vec![("p1_mpa".into(), 0.2), ("n2_rpm".into(), 1.0)],
+        ..FitOptions::default()
     };
     group.bench_function("fit of 2 parameters to a 1.5 s recording (p1, n2)", |b| {
         b.iter(|| fit(black_box(&base), &data, &opts, &|_| {}, &never).expect("fits"))

@@ -403,6 +403,23 @@ fn fit_recovers_a_value_from_a_recording_and_refuses_bad_data_in_one_line() {
         "the preset's own tolerance"
     );
 
+    // A fit stopped before it converges says so, with its best point, and exits 1.
+    let o = hydrodrive(&[
+        "fit",
+        "--data",
+        data.to_str().expect("utf-8"),
+        "--free",
+        "fluid.air_content_pct,valve.damping_n_s_per_m",
+        "--max-runs",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("did NOT converge") && text.contains("its best point"),
+        "{text}"
+    );
+
     for (text, needle) in [
         ("t_s,p1_mpa\n0,1\n0.1,NaN\n", "row 3, column p1_mpa"),
         ("t_s,p1_mpa\n0,1\n0,2\n", "time must increase"),

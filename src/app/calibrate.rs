@@ -306,6 +306,7 @@ impl FitPanel {
         let opts = FitOptions {
             free: self.free.iter().map(|k| (*k).to_owned()).collect(),
             sigma: Vec::new(),
+            ..FitOptions::default()
         };
         self.error = None;
         self.job = Some(Job::spawn(move |done, cancel| {

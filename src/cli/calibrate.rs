@@ -48,6 +48,9 @@ pub struct FitArgs {
     /// Write the fitted preset as TOML.
     #[arg(long, value_name = "PATH")]
     pub out: Option<PathBuf>,
+    /// The most model runs the fit may take (default 400); it stops there, unconverged.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub max_runs: Option<u32>,
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -222,6 +225,7 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
     let opts = FitOptions {
         free: args.free.iter().map(|k| k.trim().to_owned()).collect(),
         sigma,
+        max_solves: args.max_runs.map(|n| n as usize),
     };
     let started = std::time::Instant::now();
     let result =

@@ -230,6 +230,9 @@ pub struct FitOptions {
     pub free: Vec<String>,
     /// Noise levels given for columns (the rest are estimated).
     pub sigma: Vec<(String, f64)>,
+    /// The most runs the fit may take ([`MAX_SOLVES`] when `None`); a fit that needs more
+    /// stops there, unconverged, at its best point.
+    pub max_solves: Option<usize>,
 }
 
 /// Why a fit could not start or run.
@@ -283,6 +286,7 @@ struct Problem<'a> {
     sigma: Vec<f64>,
     x: DVector<f64>,
     solves: &'a Cell<usize>,
+    max_solves: usize,
     progress: &'a dyn Fn(usize),
     cancel: &'a AtomicBool,
     cache: RefCell<Option<(DVector<f64>, DVector<f64>)>>,
@@ -303,7 +307,7 @@ impl Problem<'_> {
     }
 
     fn residuals_at(&self, x: &DVector<f64>) -> Option<DVector<f64>> {
-        if self.cancel.load(Ordering::Relaxed) || self.solves.get() >= MAX_SOLVES {
+        if self.cancel.load(Ordering::Relaxed) || self.solves.get() >= self.max_solves {
             return None;
         }
         if let Some((cx, r)) = self.cache.borrow().as_ref()
@@ -449,6 +453,7 @@ pub fn fit(
         sigma: weights.iter().map(|w| w.sigma).collect(),
         x: x0.clone(),
         solves: &solves,
+        max_solves: opts.max_solves.unwrap_or(MAX_SOLVES),
         progress,
         cancel,
         cache: RefCell::new(None),

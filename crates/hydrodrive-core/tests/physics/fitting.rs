@@ -55,6 +55,7 @@ fn recovers(data: &Measured) {
     let opts = FitOptions {
         free: TRUTH.iter().map(|(k, _)| (*k).to_owned()).collect(),
         sigma: Vec::new(),
+        ..FitOptions::default()
     };
     let result = fit(&base, data, &opts, &|_| {}, &AtomicBool::new(false)).expect("fits");
     assert!(result.converged, "{}", result.termination);
@@ -120,6 +121,7 @@ fn bad_recordings_are_refused_with_one_clear_reason() {
     let opts = FitOptions {
         free: TRUTH.iter().map(|(k, _)| (*k).to_owned()).collect(),
         sigma: Vec::new(),
+        ..FitOptions::default()
     };
     let e = fit(
         &Params::default(),
