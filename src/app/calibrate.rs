@@ -479,12 +479,7 @@ fn result_ui(ui: &mut egui::Ui, r: &FitResult) {
             .color(Color32::from_rgb(190, 120, 0)),
         );
     }
-    let unit = |c: &str| {
-        hydrodrive_core::signals::Signal::ALL
-            .into_iter()
-            .find(|s| s.column_name() == c)
-            .map_or("", |s| s.unit())
-    };
+    let unit = |c: &str| hydrodrive_core::signals::Signal::by_column(c).map_or("", |s| s.unit());
     let rms: Vec<String> = r
         .rms
         .iter()

@@ -304,10 +304,7 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
             .iter()
             .zip(&result.weights)
             .map(|((c, v), w)| {
-                let unit = hydrodrive_core::signals::Signal::ALL
-                    .into_iter()
-                    .find(|s| s.column_name() == *c)
-                    .map_or("", |s| s.unit());
+                let unit = hydrodrive_core::signals::Signal::by_column(c).map_or("", |s| s.unit());
                 format!(
                     "{c} {} {unit} (σ {} {unit}, {})",
                     significant(*v),

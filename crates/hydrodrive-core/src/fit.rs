@@ -107,7 +107,7 @@ impl Measured {
         for (i, name) in header.iter().enumerate() {
             if i == time || name == "stage" {
                 continue;
-            } else if let Some(s) = Signal::ALL.into_iter().find(|s| s.column_name() == name) {
+            } else if let Some(s) = Signal::by_column(name) {
                 picked.push((i, s));
             } else {
                 return Err(DataError::UnknownColumn {

@@ -116,6 +116,11 @@ impl Signal {
         }
     }
 
+    /// The signal whose column is named `name` (`p1_mpa`, …).
+    pub fn by_column(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.column_name() == name)
+    }
+
     /// This signal of the outputs at one instant, in its unit (the same arithmetic as
     /// [`Self::value`], so an instant and a trace row agree to the bit).
     pub fn of(self, o: &Outputs) -> f64 {
