@@ -3,6 +3,7 @@
 //! that knob), and fitting to a measured recording (drawn over the trace plots; Fit runs in the
 //! background with progress and cancel, then sets the knobs and shows the intervals).
 
+use super::job::Job;
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Bar, BarChart, GridMark, Legend, Plot, PlotTransform};
 use hydrodrive_core::fit::{self, FitError, FitOptions, FitResult, Measured};
@@ -10,9 +11,7 @@ use hydrodrive_core::params::Params;
 use hydrodrive_core::params::table::{Group, Origin, ROWS, row};
 use hydrodrive_core::sensitivity::{self, Figure, Sensitivity, SensitivityError};
 use std::collections::BTreeSet;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::thread::JoinHandle;
+use std::sync::atomic::Ordering;
 
 /// Where the knob a click asked for is kept (egui's temporary memory): the knobs panel opens its
 /// group and marks it.
@@ -26,30 +25,6 @@ pub fn focus_knob(ctx: &egui::Context, key: &'static str) {
         d.insert_temp(egui::Id::unique(FOCUS_ID), key);
         d.insert_temp(egui::Id::unique(FOCUS_OPEN_ID), true);
     });
-}
-
-/// A computation on its own thread, with a counter of the runs done and a cancel flag.
-struct Job<T> {
-    handle: JoinHandle<T>,
-    done: Arc<AtomicUsize>,
-    cancel: Arc<AtomicBool>,
-}
-
-impl<T: Send + 'static> Job<T> {
-    fn spawn(f: impl FnOnce(&AtomicUsize, &AtomicBool) -> T + Send + 'static) -> Self {
-        let done = Arc::new(AtomicUsize::new(0));
-        let cancel = Arc::new(AtomicBool::new(false));
-        let (d, c) = (done.clone(), cancel.clone());
-        Self {
-            handle: std::thread::spawn(move || f(&d, &c)),
-            done,
-            cancel,
-        }
-    }
-
-    fn finished(&self) -> bool {
-        self.handle.is_finished()
-    }
 }
 
 /// The Sensitivity view's state.

@@ -8,6 +8,7 @@
 pub mod calibrate;
 pub mod controls;
 pub mod engine;
+pub mod job;
 pub mod plots;
 pub mod schematic;
 pub mod stream;

@@ -2,15 +2,15 @@
 //! cores with progress, shown as a curve family (one curve per value of the second parameter);
 //! a click on a point loads that run into the explorer.
 
+use super::job::Job;
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 use hydrodrive_core::params::table::{self, Row};
 use hydrodrive_core::params::{Params, PresetSource};
 use hydrodrive_core::summary::Summary;
 use hydrodrive_core::sweep::{Variation, plan, run};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, LazyLock};
-use std::thread::JoinHandle;
+use std::sync::LazyLock;
+use std::sync::atomic::Ordering;
 
 /// The parameters a sweep can vary: the parameter table's rows with a sweep range.
 static KEYS: LazyLock<Vec<&'static Row>> = LazyLock::new(|| table::sweep_rows().collect());
@@ -71,12 +71,6 @@ pub struct Point {
     pub summary: Option<Summary>,
 }
 
-struct Job {
-    handle: JoinHandle<Vec<Point>>,
-    done: Arc<AtomicUsize>,
-    total: usize,
-}
-
 /// The sweep panel's state.
 pub struct SweepPanel {
     key: usize,
@@ -89,7 +83,7 @@ pub struct SweepPanel {
     to2: f64,
     count2: usize,
     metric: Metric,
-    job: Option<Job>,
+    job: Option<(Job<Vec<Point>>, usize)>,
     pub points: Vec<Point>,
     pub error: Option<String>,
     /// Where the result plot drew last: plot coordinates to screen points.
@@ -164,12 +158,10 @@ impl SweepPanel {
             }
         };
         let (k1, k2) = (KEYS[self.key].key, self.key2.map(|k| KEYS[k].key));
-        let done = Arc::new(AtomicUsize::new(0));
         let total = planned.len();
-        let counter = done.clone();
-        let handle = std::thread::spawn(move || {
+        let job = Job::spawn(move |done, _| {
             let runs = run(planned, &|| {
-                counter.fetch_add(1, Ordering::Relaxed);
+                done.fetch_add(1, Ordering::Relaxed);
             });
             runs.into_iter()
                 .map(|r| {
@@ -185,20 +177,16 @@ impl SweepPanel {
                 .collect()
         });
         self.points.clear();
-        self.job = Some(Job {
-            handle,
-            done,
-            total,
-        });
+        self.job = Some((job, total));
     }
 
     /// Collects a finished sweep; returns the progress `(done, total)` of a running one.
     pub fn poll(&mut self) -> Option<(usize, usize)> {
-        let job = self.job.as_ref()?;
-        if !job.handle.is_finished() {
-            return Some((job.done.load(Ordering::Relaxed), job.total));
+        let (job, total) = self.job.as_ref()?;
+        if !job.finished() {
+            return Some((job.done.load(Ordering::Relaxed), *total));
         }
-        if let Some(job) = self.job.take() {
+        if let Some((job, _)) = self.job.take() {
             match job.handle.join() {
                 Ok(points) => self.points = points,
                 Err(_) => self.error = Some("the sweep's thread failed".to_owned()),
