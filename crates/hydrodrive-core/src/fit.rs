@@ -543,23 +543,39 @@ pub fn fit(
             Vec::new(),
         ),
     };
-    let model = model_at(&params, data);
-    let rms = data
-        .columns
-        .iter()
-        .enumerate()
-        .map(|(c, (s, measured))| {
-            let value = model.as_ref().map_or(f64::NAN, |m| {
-                let sum: f64 = m[c]
-                    .iter()
-                    .zip(measured)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum();
-                (sum / measured.len() as f64).sqrt()
-            });
-            (s.column_name(), value)
-        })
-        .collect();
+    // The residuals at the optimum are (model − measured)/σ: the RMS per column is read from
+    // them; only a fit stopped by its run limit (no residuals left to compute) solves once more.
+    let n = data.t_s.len();
+    let rms = match &residuals {
+        Some(r) => data
+            .columns
+            .iter()
+            .zip(&weights)
+            .enumerate()
+            .map(|(c, ((s, _), w))| {
+                let sum: f64 = r.rows(c * n, n).iter().map(|x| (x * w.sigma).powi(2)).sum();
+                (s.column_name(), (sum / n as f64).sqrt())
+            })
+            .collect(),
+        None => {
+            let model = model_at(&params, data);
+            data.columns
+                .iter()
+                .enumerate()
+                .map(|(c, (s, measured))| {
+                    let value = model.as_ref().map_or(f64::NAN, |m| {
+                        let sum: f64 = m[c]
+                            .iter()
+                            .zip(measured)
+                            .map(|(a, b)| (a - b) * (a - b))
+                            .sum();
+                        (sum / n as f64).sqrt()
+                    });
+                    (s.column_name(), value)
+                })
+                .collect()
+        }
+    };
     let converged = report.termination.was_successful() && residuals.is_some();
     Ok(FitResult {
         params,
