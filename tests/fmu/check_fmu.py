@@ -115,6 +115,16 @@ def slave(name):
     return s
 
 
+def stepped(name, stop_time):
+    """An instance initialised and stepped once, 10 ms."""
+    s = slave(name)
+    s.setupExperiment(startTime=0.0, stopTime=stop_time)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    return s
+
+
 def refused(name, call, needle):
     messages.clear()
     try:
@@ -131,21 +141,13 @@ s = slave("bad-value")
 refused("a parameter out of range", lambda: s.setReal([vr["valve.preload_mm"]], [-1.0]), "valve.preload_mm")
 s.freeInstance()
 
-s = slave("after-terminate")
-s.setupExperiment(startTime=0.0, stopTime=0.1)
-s.enterInitializationMode()
-s.exitInitializationMode()
-s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+s = stepped("after-terminate", stop_time=0.1)
 s.terminate()
 refused("fmi2DoStep after fmi2Terminate",
         lambda: s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01), "after fmi2Terminate")
 s.freeInstance()
 
-s = slave("solver-failure")
-s.setupExperiment(startTime=0.0, stopTime=1.0)
-s.enterInitializationMode()
-s.exitInitializationMode()
-s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+s = stepped("solver-failure", stop_time=1.0)
 s.setReal([vr["pump_feed_lpm"]], [SOLVER_BREAKING_FEED_LPM])
 refused("a solver failure",
         lambda: s.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.01), "the simulation failed")
