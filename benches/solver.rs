@@ -157,7 +157,7 @@ fn calibration(c: &mut Criterion) {
     let never = AtomicBool::new(false);
     let mut group = c.benchmark_group("calibration paper-160-ideal");
     group.sample_size(10);
-    group.bench_function("sensitivity table (every parameter, 8 figures)", |b| {
+    group.bench_function("sensitivity table (every parameter, 7 figures)", |b| {
         b.iter(|| compute(black_box(&base), &|_, _| {}, &never).expect("solves"))
     });
     // A recording of p1 and n2 every 2 ms over 1.5 s, made with two values changed.
