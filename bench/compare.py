@@ -1,17 +1,20 @@
 #!/usr/bin/env python3
-"""hydrodrive against its peers: scipy solve_ivp (LSODA, Radau) and SUNDIALS CVODE.
+"""hydrodrive against its peers: scipy solve_ivp (LSODA, Radau) and SUNDIALS CVODE with a Python
+right-hand side, and diffsol (BDF, SDIRK) and CVODE on hydrodrive's compiled model.
 
-Runs hydrodrive and every peer (bench/peers/) on the same presets, in the same run, over the
-same tolerances, and prints per run: wall time, right-hand-side evaluations, located events,
-and the errors in peak p1, t_close and the p1 trace (RMS over hydrodrive's 0.5 ms grid) against
-a reference, hydrodrive at rel_tol 1e-11. Then the time ratio at equal accuracy, and a
-work-precision picture (error against wall time, log-log, one panel per preset).
+Runs hydrodrive and every peer (bench/peers/, and the `solver-peers` binary of bench/solvers/) on
+the same presets, in the same run, over the same tolerances, and prints per run: wall time,
+right-hand-side evaluations, located events, and the errors in peak p1, t_close and the p1 trace
+(RMS over hydrodrive's 0.5 ms grid) against a reference, hydrodrive at rel_tol 1e-11. Then the
+time ratio at equal accuracy, and a work-precision picture (error against wall time, log-log, one
+panel per preset).
 
 Timing: hydrodrive's own `wall_time_s` (the in-process solve, sampling and books included, no
 process start), the best of the solves that fill about 0.25 s in one process (`run --repeat N`);
 the peers' solve loop (integration, sampling, peak; not the imports or the preset read), the
-best of up to five repeats within 1.5 s. Both bests are so taken over a comparable stretch of
-wall time.
+best of up to five repeats within 1.5 s; the compiled peers (bench/solvers: diffsol BDF, diffsol
+SDIRK = ESDIRK34, CVODE compiled) the same rule as hydrodrive, in their own process (solver set-up,
+integration, sampling, peak). The bests are so taken over a comparable stretch of wall time.
 Every run uses rtol as given and atol = rtol * (a size per state), hydrodrive's rule.
 
 Equal accuracy (the rule): E* is hydrodrive's RMS p1 error at its default rel_tol (the preset's
@@ -40,14 +43,21 @@ PRESETS = ["paper-160-ideal", "paper-160-operating"]
 TOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]
 TOLS_QUICK = [1e-3, 1e-5, 1e-7]
 REF_TOL = 1e-11
-PEERS = ["scipy LSODA", "scipy Radau", "CVODE"]
+PY_PEERS = ["scipy LSODA", "scipy Radau", "CVODE"]
+# The compiled peers: hydrodrive's own Rust model (rhs, analytic Jacobian, events, modes) solved by
+# library integrators, rows of `solver-peers` (bench/solvers/src/main.rs), by their --solver names.
+COMPILED_PEERS = {"diffsol BDF": "diffsol-bdf", "diffsol SDIRK": "diffsol-sdirk",
+                  "CVODE compiled": "cvode"}
+PEERS = PY_PEERS + list(COMPILED_PEERS)
 HD_BUDGET_S = 0.25  # wall time of hydrodrive's timed solves per case (see hd_case)
 
 
-def check_imports():
+def check_imports(python_peers=True):
     missing = []
-    for mod, pip in [("numpy", "numpy"), ("scipy", "scipy"), ("matplotlib", "matplotlib"),
-                     ("scikits_odes_sundials", "scikits-odes-sundials==3.0.0")]:
+    mods = [("numpy", "numpy"), ("matplotlib", "matplotlib")]
+    if python_peers:
+        mods += [("scipy", "scipy"), ("scikits_odes_sundials", "scikits-odes-sundials==3.0.0")]
+    for mod, pip in mods:
         try:
             __import__(mod)
         except ImportError:
@@ -135,6 +145,30 @@ def peer_case(name, drive, tol, max_repeats):
     return best
 
 
+def compiled_cases(peers_bin, preset, tols, names, quick):
+    """One `solver-peers` process for the compiled peers `names` on `preset` over `tols`: a run
+    dict per (name, tol), with its p1 trace on hydrodrive's grid (errors are added here, against
+    the same reference as every other row)."""
+    cmd = [peers_bin, "--preset", preset, "--trace", "--format", "jsonl",
+           "--budget", str(HD_BUDGET_S), "--repeats", "3" if quick else "7"]
+    for n in names:
+        cmd += ["--solver", COMPILED_PEERS[n]]
+    for tol in tols:
+        cmd += ["--rtol", f"{tol:g}"]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    found = {}
+    for line in out.splitlines():
+        r = json.loads(line)
+        if r["solver"] == "reference":
+            continue
+        if "failed" not in r:
+            import numpy as np
+            r["p1_mpa"] = np.asarray(r["p1_mpa"])
+        found[(r["solver"], r["rtol"])] = r
+    return {(n, j): found.get((n, tol), {"solver": n, "rtol": tol, "failed": "no row"})
+            for n in names for j, tol in enumerate(tols)}
+
+
 def keep_faster(runs, j, r):
     """Keeps in runs[j] the faster of the run there and `r` (a failed run only if nothing else),
     noting every pass's time in `walls_s`."""
@@ -180,6 +214,13 @@ def cost_at_error(runs, target, key="wall_s"):
 
 # ---- output ----------------------------------------------------------------------------------
 
+def fmt_ratio(x, width=8):
+    """A time ratio: whole numbers from 10 on, two decimals below (the compiled peers are near 1)."""
+    if x is None or math.isnan(x):
+        return f"{'nan':>{width}}"
+    return f"{x:{width}.0f}" if x >= 10 else f"{x:{width}.2f}"
+
+
 def fmt_e(x):
     return "     nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:8.1e}"
 
@@ -187,19 +228,19 @@ def fmt_e(x):
 def print_table(preset, ref, runs_by_solver, hd_by_tol):
     print(f"\n## {preset}   reference: hydrodrive rel_tol {REF_TOL:g}: peak p1 "
           f"{ref['peak_p1_mpa']:.6f} MPa, t_close {ref['t_close_s']:.6f} s")
-    print(f"{'solver':<12} {'rtol':>6} {'wall ms':>9} {'RHS evals':>10} {'events':>6} "
+    print(f"{'solver':<14} {'rtol':>6} {'wall ms':>9} {'RHS evals':>10} {'events':>6} "
           f"{'peak err':>9} {'t_close':>9} {'p1 RMS':>9} {'peer/hd':>8} {'spread':>7}")
-    print(f"{'':<12} {'':>6} {'':>9} {'':>10} {'':>6} {'MPa':>9} {'err s':>9} {'err MPa':>9} "
+    print(f"{'':<14} {'':>6} {'':>9} {'':>10} {'':>6} {'MPa':>9} {'err s':>9} {'err MPa':>9} "
           f"{'time':>8}")
     for solver, runs in runs_by_solver.items():
         for r in runs:
             if "failed" in r:
-                print(f"{solver:<12} {r['rtol']:>6.0e}   failed: {r['failed'][:60]}")
+                print(f"{solver:<14} {r['rtol']:>6.0e}   failed: {r['failed'][:60]}")
                 continue
             hd = hd_by_tol.get(r["rtol"])
-            ratio = "" if solver == "hydrodrive" or hd is None else f"{r['wall_s'] / hd['wall_s']:8.0f}"
+            ratio = "" if solver == "hydrodrive" or hd is None else fmt_ratio(r['wall_s'] / hd['wall_s'])
             w = r.get("walls_s") or [r["wall_s"]]
-            print(f"{solver:<12} {r['rtol']:>6.0e} {r['wall_s'] * 1e3:9.3f} {r['rhs_evals']:10d} "
+            print(f"{solver:<14} {r['rtol']:>6.0e} {r['wall_s'] * 1e3:9.3f} {r['rhs_evals']:10d} "
                   f"{r['events']:6d}  {fmt_e(r['err_peak_mpa'])} {fmt_e(r['err_t_close_s'])} "
                   f"{fmt_e(r['err_rms_mpa'])} {ratio:>8} {max(w) / min(w):6.2f}x")
 
@@ -209,17 +250,19 @@ def plot(results, path, default_tol):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    style = {"hydrodrive": ("C3", "o"), "scipy LSODA": ("C0", "s"),
-             "scipy Radau": ("C2", "^"), "CVODE": ("C1", "D")}
-    fig, axes = plt.subplots(1, len(results), figsize=(10, 4.2), dpi=80)
+    style = {"hydrodrive": ("C3", "o", "-"), "scipy LSODA": ("C0", "s", "-"),
+             "scipy Radau": ("C2", "^", "-"), "CVODE": ("C1", "D", "-"),
+             "diffsol BDF": ("C4", "v", "--"), "diffsol SDIRK": ("C5", "P", "--"),
+             "CVODE compiled": ("C1", "d", "--")}
+    fig, axes = plt.subplots(1, len(results), figsize=(11, 4.6), dpi=80)
     for ax, (preset, res) in zip(axes, results.items()):
         for solver, runs in res["runs"].items():
             pts = [(r["wall_s"], r["err_rms_mpa"], r["rtol"]) for r in runs if "failed" not in r]
             if not pts:
                 continue
-            c, m = style[solver]
+            c, m, ls = style[solver]
             ax.loglog([p[0] for p in pts], [p[1] for p in pts], marker=m, color=c, ms=4,
-                      lw=1.2, label=solver)
+                      lw=1.2, ls=ls, label=solver)
             if solver == "hydrodrive":
                 for t, e, tol in pts:
                     ax.annotate(f"{tol:.0e}", (t, e), textcoords="offset points", xytext=(4, 3),
@@ -233,9 +276,10 @@ def plot(results, path, default_tol):
         ax.set_ylabel("RMS error of the p1 trace [MPa]")
         ax.grid(True, which="major", lw=0.4, alpha=0.6)
         ax.tick_params(labelsize=8)
-    axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].legend(fontsize=7, loc="upper right")
     fig.suptitle("Work-precision: rtol 1e-3 ... 1e-9, reference hydrodrive rtol 1e-11 "
-                 "(star, dotted: hydrodrive at its default 1e-5)", fontsize=9)
+                 "(star, dotted: hydrodrive at its default 1e-5; dashed: the compiled peers, "
+                 "hydrodrive's Rust model)", fontsize=9)
     fig.tight_layout()
     os.makedirs(os.path.dirname(path), exist_ok=True)
     fig.savefig(path, dpi=80, pil_kwargs={"optimize": True})
@@ -253,9 +297,23 @@ def main():
     ap.add_argument("--json", help="also write every number (not the traces) to this file")
     ap.add_argument("--passes", type=int, default=3,
                     help="time every case this many times, a pass apart, and keep its fastest")
+    ap.add_argument("--solver-peers", default=os.environ.get("SOLVER_PEERS",
+                    os.path.join(ROOT, "target", "release", "solver-peers")),
+                    help="the solver-peers binary of bench/solvers (the compiled peers)")
+    ap.add_argument("--no-python-peers", action="store_true",
+                    help="only hydrodrive and the compiled peers (no scipy, no scikits-odes)")
+    ap.add_argument("--no-compiled-peers", action="store_true",
+                    help="only hydrodrive and the Python peers")
     args = ap.parse_args()
-    check_imports()
-    import numpy as np
+    global PEERS
+    py_peers = [] if args.no_python_peers else PY_PEERS
+    compiled = [] if args.no_compiled_peers else list(COMPILED_PEERS)
+    PEERS = py_peers + compiled
+    check_imports(python_peers=bool(py_peers))
+    if compiled and not os.access(args.solver_peers, os.X_OK):
+        sys.exit(f"no solver-peers binary at {args.solver_peers}: build it with\n"
+                 "  cargo build --release --locked -p hydrodrive-solver-peers --features cvode\n"
+                 "or pass --no-compiled-peers")
     from model import Drive, load_preset, t_close
 
     hd = args.hydrodrive
@@ -290,7 +348,14 @@ def main():
                     log(f"pass {k + 1}/{passes} {preset}: hydrodrive rtol {tol:g}")
                     keep_faster(runs["hydrodrive"], j,
                                 add_errors(hd_case(hd, preset, tol, hd_repeats, tmp), ref))
-                for name in PEERS:
+                if compiled:
+                    t0 = time.perf_counter()
+                    for (name, j), r in compiled_cases(args.solver_peers, preset, tols, compiled,
+                                                       args.quick).items():
+                        keep_faster(runs[name], j, add_errors(r, ref))
+                    log(f"pass {k + 1}/{passes} {preset}: compiled peers: "
+                        f"{time.perf_counter() - t0:.1f} s")
+                for name in py_peers:
                     for j, tol in enumerate(tols):
                         t0 = time.perf_counter()
                         r = add_errors(peer_case(name, res["drive"], tol, peer_repeats), ref)
@@ -306,7 +371,7 @@ def main():
 
     print("\n## Time at equal accuracy (rule: bench/compare.py header; E* = hydrodrive's RMS p1 "
           "error at its default rel_tol)")
-    print(f"{'preset':<20} {'E* MPa':>8} {'hd ms':>7}  " + "  ".join(f"{p:>22}" for p in PEERS))
+    print(f"{'preset':<20} {'E* MPa':>8} {'hd ms':>7}  " + "  ".join(f"{p:>24}" for p in PEERS))
     summary = {}
     for preset, res in results.items():
         hd_def = next(r for r in res["runs"]["hydrodrive"] if r["rtol"] == res["default_tol"])
@@ -320,8 +385,8 @@ def main():
             summary[preset][p] = {"time_s": t, "bound": bound, "ratio": ratio,
                                   "rhs_evals": n, "rhs_bound": nbound}
             b = "" if bound == "=" else bound
-            cells.append(f"{t * 1e3:8.1f} ms  {b:>2}{ratio:6.0f}x")
-        print(f"{preset:<20} {target:8.1e} {hd_def['wall_s'] * 1e3:7.3f}  " + "  ".join(f"{c:>22}" for c in cells))
+            cells.append(f"{t * 1e3:8.2f} ms  {b:>2}{fmt_ratio(ratio, 6)}x")
+        print(f"{preset:<20} {target:8.1e} {hd_def['wall_s'] * 1e3:7.3f}  " + "  ".join(f"{c:>24}" for c in cells))
     print("(each peer cell: the peer's time at E*, and peer time / hydrodrive time; '<=' an upper, "
           "'>=' a lower bound)")
     print("RHS evaluations at E* (the same rule on evaluations; the language-neutral view):")
@@ -334,8 +399,18 @@ def main():
             cells.append(f"{b}{s['rhs_evals']:.0f} ({s['rhs_evals'] / hd_def['rhs_evals']:.2f}x)")
         print(f"  {preset:<20} hydrodrive {hd_def['rhs_evals']}   " + "   ".join(
             f"{p} {c}" for p, c in zip(PEERS, cells)))
-    print("targets: >= 100x scipy LSODA, > 1x CVODE:")
-    for preset, s in summary.items():
+    if compiled:
+        print("hydrodrive against the compiled peers at E* (peer time / hydrodrive time; > 1: "
+              "hydrodrive faster):")
+        for preset, s in summary.items():
+            print(f"  {preset:<20} " + ",  ".join(
+                f"{p} {s[p]['bound'] if s[p]['bound'] != '=' else ''}{fmt_ratio(s[p]['ratio'], 0)}x"
+                for p in compiled))
+    if not py_peers:
+        print("(Python peers skipped: --no-python-peers)")
+    if py_peers:
+        print("targets: >= 100x scipy LSODA, > 1x CVODE:")
+    for preset, s in (summary.items() if py_peers else []):
         lsoda, cv = s["scipy LSODA"], s["CVODE"]
         print(f"  {preset:<20} LSODA {lsoda['bound'] if lsoda['bound'] != '=' else ''}{lsoda['ratio']:.0f}x "
               f"({'met' if lsoda['ratio'] >= 100 else 'NOT met'}),  CVODE "
@@ -349,8 +424,8 @@ def main():
             r = res["runs"][p][-1]
             if "failed" in r:
                 continue
-            print(f"  {preset:<20} {p:<12} rtol {r['rtol']:.0e}: peak p1 {r['peak_p1_mpa']:.7f} MPa "
-                  f"(rel {r['err_peak_mpa'] / ref['peak_p1_mpa']:.1e}), t_close {r['t_close_s']:.7f} s, "
+            print(f"  {preset:<20} {p:<14} rtol {r['rtol']:.0e}: peak p1 {r['peak_p1_mpa']:.7f} MPa "
+                  f"(rel {r['err_peak_mpa'] / ref['peak_p1_mpa']:.1e}), t_close {r['t_close_s'] or float('nan'):.7f} s, "
                   f"p1 RMS {r['err_rms_mpa']:.1e} MPa (rel to peak {r['err_rms_mpa'] / ref['peak_p1_mpa']:.1e}), "
                   f"events {r['events']} (hydrodrive {ref['events']})")
 

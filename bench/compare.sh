@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# hydrodrive against scipy solve_ivp (LSODA, Radau) and SUNDIALS CVODE on paper-160-ideal and
-# paper-160-operating: one table (wall time, RHS evaluations, errors in peak p1, t_close and the
-# p1 trace against hydrodrive at rel_tol 1e-11), the time ratio at equal accuracy, and the
-# work-precision picture screenshots/work_precision.png. See bench/README.md.
+# hydrodrive against scipy solve_ivp (LSODA, Radau) and SUNDIALS CVODE with a Python right-hand
+# side, and against diffsol (BDF, SDIRK) and CVODE on hydrodrive's compiled model (bench/solvers),
+# on paper-160-ideal and paper-160-operating: one table (wall time, RHS evaluations, errors in
+# peak p1, t_close and the p1 trace against hydrodrive at rel_tol 1e-11), the time ratio at equal
+# accuracy, and the work-precision picture screenshots/work_precision.png. See bench/README.md.
 #
-#   bench/compare.sh [--quick]        (--quick: 3 tolerances, fewer repeats)
+#   bench/compare.sh [--quick] [--no-python-peers] [--no-compiled-peers] [--passes N]
+#   (--quick: 3 tolerances, fewer repeats; see bench/compare.py --help)
 #
 # Equal accuracy (the rule for the ratios): E* = hydrodrive's RMS p1 error at its default
 # rel_tol (1e-5). Each peer's runs over rtol 1e-3 ... 1e-9 are reduced to their work-precision
@@ -16,14 +18,28 @@
 #   apt-get install -y libsundials-dev
 #   pip install -r bench/peers/requirements.txt
 # HYDRODRIVE=path/to/hydrodrive uses that binary; unset, target/release/hydrodrive is built with
-# `cargo build --release --locked`.
+# `cargo build --release --locked`. The compiled peers are the binary of bench/solvers, which links
+# the system's SUNDIALS 6.x (libsundials-dev, and libclang-dev for its bindings):
+# SOLVER_PEERS=path/to/solver-peers uses that one; unset, target/release/solver-peers is built with
+# `cargo build --release --locked -p hydrodrive-solver-peers --features cvode` (not a default
+# member of the workspace, and CVODE only with that feature, so neither a plain `cargo build` nor
+# `cargo test --workspace` needs SUNDIALS).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY="${PYTHON:-python3}"
 if ! "$PY" -c 'import sys; assert sys.version_info >= (3, 11)' 2>/dev/null; then
     echo "compare.sh: needs Python >= 3.11 (set PYTHON=...)" >&2; exit 2
 fi
-if ! "$PY" -c 'import numpy, scipy, matplotlib, scikits_odes_sundials' 2>/dev/null; then
+want_py_peers=1 want_compiled=1
+for a in "$@"; do
+    case "$a" in
+        --no-python-peers) want_py_peers=0 ;;
+        --no-compiled-peers) want_compiled=0 ;;
+    esac
+done
+mods='numpy, matplotlib'
+[ "$want_py_peers" = 1 ] && mods='numpy, scipy, matplotlib, scikits_odes_sundials'
+if ! "$PY" -c "import $mods" 2>/dev/null; then
     echo "compare.sh: missing Python packages. Install them with:" >&2
     echo "  apt-get install -y libsundials-dev" >&2
     echo "  $PY -m pip install -r bench/peers/requirements.txt" >&2
@@ -34,4 +50,9 @@ if [ -z "${HYDRODRIVE:-}" ]; then
     HYDRODRIVE=target/release/hydrodrive
 fi
 export HYDRODRIVE
+if [ "$want_compiled" = 1 ] && [ -z "${SOLVER_PEERS:-}" ]; then
+    cargo build --release --locked -p hydrodrive-solver-peers --features cvode
+    SOLVER_PEERS="${CARGO_TARGET_DIR:-target}/release/solver-peers"
+fi
+[ -n "${SOLVER_PEERS:-}" ] && export SOLVER_PEERS
 exec "$PY" bench/compare.py "$@"

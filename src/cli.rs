@@ -359,7 +359,11 @@ fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
     if let Some(dir) = out {
         let files = record::figure::write_paper_figures(&cases, &dir)
             .map_err(|e| Failure::Run(e.to_string()))?;
-        eprintln!("wrote {} figures to {}", files.len(), dir.display());
+        eprintln!(
+            "wrote {} figures to {} (PNG and SVG)",
+            files.len(),
+            dir.display()
+        );
     }
     let failed = rows.iter().filter(|r| !r.pass).count();
     if failed > 0 {

@@ -192,7 +192,22 @@ fn reproduce_passes_and_writes_figures() {
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     let text = stdout(&o);
     assert!(text.contains("peak p1") && !text.contains("FAIL"), "{text}");
-    assert_eq!(std::fs::read_dir(&dir).expect("folder").count(), 10);
+    assert!(
+        text.ends_with('\n'),
+        "the last table line ends with its newline"
+    );
+    assert!(stderr(&o).contains("wrote 10 figures"), "{}", stderr(&o));
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .expect("folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    for ext in [".png", ".svg"] {
+        assert_eq!(
+            names.iter().filter(|n| n.ends_with(ext)).count(),
+            10,
+            "{names:?}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

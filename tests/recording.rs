@@ -2,7 +2,7 @@
 //! `sim_time` timeline, the values against the run's trace, the preset document and the stage
 //! marks), and the paper's figures as PNG.
 
-use hydrodrive::record::figure::write_paper_figures;
+use hydrodrive::record::figure::{Curve, line_chart, write_paper_figures};
 use hydrodrive::record::rerun::{RunRecord, write_rrd};
 use hydrodrive_core::paper::Cases;
 use hydrodrive_core::params::PresetSource;
@@ -198,7 +198,8 @@ fn a_sweep_puts_each_run_under_its_own_subtree() {
 }
 
 #[test]
-fn figures_are_written_as_png() {
+fn figures_are_written_as_png_and_svg_with_continuous_curves() {
+    use resvg::{tiny_skia::Pixmap, usvg};
     let cases = Cases::run().expect("the paper cases run");
     let dir = std::env::temp_dir().join(format!("hydrodrive-figs-{}", std::process::id()));
     let files = write_paper_figures(&cases, &dir).expect("figures");
@@ -212,6 +213,41 @@ fn figures_are_written_as_png() {
             f.display()
         );
         assert!(bytes.len() > 10_000, "{} has content", f.display());
+        let svg = std::fs::read_to_string(f.with_extension("svg")).expect("an SVG beside it");
+        let tree = usvg::Tree::from_str(&svg, &usvg::Options::default())
+            .unwrap_or_else(|e| panic!("{} is a valid SVG: {e}", f.display()));
+        assert!(tree.root().has_children(), "{} draws", f.display());
+        assert!(
+            svg.contains("V2 = 160 cm³"),
+            "the SVG keeps its legend as text"
+        );
     }
+    // The 160 cm³ curve of Fig. 14 alone (blue): it oscillates across the whole run, so every
+    // pixel column of the plot area holds some of it, with no gaps where it runs steeply.
+    let (_, sim) = &cases.operating[0];
+    let tr = sim.trace();
+    let alone = dir.join("fig14_alone.png");
+    let points = (0..tr.len())
+        .map(|i| (tr.t_s[i], tr.p1_pa[i] * 1e-6))
+        .collect();
+    line_chart(
+        &alone,
+        "Fig. 14",
+        "p1, MPa",
+        &[Curve {
+            label: "160",
+            points,
+        }],
+    )
+    .expect("drawn");
+    let png = Pixmap::load_png(&alone).expect("decodes");
+    let blue = |x: u32| {
+        (40..480).any(|y| {
+            let c = png.pixel(x, y).expect("inside").demultiply();
+            i32::from(c.blue()) > i32::from(c.red()) + 60 && c.blue() > 120
+        })
+    };
+    let gaps: Vec<u32> = (100..870).filter(|&x| !blue(x)).collect();
+    assert!(gaps.is_empty(), "columns without the curve: {gaps:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

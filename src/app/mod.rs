@@ -126,6 +126,8 @@ pub struct ExplorerApp {
     frame_dt_s: f32,
     /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
     show_timing: bool,
+    /// Paint the window's background (a test harness clears to transparent)?
+    paint_background: bool,
 }
 
 /// The start-up view's time span [s].
@@ -217,6 +219,7 @@ impl ExplorerApp {
             frame_dt_s: 0.0,
             frame_cpu_s: 0.0,
             show_timing: !matches!(backend_kind, BackendKind::Inline),
+            paint_background: matches!(backend_kind, BackendKind::Inline),
         }
     }
 
@@ -721,13 +724,27 @@ impl ExplorerApp {
         let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
         self.frame_dt_s = smoothed_frame_interval(self.frame_dt_s, dt);
         let ctx = ui.ctx().clone();
-        egui::Panel::top("toolbar").show(ui, |ui| {
-            self.toolbar_ui(ui);
-            ui.separator();
-            self.summary_ui(ui);
-        });
-        egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
+        // One coat for the whole window: the panels are not filled, the window is cleared to
+        // the plots' colour ([`eframe::App::clear_color`]), and in a test harness, which
+        // clears to transparent, one rectangle stands in for the clear.
+        let style = ctx.global_style();
+        if self.paint_background {
+            ui.painter()
+                .rect_filled(ctx.content_rect(), 0.0, style.visuals.extreme_bg_color);
+        }
+        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
+        egui::Panel::top("toolbar")
+            .frame(bare(egui::Frame::side_top_panel(&style)))
+            .show(ui, |ui| {
+                self.toolbar_ui(ui);
+                ui.separator();
+                self.summary_ui(ui);
+            });
+        egui::Panel::bottom("status")
+            .frame(bare(egui::Frame::side_top_panel(&style)))
+            .show(ui, |ui| self.status_ui(ui));
         egui::Panel::left("knobs")
+            .frame(bare(egui::Frame::side_top_panel(&style)))
             .resizable(true)
             .default_size(330.0)
             .show(ui, |ui| {
@@ -745,70 +762,72 @@ impl ExplorerApp {
                     }
                 });
             });
-        egui::CentralPanel::default().show(ui, |ui| {
-            let current_label = self.params.name.clone();
-            let mut runs = vec![plots::Run {
-                label: &current_label,
-                trace: &self.trace,
-                colour: None,
-            }];
-            for pin in &self.pins {
-                runs.push(plots::Run {
-                    label: &pin.label,
-                    trace: &pin.trace,
-                    colour: Some(pin.colour),
-                });
-            }
-            let x_range = match self.run_mode {
-                RunMode::Live => {
-                    let t = self.trace.t_s.last().copied().unwrap_or(0.0);
-                    Some(((t - LIVE_VIEW_S).max(0.0), t.max(LIVE_VIEW_S)))
+        egui::CentralPanel::default()
+            .frame(bare(egui::Frame::central_panel(&style)))
+            .show(ui, |ui| {
+                let current_label = self.params.name.clone();
+                let mut runs = vec![plots::Run {
+                    label: &current_label,
+                    trace: &self.trace,
+                    colour: None,
+                }];
+                for pin in &self.pins {
+                    runs.push(plots::Run {
+                        label: &pin.label,
+                        trace: &pin.trace,
+                        colour: Some(pin.colour),
+                    });
                 }
-                RunMode::Transient if self.zoom_start_up => Some((0.0, START_UP_VIEW_S)),
-                RunMode::Transient => None,
-            };
-            match self.view {
-                views::View::Traces => {
-                    // A new kind of time axis (live window, start-up zoom, whole run) starts
-                    // from its own bounds, not from the pan and zoom of the last one.
-                    let axis = (self.run_mode, x_range.is_some());
-                    let reset_view = self.plot_axis.is_some_and(|a| a != axis);
-                    self.plot_axis = Some(axis);
-                    self.plot_bounds = plots::traces_ui(
+                let x_range = match self.run_mode {
+                    RunMode::Live => {
+                        let t = self.trace.t_s.last().copied().unwrap_or(0.0);
+                        Some(((t - LIVE_VIEW_S).max(0.0), t.max(LIVE_VIEW_S)))
+                    }
+                    RunMode::Transient if self.zoom_start_up => Some((0.0, START_UP_VIEW_S)),
+                    RunMode::Transient => None,
+                };
+                match self.view {
+                    views::View::Traces => {
+                        // A new kind of time axis (live window, start-up zoom, whole run) starts
+                        // from its own bounds, not from the pan and zoom of the last one.
+                        let axis = (self.run_mode, x_range.is_some());
+                        let reset_view = self.plot_axis.is_some_and(|a| a != axis);
+                        self.plot_axis = Some(axis);
+                        self.plot_bounds = plots::traces_ui(
+                            ui,
+                            &runs,
+                            self.fit.measured.as_ref().map(|(_, m)| m),
+                            self.stages
+                                .as_ref()
+                                .filter(|_| self.run_mode == RunMode::Transient),
+                            x_range,
+                            reset_view,
+                        );
+                    }
+                    views::View::Schematic => schematic::schematic_view_ui(
                         ui,
-                        &runs,
-                        self.fit.measured.as_ref().map(|(_, m)| m),
-                        self.stages
-                            .as_ref()
-                            .filter(|_| self.run_mode == RunMode::Transient),
-                        x_range,
-                        reset_view,
-                    );
-                }
-                views::View::Schematic => schematic::schematic_view_ui(
-                    ui,
-                    &self.trace,
-                    &self.params,
-                    self.run_mode == RunMode::Live,
-                    &mut self.scrub_t,
-                ),
-                views::View::Energy => {
-                    views::energy_ui(ui, &self.trace, &self.params, self.summary.as_ref())
-                }
-                views::View::Spectrum => views::spectrum_ui(ui, &self.trace, &self.params),
-                views::View::Sensitivity => {
-                    if let Some(key) = self.sensitivity.ui(ui, &self.params) {
-                        calibrate::focus_knob(ui.ctx(), key);
+                        &self.trace,
+                        &self.params,
+                        self.run_mode == RunMode::Live,
+                        &mut self.scrub_t,
+                    ),
+                    views::View::Energy => {
+                        views::energy_ui(ui, &self.trace, &self.params, self.summary.as_ref())
+                    }
+                    views::View::Spectrum => views::spectrum_ui(ui, &self.trace, &self.params),
+                    views::View::Sensitivity => {
+                        if let Some(key) = self.sensitivity.ui(ui, &self.params) {
+                            calibrate::focus_knob(ui.ctx(), key);
+                        }
+                    }
+                    views::View::Sweep => {
+                        if let Some(p) = self.sweep.ui(ui, &self.params) {
+                            self.apply_params(p);
+                            self.view = views::View::Traces;
+                        }
                     }
                 }
-                views::View::Sweep => {
-                    if let Some(p) = self.sweep.ui(ui, &self.params) {
-                        self.apply_params(p);
-                        self.view = views::View::Traces;
-                    }
-                }
-            }
-        });
+            });
         self.dialog_ui(&ctx);
         if let Some(p) = self.fit.window_ui(&ctx, &self.params) {
             self.apply_params(p);
@@ -856,6 +875,10 @@ impl eframe::App for ExplorerApp {
             };
         }
         self.explorer_ui(ui);
+    }
+
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.extreme_bg_color.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

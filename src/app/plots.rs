@@ -232,7 +232,10 @@ pub fn traces_ui(
     let spans = stages.map(|s| stage_spans(s, t_end)).unwrap_or_default();
     for (k, panel) in PANELS.iter().enumerate() {
         let unit = panel.unit;
+        // No background of its own: the window is cleared to the plots' colour, and each
+        // coat of paint is what a software renderer pays for (see ARCHITECTURE.md).
         let mut plot = Plot::new(("trace-plot", k))
+            .show_background(false)
             .height(height)
             .link_axis(group, [true, false])
             .link_cursor(group, [true, false])

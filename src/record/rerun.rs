@@ -12,13 +12,18 @@
 //! where `prefix` is empty for one run and `runs/<label>/` for each run of a sweep. Every
 //! series is named with its unit and coloured as in the GUI (logged static), and whole columns
 //! go out at once (`send_columns`), so writing costs little next to solving. A blueprint lays
-//! the viewer out like the GUI: one time-series view per quantity, the flows together.
+//! the viewer out: one time-series view per quantity in a two-column grid, the flows together,
+//! the stage log and the preset in tabs beside it.
 
 use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::{Params, ROWS};
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::trace::Trace;
-use rerun::blueprint::{Blueprint, TextDocumentView, TextLogView, TimeSeriesView, Vertical};
+use rerun::blueprint::components::PanelState;
+use rerun::blueprint::{
+    Blueprint, BlueprintPanel, Grid, Horizontal, SelectionPanel, Tabs, TextDocumentView,
+    TextLogView, TimePanel, TimeSeriesView,
+};
 use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
 use std::path::Path;
 
@@ -60,7 +65,10 @@ pub struct RunRecord<'a> {
     pub params: &'a Params,
 }
 
-/// The views of the GUI's stacked plots, for the runs under `prefixes`.
+/// The layout a recording opens in: the six quantities of the GUI's stacked plots as time
+/// series in a grid of two columns (the flows together, the load with the motor torque), and
+/// beside it the stage log and the preset in tabs. The blueprint, selection and time panels
+/// start collapsed, so the plots get the window.
 pub fn blueprint(prefixes: &[String]) -> Blueprint {
     let view = |title: &str, group: &str| {
         let mut contents: Vec<String> = prefixes
@@ -75,23 +83,29 @@ pub fn blueprint(prefixes: &[String]) -> Blueprint {
         TimeSeriesView::new(title).with_contents(contents).into()
     };
     let first = prefixes.first().cloned().unwrap_or_default();
-    Blueprint::new(
-        Vertical::new([
-            view("pressure p1 [MPa]", "pressure"),
-            view("torque M2, load Mc [N·m]", "torque"),
-            view("speed n2 [rpm]", "speed"),
-            view("flows Q1 Q2 Q3 [l/min]", "flow"),
-            view("valve spool x [mm]", "valve"),
-            view("bulk modulus E [MPa]", "fluid"),
-            TextLogView::new("stages")
-                .with_contents(prefixes.iter().map(|p| format!("+ /{p}stages/log")))
-                .into(),
-            TextDocumentView::new("preset")
-                .with_origin(format!("/{first}preset"))
-                .into(),
-        ])
-        .with_row_shares([3.0, 2.0, 2.0, 2.0, 2.0, 1.5, 1.2, 1.5]),
-    )
+    let series = Grid::new([
+        view("pressure p1 [MPa]", "pressure"),
+        view("torque M2, load Mc [N·m]", "torque"),
+        view("speed n2 [rpm]", "speed"),
+        view("flows Q1 Q2 Q3 [l/min]", "flow"),
+        view("valve spool x [mm]", "valve"),
+        view("bulk modulus E [MPa]", "fluid"),
+    ])
+    .with_grid_columns(2)
+    .with_name("time series");
+    let notes = Tabs::new([
+        TextLogView::new("stages")
+            .with_contents(prefixes.iter().map(|p| format!("+ /{p}stages/log")))
+            .into(),
+        TextDocumentView::new("preset")
+            .with_origin(format!("/{first}preset"))
+            .into(),
+    ])
+    .with_name("stages and preset");
+    Blueprint::new(Horizontal::new([series.into(), notes.into()]).with_column_shares([3.0, 1.2]))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(TimePanel::new().with_state(PanelState::Collapsed))
 }
 
 /// The entity of a signal; M2 and Mc share the torque group, as in the GUI.
