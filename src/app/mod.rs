@@ -124,10 +124,10 @@ pub struct ExplorerApp {
     frame_cpu_s: f32,
     /// Smoothed time between frames [s] (the fps shown is its inverse).
     frame_dt_s: f32,
-    /// Show wall-clock figures (fps, compute time)? Off inline, where frames must be reproducible.
-    show_timing: bool,
-    /// Paint the window's background (a test harness clears to transparent)?
-    paint_background: bool,
+    /// Driven inline (tests, screenshots): no wall-clock figures (fps, compute time), since
+    /// frames must be reproducible, and the background painted, since a test harness clears
+    /// to transparent.
+    inline: bool,
 }
 
 /// The start-up view's time span [s].
@@ -180,11 +180,7 @@ impl ExplorerApp {
     }
 
     fn with_backend(mut backend: Backend, s: Settings) -> Self {
-        let backend_kind = if matches!(backend, Backend::Inline { .. }) {
-            BackendKind::Inline
-        } else {
-            BackendKind::Thread
-        };
+        let inline = matches!(backend, Backend::Inline { .. });
         backend.send(Command::SetRate(s.rate));
         let base = PresetSource::find(&s.preset)
             .and_then(|src| src.resolve(&[]))
@@ -218,8 +214,7 @@ impl ExplorerApp {
             fit: calibrate::FitPanel::default(),
             frame_dt_s: 0.0,
             frame_cpu_s: 0.0,
-            show_timing: !matches!(backend_kind, BackendKind::Inline),
-            paint_background: matches!(backend_kind, BackendKind::Inline),
+            inline,
         }
     }
 
@@ -590,7 +585,7 @@ impl ExplorerApp {
 
     fn status_ui(&self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            if self.show_timing {
+            if !self.inline {
                 ui.label(format!(
                     "{:.0} fps · {:.1} ms CPU",
                     fps_of(self.frame_dt_s),
@@ -611,7 +606,7 @@ impl ExplorerApp {
                 (RunMode::Live, _, _) if self.paused => {
                     ui.label("· paused");
                 }
-                (RunMode::Transient, _, Some(c)) if self.show_timing => {
+                (RunMode::Transient, _, Some(c)) if !self.inline => {
                     ui.label(format!("· start-up computed in {:.1} ms", c * 1e3));
                 }
                 _ => {}
@@ -728,7 +723,7 @@ impl ExplorerApp {
         // the plots' colour ([`eframe::App::clear_color`]), and in a test harness, which
         // clears to transparent, one rectangle stands in for the clear.
         let style = ctx.global_style();
-        if self.paint_background {
+        if self.inline {
             ui.painter()
                 .rect_filled(ctx.content_rect(), 0.0, style.visuals.extreme_bg_color);
         }
@@ -838,11 +833,6 @@ impl ExplorerApp {
             ctx.request_repaint_after(Duration::from_millis(200));
         }
     }
-}
-
-enum BackendKind {
-    Thread,
-    Inline,
 }
 
 fn default_settings() -> Settings {
