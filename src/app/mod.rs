@@ -6,6 +6,7 @@
 //! the UI only reads the updates it sends, so it never waits on the solver.
 
 pub mod calibrate;
+pub mod canvas;
 pub mod controls;
 pub mod engine;
 pub mod job;
@@ -151,6 +152,9 @@ impl ExplorerApp {
         if live {
             settings.run_mode = RunMode::Live;
             settings.rate = Rate::RealTime;
+        }
+        if let Some(rs) = &cc.wgpu_render_state {
+            canvas::GpuCanvas::install(&cc.egui_ctx, rs);
         }
         let ctx = cc.egui_ctx.clone();
         let make = |s: &Settings| Engine::new(s.params.clone(), s.run_mode);

@@ -2,12 +2,14 @@
 //! on one linked time axis, with the four stages shaded and labelled, pinned runs overlaid
 //! and a hover readout in units.
 
+use super::canvas;
 use eframe::egui::{self, Color32, Id};
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, Span, VLine};
 use hydrodrive_core::fit::Measured;
 use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::trace::Trace;
+use rayon::prelude::*;
 
 /// Most points drawn per curve; longer traces are thinned to the min and max of each bucket,
 /// so spikes survive. The plots ask for two per pixel column of their width, no more.
@@ -221,6 +223,8 @@ pub fn traces_ui(
     reset_view: bool,
 ) -> Vec<PanelBounds> {
     let mut drawn = Vec::with_capacity(PANELS.len());
+    let mut canvases = Vec::with_capacity(PANELS.len());
+    let ppp = ui.ctx().pixels_per_point();
     let group = Id::unique("hydrodrive-time-axis");
     let height = ((ui.available_height() - 8.0) / PANELS.len() as f32).max(60.0);
     // Software renderers pay per triangle: two points per pixel column show every extreme.
@@ -234,8 +238,12 @@ pub fn traces_ui(
         let unit = panel.unit;
         // No background of its own: the window is cleared to the plots' colour, and each
         // coat of paint is what a software renderer pays for (see ARCHITECTURE.md).
+        let plot_id = ui.make_persistent_id(("trace-plot", k));
         let mut plot = Plot::new(("trace-plot", k))
+            .id(plot_id)
             .show_background(false)
+            // The grid is drawn into the canvas, under the curves (grid_lines).
+            .show_grid(false)
             .height(height)
             .link_axis(group, [true, false])
             .link_cursor(group, [true, false])
@@ -270,6 +278,12 @@ pub fn traces_ui(
         if reset_view {
             plot = plot.reset();
         }
+        // The data layer (background, stage bands, curves) is drawn on the CPU into one image
+        // per plot (see canvas.rs); its slot comes before the plot so that the grid, legend and
+        // hover marks lie on top of it.
+        let slot = ui.painter().add(egui::Shape::Noop);
+        let mut bands = Vec::new();
+        let mut curves = Vec::new();
         let shown = plot.show(ui, |plot_ui| {
             if let Some((a, b)) = x_range {
                 plot_ui.set_plot_bounds_x(a..=b);
@@ -280,8 +294,21 @@ pub fn traces_ui(
                 } else {
                     Color32::from_rgba_unmultiplied(120, 160, 120, 22)
                 };
+                bands.push(canvas::Band {
+                    from: a,
+                    to: b,
+                    fill,
+                });
+                // egui_plot keeps the stage's label and legend entry; the band itself is in the
+                // canvas. (A span with neither fill nor border colour would get a colour of
+                // egui_plot's choosing; the border's, at no width, is the legend's.)
                 let label = if k == 0 { STAGE_NAMES[stage] } else { "" };
-                plot_ui.span(Span::new(label, a..=b).fill(fill).border_width(0.0));
+                plot_ui.span(
+                    Span::new(label, a..=b)
+                        .fill(Color32::TRANSPARENT)
+                        .border_color(fill)
+                        .border_width(0.0),
+                );
             }
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for (r, run) in runs.iter().enumerate() {
@@ -291,7 +318,6 @@ pub fn traces_ui(
                     for p in &pts {
                         (lo, hi) = (lo.min(p[1]), hi.max(p[1]));
                     }
-                    let pts = PlotPoints::from(pts);
                     let (c, width) = match run.colour {
                         None => (colour(signal.rgb()), 1.2),
                         Some(c) => (c, 1.0),
@@ -302,10 +328,17 @@ pub fn traces_ui(
                     } else {
                         run.label.to_owned()
                     };
-                    let line = Line::new(name, pts)
-                        .color(c)
-                        .width(if signal == Signal::Mc { 1.0 } else { width });
-                    plot_ui.line(line);
+                    // egui_plot gets the curve without a width: its legend and hover read it,
+                    // the canvas draws it.
+                    curves.push((
+                        egui_plot::ItemId::new(&name),
+                        canvas::Curve {
+                            points: pts.clone(),
+                            colour: c,
+                            width: if signal == Signal::Mc { 1.0 } else { width },
+                        },
+                    ));
+                    plot_ui.line(Line::new(name, PlotPoints::from(pts)).color(c).width(0.0));
                 }
             }
             if let Some(m) = measured {
@@ -348,13 +381,115 @@ pub fn traces_ui(
                 }
             }
         });
+        // Curves hidden from the legend stay hidden in the canvas.
+        let hidden = egui_plot::PlotMemory::load(ui.ctx(), plot_id)
+            .map(|m| m.hidden_items)
+            .unwrap_or_default();
+        let curves: Vec<_> = curves
+            .into_iter()
+            .filter(|(id, _)| !hidden.contains(id))
+            .map(|(_, c)| c)
+            .collect();
+        canvases.push(Pending {
+            slot,
+            id: plot_id.with("canvas"),
+            grid: grid_lines(ui, &shown.transform, ppp),
+            transform: shown.transform,
+            bands,
+            curves,
+        });
         let b = shown.transform.bounds();
         drawn.push(PanelBounds {
             x: (b.min()[0], b.max()[0]),
             y: (b.min()[1], b.max()[1]),
         });
     }
+    // The plots' images, drawn on both cores, then put in their slots.
+    let background = ui.visuals().extreme_bg_color;
+    let images: Vec<_> = canvases
+        .par_iter()
+        .map(|c| {
+            let frame = *c.transform.frame();
+            // The image's first pixel is the one egui_wgpu's viewport starts at (rounded).
+            let origin = (frame.min.to_vec2() * ppp).round();
+            let to_px = |p: [f64; 2]| {
+                let s = c
+                    .transform
+                    .position_from_point(&egui_plot::PlotPoint::new(p[0], p[1]));
+                [s.x * ppp - origin.x, s.y * ppp - origin.y]
+            };
+            let scene = canvas::Scene {
+                background,
+                grid: &c.grid,
+                bands: &c.bands,
+                curves: &c.curves,
+            };
+            canvas::rasterise(canvas::size_in_pixels(frame, ppp), ppp, to_px, &scene)
+        })
+        .collect();
+    for (c, image) in canvases.iter().zip(images) {
+        if let Some(image) = image {
+            canvas::show(ui, c.slot, c.id, *c.transform.frame(), image);
+        }
+    }
     drawn
+}
+
+/// A plot's data layer waiting to be drawn.
+struct Pending {
+    slot: egui::layers::ShapeIdx,
+    id: Id,
+    transform: egui_plot::PlotTransform,
+    grid: Vec<canvas::GridLine>,
+    bands: Vec<canvas::Band>,
+    curves: Vec<canvas::Curve>,
+}
+
+/// egui_plot's grid for this plot, as its own painting would draw it: the marks of the time
+/// axis's decades and of [`nice_grid`] on the value axis, each level fading in with its spacing
+/// (8 to 300 points), one pixel wide on a pixel column or row, the strongest on top.
+fn grid_lines(
+    ui: &egui::Ui,
+    transform: &egui_plot::PlotTransform,
+    ppp: f32,
+) -> Vec<canvas::GridLine> {
+    const SPACING: egui::Rangef = egui::Rangef {
+        min: 8.0,
+        max: 300.0,
+    };
+    let bounds = transform.bounds();
+    let frame = transform.frame();
+    let spacers = [egui_plot::log_grid_spacer(10), nice_grid()];
+    let mut lines = Vec::new();
+    for (axis, spacer) in spacers.iter().enumerate() {
+        let input = egui_plot::GridInput {
+            bounds: (bounds.min()[axis], bounds.max()[axis]),
+            base_step_size: transform.dvalue_dpos()[axis].abs() * f64::from(SPACING.min),
+        };
+        for mark in spacer(input) {
+            let spacing = (transform.dpos_dvalue()[axis] * mark.step_size).abs() as f32;
+            if spacing <= SPACING.min {
+                continue;
+            }
+            let strength = egui::emath::remap_clamp(spacing, SPACING, 0.0..=1.0);
+            let (pos, origin) = if axis == 0 {
+                (transform.position_from_point_x(mark.value), frame.min.x)
+            } else {
+                (transform.position_from_point_y(mark.value), frame.min.y)
+            };
+            lines.push((
+                strength,
+                canvas::GridLine {
+                    vertical: axis == 0,
+                    // egui puts a 1-point horizontal or vertical line on a pixel's centre.
+                    at_px: ((pos * ppp - 0.5).round() - (origin * ppp).round()) as i32,
+                    colour: egui_plot::color_from_strength(ui, strength),
+                },
+            ));
+        }
+    }
+    lines.sort_by(|a, b| a.0.total_cmp(&b.0));
+    lines.into_iter().map(|(_, l)| l).collect()
 }
 
 /// A trace panel's bounds as drawn: time and value ranges.

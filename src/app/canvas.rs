@@ -1,0 +1,636 @@
+//! The trace plots' data layer, drawn on the CPU: the plot area's background, the stage bands
+//! and every curve, anti-aliased on the CPU into one image per plot, which the renderer then
+//! copies to the screen as a single opaque rectangle.
+//!
+//! Why: on a software renderer (Mesa's lavapipe, the GPU-less machines of teaching labs and
+//! virtual desktops) a curve handed over as egui line strips costs a thin, anti-aliased triangle
+//! per few pixels, each set up on the UI thread and shaded in partly covered blocks; nine curves
+//! of a live window took more of a frame than all the rest of the window (bench/README.md). One
+//! image per plot costs the same whatever the curves do: the stroking here (a few milliseconds of
+//! one core for nine curves) and one rectangle to copy.
+//!
+//! egui_plot keeps everything else: axes, grid, legend, hover, pan and zoom. It is handed the
+//! same curves with no width, so its legend and its hover read them without drawing them.
+//!
+//! In the native window the image goes to the GPU through a paint callback of our own
+//! ([`GpuCanvas`]): a textured rectangle without blending, the cheapest thing a rasteriser
+//! draws. Elsewhere (the test harness) it is an ordinary egui texture; the pixels are the same.
+
+use eframe::egui::{self, Color32, Rect};
+use eframe::egui_wgpu::{self, wgpu};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// One curve in plot coordinates, `[t, value]`, time increasing.
+pub struct Curve {
+    pub points: Vec<[f64; 2]>,
+    pub colour: Color32,
+    /// Line width [points].
+    pub width: f32,
+}
+
+/// A band across the plot's full height between two times (a stage).
+pub struct Band {
+    pub from: f64,
+    pub to: f64,
+    pub fill: Color32,
+}
+
+/// A grid line across the whole plot, one pixel wide, at a pixel column (`vertical`) or row.
+pub struct GridLine {
+    pub vertical: bool,
+    /// Its pixel column or row inside the image.
+    pub at_px: i32,
+    pub colour: Color32,
+}
+
+/// What one plot's data layer shows, painted in this order (egui_plot's own order).
+pub struct Scene<'a> {
+    pub background: Color32,
+    pub grid: &'a [GridLine],
+    pub bands: &'a [Band],
+    pub curves: &'a [Curve],
+}
+
+/// An image in premultiplied RGBA, 8 bits a channel, sRGB-encoded (as egui's colours are).
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
+impl Image {
+    fn new(width: u32, height: u32, fill: Color32) -> Option<Self> {
+        if width == 0 || height == 0 {
+            return None;
+        }
+        let n = width as usize * height as usize;
+        Some(Self {
+            width,
+            height,
+            rgba: fill.to_array().repeat(n),
+        })
+    }
+
+    /// The pixel at column `x`, row `y` (premultiplied RGBA).
+    pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 4]> {
+        (x < self.width && y < self.height).then(|| {
+            let i = 4 * (y as usize * self.width as usize + x as usize);
+            [
+                self.rgba[i],
+                self.rgba[i + 1],
+                self.rgba[i + 2],
+                self.rgba[i + 3],
+            ]
+        })
+    }
+
+    /// `colour` (premultiplied) over the pixel at `i` with coverage `cover` (0 … 255).
+    #[inline]
+    fn blend(&mut self, i: usize, colour: [u8; 4], cover: u8) {
+        let cover = u32::from(cover);
+        let keep = 255 - div255(u32::from(colour[3]) * cover);
+        for (c, d) in self.rgba[4 * i..4 * i + 4].iter_mut().enumerate() {
+            *d = (div255(u32::from(colour[c]) * cover) + div255(u32::from(*d) * keep)).min(255)
+                as u8;
+        }
+    }
+
+    /// `colour` over the pixel columns `x0..x1` and rows `y0..y1` (clipped to the image).
+    fn fill_rect(&mut self, [x0, x1]: [i64; 2], [y0, y1]: [i64; 2], colour: Color32) {
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        let (x0, x1) = (x0.clamp(0, w) as usize, x1.clamp(0, w) as usize);
+        let c = colour.to_array().map(u32::from);
+        let keep = 255 - c[3];
+        for y in y0.clamp(0, h)..y1.clamp(0, h) {
+            let row = &mut self.rgba[4 * (y as usize * w as usize)..][4 * x0..4 * x1];
+            for px in row.chunks_exact_mut(4) {
+                for (k, d) in px.iter_mut().enumerate() {
+                    *d = (c[k] + div255(u32::from(*d) * keep)).min(255) as u8;
+                }
+            }
+        }
+    }
+}
+
+/// x / 255, rounded, for x ≤ 255².
+#[inline]
+fn div255(x: u32) -> u32 {
+    (x + 128 + ((x + 128) >> 8)) >> 8
+}
+
+/// The image of `scene` for a plot whose area is `size_px` pixels; `to_px` maps plot
+/// coordinates to pixel coordinates inside it (origin at the top left). `None` for an empty area.
+pub fn rasterise(
+    size_px: [u32; 2],
+    pixels_per_point: f32,
+    to_px: impl Fn([f64; 2]) -> [f32; 2],
+    scene: &Scene<'_>,
+) -> Option<Image> {
+    let mut image = Image::new(size_px[0], size_px[1], scene.background)?;
+    let (w, h) = (i64::from(size_px[0]), i64::from(size_px[1]));
+    for line in scene.grid {
+        let at = i64::from(line.at_px);
+        if line.vertical {
+            image.fill_rect([at, at + 1], [0, h], line.colour);
+        } else {
+            image.fill_rect([0, w], [at, at + 1], line.colour);
+        }
+    }
+    for band in scene.bands {
+        let a = to_px([band.from, 0.0])[0].clamp(0.0, w as f32).round() as i64;
+        let b = to_px([band.to, 0.0])[0].clamp(0.0, w as f32).round() as i64;
+        image.fill_rect([a.min(b), a.max(b)], [0, h], band.fill);
+    }
+    let mut pen = Pen::new(size_px);
+    let mut points = Vec::new();
+    for curve in scene.curves {
+        points.clear();
+        points.extend(
+            curve
+                .points
+                .iter()
+                .map(|&p| to_px(p))
+                .filter(|p| p[0].is_finite() && p[1].is_finite()),
+        );
+        pen.stroke(
+            &mut image,
+            &points,
+            curve.width * pixels_per_point,
+            curve.colour,
+        );
+    }
+    Some(image)
+}
+
+/// An anti-aliased polyline stroker for the plots' curves: a pixel near a segment is covered by
+/// how far its centre lies inside the line (its distance to the segment against half the width,
+/// with a one-pixel ramp), a curve's coverage is the largest of its segments' (so joints are
+/// not painted twice), and the curve is then laid over the image once.
+///
+/// Written here rather than taken from tiny-skia: its general stroker outlines and fills every
+/// segment and join, which took 38 ms a frame for the nine curves of the live window (2000
+/// points each), and 11 ms even as hairlines; this visits only the pixels next to the line.
+struct Pen {
+    width: usize,
+    height: usize,
+    /// The coverage of the curve being drawn (0 … 255), column by column, and for each column
+    /// the rows touched.
+    cover: Vec<u8>,
+    touched: Vec<(usize, usize)>,
+}
+
+impl Pen {
+    fn new([w, h]: [u32; 2]) -> Self {
+        let (w, h) = (w as usize, h as usize);
+        Self {
+            width: w,
+            height: h,
+            cover: vec![0; w * h],
+            touched: vec![(usize::MAX, 0); w],
+        }
+    }
+
+    fn stroke(&mut self, image: &mut Image, points: &[[f32; 2]], width_px: f32, colour: Color32) {
+        let half = 0.5 * width_px.max(0.5);
+        // A pixel is covered while its centre is nearer than this to the segment.
+        let reach = half + 0.5;
+        let (w, h) = (self.width as f32, self.height as f32);
+        for seg in points.windows(2) {
+            let ([x0, y0], [x1, y1]) = (seg[0], seg[1]);
+            let (xa, xb) = (x0.min(x1) - reach, x0.max(x1) + reach);
+            let (ya, yb) = (y0.min(y1) - reach, y0.max(y1) + reach);
+            if xb < 0.0 || xa >= w || yb < 0.0 || ya >= h {
+                continue;
+            }
+            let (c0, c1) = (xa.max(0.0) as usize, xb.min(w - 1.0) as usize);
+            let (r0, r1) = (ya.max(0.0) as usize, yb.min(h - 1.0) as usize);
+            let (dx, dy) = (x1 - x0, y1 - y0);
+            let len2 = dx * dx + dy * dy;
+            let inv_len2 = if len2 > 0.0 { 1.0 / len2 } else { 0.0 };
+            for col in c0..=c1 {
+                let cx = col as f32 + 0.5;
+                // The rows this column can reach: the segment's heights over the column's
+                // x ± reach, widened by reach.
+                let (mut ra, mut rb) = (r0, r1);
+                if dx.abs() > 1e-3 {
+                    let ta = ((cx - reach - x0) / dx).clamp(0.0, 1.0);
+                    let tb = ((cx + reach - x0) / dx).clamp(0.0, 1.0);
+                    let (ya, yb) = (y0 + ta * dy, y0 + tb * dy);
+                    ra = ra.max((ya.min(yb) - reach).max(0.0) as usize);
+                    rb = rb.min((ya.max(yb) + reach).max(0.0) as usize);
+                }
+                if ra > rb {
+                    continue;
+                }
+                // Branch-free over the column's rows (stored contiguously), so it vectorises.
+                let column = &mut self.cover[col * self.height..][ra..=rb];
+                let ex0 = cx - x0;
+                for (k, cover) in column.iter_mut().enumerate() {
+                    let cy = (ra + k) as f32 + 0.5;
+                    let ey0 = cy - y0;
+                    let t = ((ex0 * dx + ey0 * dy) * inv_len2).clamp(0.0, 1.0);
+                    let (ex, ey) = (ex0 - t * dx, ey0 - t * dy);
+                    let c = (reach - (ex * ex + ey * ey).sqrt()).clamp(0.0, 1.0);
+                    *cover = (*cover).max((c * 255.0 + 0.5) as u8);
+                }
+                let span = &mut self.touched[col];
+                *span = (span.0.min(ra), span.1.max(rb));
+            }
+        }
+        let colour = colour.to_array();
+        for col in 0..self.width {
+            let (a, b) = std::mem::replace(&mut self.touched[col], (usize::MAX, 0));
+            if a > b {
+                continue;
+            }
+            for row in a..=b {
+                let v = std::mem::take(&mut self.cover[col * self.height + row]);
+                if v > 0 {
+                    image.blend(row * self.width + col, colour, v);
+                }
+            }
+        }
+    }
+}
+
+/// The pixel rectangle a paint callback over `rect` is given (egui_wgpu rounds each edge), so
+/// that the image maps one texel to one pixel.
+pub fn size_in_pixels(rect: Rect, pixels_per_point: f32) -> [u32; 2] {
+    let px = |v: f32| (v * pixels_per_point).round();
+    [
+        (px(rect.max.x) - px(rect.min.x)).max(0.0) as u32,
+        (px(rect.max.y) - px(rect.min.y)).max(0.0) as u32,
+    ]
+}
+
+/// Puts `image` on the screen over `rect`, as the shape at `slot` (reserved before the plot
+/// drew, so that the grid, legend and hover marks come on top): through [`GpuCanvas`] when the
+/// window has one, otherwise as an egui texture kept under `id`.
+pub fn show(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rect, image: Image) {
+    let size = [image.width, image.height];
+    let shape = if GpuCanvas::installed(ui.ctx()) {
+        egui_wgpu::Callback::new_paint_callback(
+            rect,
+            CanvasCallback {
+                id,
+                size,
+                bgra: Arc::new({
+                    // The texture is BGRA: lavapipe copies a BGRA texture to a BGRA window
+                    // several times faster than an RGBA one (bench/README.md).
+                    let mut v = image.rgba;
+                    for p in v.chunks_exact_mut(4) {
+                        p.swap(0, 2);
+                    }
+                    v
+                }),
+            },
+        )
+        .into()
+    } else {
+        let image = egui::ColorImage::from_rgba_premultiplied(
+            [size[0] as usize, size[1] as usize],
+            &image.rgba,
+        );
+        let handle = match ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
+            Some(mut h) => {
+                h.set(image, egui::TextureOptions::NEAREST);
+                h
+            }
+            None => {
+                let h = ui
+                    .ctx()
+                    .load_texture("trace-canvas", image, egui::TextureOptions::NEAREST);
+                ui.ctx().data_mut(|d| d.insert_temp(id, h.clone()));
+                h
+            }
+        };
+        egui::Shape::image(
+            handle.id(),
+            rect,
+            Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+            Color32::WHITE,
+        )
+    };
+    ui.painter().set(slot, shape);
+}
+
+/// The GPU side: one pipeline (a textured rectangle, no blending) and a texture per plot, kept
+/// in the renderer's callback resources.
+pub struct GpuCanvas {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    format: wgpu::TextureFormat,
+    textures: HashMap<egui::Id, (wgpu::Texture, wgpu::BindGroup, [u32; 2])>,
+}
+
+const SHADER: &str = r"
+struct Out {
+    @builtin(position) pos: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+};
+
+@vertex
+fn vs(@builtin(vertex_index) i: u32) -> Out {
+    // Two triangles over the callback's viewport.
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(0.0, 0.0), vec2<f32>(1.0, 0.0), vec2<f32>(0.0, 1.0),
+        vec2<f32>(0.0, 1.0), vec2<f32>(1.0, 0.0), vec2<f32>(1.0, 1.0),
+    );
+    let uv = corners[i];
+    var out: Out;
+    out.pos = vec4<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y, 0.0, 1.0);
+    out.uv = uv;
+    return out;
+}
+
+@group(0) @binding(0) var image: texture_2d<f32>;
+@group(0) @binding(1) var nearest: sampler;
+
+@fragment
+fn fs(in: Out) -> @location(0) vec4<f32> {
+    return textureSample(image, nearest, in.uv);
+}
+";
+
+/// Where the flag "this window composites canvases on the GPU" is kept.
+fn installed_id() -> egui::Id {
+    egui::Id::unique("hydrodrive-gpu-canvas")
+}
+
+impl GpuCanvas {
+    /// Sets the pipeline up in the window's renderer and tells the plots to use it.
+    pub fn install(ctx: &egui::Context, rs: &egui_wgpu::RenderState) {
+        let device = &rs.device;
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("trace canvas"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("trace canvas"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("trace canvas"),
+            bind_group_layouts: &[Some(&layout)],
+            ..Default::default()
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("trace canvas"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: rs.target_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("trace canvas"),
+            mag_filter: wgpu::FilterMode::Nearest,
+            min_filter: wgpu::FilterMode::Nearest,
+            ..Default::default()
+        });
+        // The image holds sRGB-encoded bytes (as egui's colours are); an sRGB target gets them
+        // decoded on sampling and encoded again on writing, so both kinds of target show them.
+        let format = if rs.target_format.is_srgb() {
+            wgpu::TextureFormat::Bgra8UnormSrgb
+        } else {
+            wgpu::TextureFormat::Bgra8Unorm
+        };
+        rs.renderer.write().callback_resources.insert(GpuCanvas {
+            pipeline,
+            layout,
+            sampler,
+            format,
+            textures: HashMap::new(),
+        });
+        ctx.data_mut(|d| d.insert_temp(installed_id(), true));
+    }
+
+    fn installed(ctx: &egui::Context) -> bool {
+        ctx.data(|d| d.get_temp::<bool>(installed_id()).unwrap_or(false))
+    }
+}
+
+/// One plot's image, handed to the renderer for this frame.
+struct CanvasCallback {
+    id: egui::Id,
+    size: [u32; 2],
+    bgra: Arc<Vec<u8>>,
+}
+
+impl egui_wgpu::CallbackTrait for CanvasCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        _encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        let Some(gpu) = resources.get_mut::<GpuCanvas>() else {
+            return Vec::new();
+        };
+        let [w, h] = self.size;
+        if w == 0 || h == 0 {
+            return Vec::new();
+        }
+        let extent = wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        };
+        let stale = gpu.textures.get(&self.id).is_none_or(|t| t.2 != self.size);
+        if stale {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("trace canvas"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: gpu.format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("trace canvas"),
+                layout: &gpu.layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(&gpu.sampler),
+                    },
+                ],
+            });
+            gpu.textures
+                .insert(self.id, (texture, bind_group, self.size));
+        }
+        if let Some((texture, _, _)) = gpu.textures.get(&self.id) {
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &self.bgra,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(4 * w),
+                    rows_per_image: Some(h),
+                },
+                extent,
+            );
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        let Some(gpu) = resources.get::<GpuCanvas>() else {
+            return;
+        };
+        let Some((_, bind_group, size)) = gpu.textures.get(&self.id) else {
+            return;
+        };
+        if *size != self.size {
+            return;
+        }
+        render_pass.set_pipeline(&gpu.pipeline);
+        render_pass.set_bind_group(0, bind_group, &[]);
+        render_pass.draw(0..6, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curves_and_bands_land_where_their_coordinates_say() {
+        // A 100 × 50 px plot of t 0..10 and values 0..5: a band over t 0..5 and a level curve
+        // at value 2.5 (the middle row) in red.
+        let to_px = |p: [f64; 2]| [(p[0] * 10.0) as f32, (50.0 - p[1] * 10.0) as f32];
+        let bands = [Band {
+            from: 0.0,
+            to: 5.0,
+            fill: Color32::from_rgb(0, 0, 200),
+        }];
+        let curves = [Curve {
+            points: vec![[0.0, 2.5], [10.0, 2.5]],
+            colour: Color32::from_rgb(255, 0, 0),
+            width: 2.0,
+        }];
+        let grid = [GridLine {
+            vertical: true,
+            at_px: 90,
+            colour: Color32::from_rgb(0, 200, 0),
+        }];
+        let scene = Scene {
+            background: Color32::from_rgb(10, 10, 10),
+            grid: &grid,
+            bands: &bands,
+            curves: &curves,
+        };
+        let image = rasterise([100, 50], 1.0, to_px, &scene).expect("non-empty");
+        let at = |x: u32, y: u32| image.pixel(x, y).expect("inside");
+        assert_eq!(at(20, 5), [0, 0, 200, 255], "band");
+        assert_eq!(at(80, 5), [10, 10, 10, 255], "background");
+        // The 2 px line covers rows 24 and 25 fully.
+        assert_eq!(at(80, 24), [255, 0, 0, 255]);
+        assert_eq!(at(30, 25), [255, 0, 0, 255]);
+        assert_eq!(at(80, 30), [10, 10, 10, 255]);
+        assert_eq!(at(90, 40), [0, 200, 0, 255], "grid column");
+        assert_eq!(at(89, 40), [10, 10, 10, 255]);
+    }
+
+    #[test]
+    fn far_and_non_finite_points_neither_panic_nor_smear() {
+        let to_px = |p: [f64; 2]| [p[0] as f32, p[1] as f32];
+        let curves = [Curve {
+            points: vec![[0.0, 10.0], [5.0, f64::NAN], [10.0, 1e12], [20.0, 10.0]],
+            colour: Color32::WHITE,
+            width: 1.0,
+        }];
+        let scene = Scene {
+            background: Color32::BLACK,
+            grid: &[],
+            bands: &[],
+            curves: &curves,
+        };
+        let image = rasterise([40, 20], 1.0, to_px, &scene).expect("non-empty");
+        assert!(image.rgba.chunks(4).all(|p| p[3] == 255));
+        // What stays finite is drawn: the far point's segments run almost straight down the
+        // image at x 0 … 10 and at x 20 (half a pixel on each side of the line there) …
+        let lit = |x, y| image.pixel(x, y).expect("inside")[0];
+        assert!((120..=135).contains(&lit(19, 15)) && (120..=135).contains(&lit(20, 15)));
+        // … and nothing smears across the rest.
+        assert_eq!(lit(30, 5), 0);
+        assert_eq!(lit(15, 2), 0);
+        assert!(rasterise([0, 20], 1.0, to_px, &scene).is_none());
+    }
+
+    #[test]
+    fn the_image_has_the_pixel_size_of_the_callbacks_viewport() {
+        // One texel per pixel: the size egui_wgpu gives the paint callback's viewport.
+        for ppp in [1.0, 1.25, 2.0] {
+            for (x0, y0, x1, y1) in [(10.3, 20.6, 110.2, 70.4), (0.0, 0.5, 1399.5, 899.49)] {
+                let r = Rect::from_min_max(egui::pos2(x0, y0), egui::pos2(x1, y1));
+                let info = egui::PaintCallbackInfo {
+                    viewport: r,
+                    clip_rect: r,
+                    pixels_per_point: ppp,
+                    screen_size_px: [4000, 3000],
+                };
+                let v = info.viewport_in_pixels();
+                assert_eq!(
+                    size_in_pixels(r, ppp),
+                    [v.width_px as u32, v.height_px as u32]
+                );
+            }
+        }
+    }
+}
