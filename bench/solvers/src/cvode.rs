@@ -19,7 +19,7 @@
 
 use crate::model::{Breakpoints, Model, root_count};
 use crate::record::{Outcome, Recorder};
-use hydrodrive_core::model::{Drive, Mode, P1, pad, shrink};
+use hydrodrive_core::model::{Drive, Forcing, Mode, P1, pad, shrink};
 use hydrodrive_core::params::Params;
 use hydrodrive_core::solver::OdeSystem;
 use nalgebra::SVector;
@@ -56,7 +56,7 @@ unsafe extern "C" fn rhs_cb<const N: usize>(
     user_data: *mut c_void,
 ) -> c_int
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     // SAFETY: `user_data` is the `Model<N>` registered with CVodeSetUserData, which outlives
     // the CVODE memory (see `Cvode`); CVODE passes serial vectors of length N.
@@ -82,7 +82,7 @@ unsafe extern "C" fn jac_cb<const N: usize>(
     _tmp3: sun::N_Vector,
 ) -> c_int
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     // SAFETY: as in `rhs_cb`.
     let model = unsafe { &*(user_data as *const Model<N>) };
@@ -102,7 +102,7 @@ unsafe extern "C" fn root_cb<const N: usize>(
     user_data: *mut c_void,
 ) -> c_int
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     // SAFETY: as in `rhs_cb`.
     let model = unsafe { &*(user_data as *const Model<N>) };
@@ -169,7 +169,7 @@ impl Cvode {
         n_roots: usize,
     ) -> Result<Self, String>
     where
-        Drive: OdeSystem<N, Mode = Mode>,
+        Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
     {
         let mut me = Self {
             ctx: ptr::null_mut(),
@@ -341,7 +341,7 @@ fn solve_sized<const N: usize>(
     breakpoints: Breakpoints,
 ) -> Result<Outcome, String>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     let started = Instant::now();
     let t_end = params.run.t_end_s;

@@ -22,7 +22,7 @@ use diffsol::{
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod,
     OdeSolverProblem, OdeSolverStopReason, Op, UnitCallable, Vector,
 };
-use hydrodrive_core::model::{Drive, Mode, P1, pad, shrink};
+use hydrodrive_core::model::{Drive, Forcing, Mode, P1, pad, shrink};
 use hydrodrive_core::params::Params;
 use hydrodrive_core::solver::{MAX_EVENTS, OdeSystem};
 use nalgebra::SVector;
@@ -58,7 +58,7 @@ fn to_s<const N: usize>(v: &V) -> SVector<f64, N> {
 
 impl<const N: usize> Op for Eqn<N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     type T = f64;
     type V = V;
@@ -97,7 +97,7 @@ macro_rules! op_of_eqn {
     ($ty:ident, $nout:expr) => {
         impl<const N: usize> Op for $ty<'_, N>
         where
-            Drive: OdeSystem<N, Mode = Mode>,
+            Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
         {
             type T = f64;
             type V = V;
@@ -125,7 +125,7 @@ op_of_eqn!(Init, |_: &Eqn<N>| N);
 
 impl<const N: usize> NonLinearOp for Rhs<'_, N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     fn call_inplace(&self, x: &V, t: f64, y: &mut V) {
         let f = self.eqn.model.rhs(t, &to_s(x));
@@ -137,7 +137,7 @@ where
 
 impl<const N: usize> NonLinearOpJacobian for Rhs<'_, N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     fn jac_mul_inplace(&self, x: &V, t: f64, v: &V, y: &mut V) {
         let jv = self.eqn.model.jacobian(t, &to_s(x)) * to_s::<N>(v);
@@ -158,7 +158,7 @@ where
 
 impl<const N: usize> NonLinearOp for Root<'_, N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     fn call_inplace(&self, x: &V, t: f64, y: &mut V) {
         let mut g = [0.0; MAX_EVENTS];
@@ -174,7 +174,7 @@ where
 
 impl<const N: usize> ConstantOp for Init<'_, N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     fn call_inplace(&self, _t: f64, y: &mut V) {
         for i in 0..N {
@@ -185,7 +185,7 @@ where
 
 impl<'a, const N: usize> OdeEquationsRef<'a> for Eqn<N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     type Mass = UnitCallable<M>;
     type Rhs = Rhs<'a, N>;
@@ -197,7 +197,7 @@ where
 
 impl<const N: usize> OdeEquations for Eqn<N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     fn rhs(&self) -> Rhs<'_, N> {
         Rhs { eqn: self }
@@ -238,7 +238,7 @@ fn solve_sized<const N: usize>(
     method: Method,
 ) -> Result<Outcome, String>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     let started = Instant::now();
     let (mode0, y_full) = drive.initial();
@@ -304,7 +304,7 @@ fn run<'a, const N: usize, S>(
     start_order: usize,
 ) -> Result<(Recorder, u64, u64, u64), String>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
     S: OdeSolverMethod<'a, Eqn<N>>,
 {
     let err = |e: diffsol::DiffsolError| format!("diffsol: {e}");
@@ -401,7 +401,7 @@ fn restart<'a, const N: usize, S>(
     y: &SVector<f64, N>,
     order: usize,
 ) where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
     S: OdeSolverMethod<'a, Eqn<N>>,
 {
     let f = problem.eqn.model.rhs(t, y);

@@ -1,9 +1,11 @@
 //! hydrodrive's compiled model as the peers see it: the drive's `OdeSystem<N>` (right-hand side,
 //! Jacobian, event functions, event handler, breakpoints) with the current mode held in a cell,
 //! so that a library's callbacks (which see only `(t, y)`) evaluate the mode the integration is
-//! in, and with every evaluation counted.
+//! in, and with every evaluation counted. The forcing (the time laws) of the last time asked
+//! for is kept, so that evaluations at one time (a BDF step's Newton iterations, a difference
+//! column) share it as hydrodrive's integrator shares it between the stages at a step's end.
 
-use hydrodrive_core::model::{Drive, Mode};
+use hydrodrive_core::model::{Drive, Forcing, Mode};
 use hydrodrive_core::solver::{MAX_EVENTS, OdeSystem};
 use nalgebra::{SMatrix, SVector};
 use std::cell::Cell;
@@ -21,11 +23,13 @@ pub struct Model<const N: usize> {
     jac_evals: Cell<u64>,
     events: Cell<u64>,
     scale: SVector<f64, N>,
+    /// The last time the forcing was evaluated at, and the forcing there.
+    forcing: Cell<Option<(f64, Forcing)>>,
 }
 
 impl<const N: usize> Model<N>
 where
-    Drive: OdeSystem<N, Mode = Mode>,
+    Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
 {
     pub fn new(drive: &Drive, mode: Mode) -> Self {
         let scale = OdeSystem::<N>::scale(drive);
@@ -36,6 +40,19 @@ where
             jac_evals: Cell::new(0),
             events: Cell::new(0),
             scale,
+            forcing: Cell::new(None),
+        }
+    }
+
+    /// The forcing at `t`: the kept one if `t` is the time it was evaluated at.
+    fn forcing(&self, t: f64) -> Forcing {
+        match self.forcing.get() {
+            Some((tf, at)) if tf.to_bits() == t.to_bits() => at,
+            _ => {
+                let at = OdeSystem::<N>::forcing(&self.drive, t);
+                self.forcing.set(Some((t, at)));
+                at
+            }
         }
     }
 
@@ -61,7 +78,7 @@ where
     /// dy/dt in the current mode.
     pub fn rhs(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
         self.rhs_evals.set(self.rhs_evals.get() + 1);
-        OdeSystem::<N>::rhs(&self.drive, self.mode.get(), t, y)
+        OdeSystem::<N>::rhs(&self.drive, self.mode.get(), &self.forcing(t), y)
     }
 
     /// ∂f/∂y in the current mode: the model's analytic Jacobian where it has one (the direct
@@ -69,7 +86,8 @@ where
     pub fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         self.jac_evals.set(self.jac_evals.get() + 1);
         let mode = self.mode.get();
-        if let Some((jac, _f_t)) = OdeSystem::<N>::jacobian(&self.drive, mode, t, y) {
+        if let Some((jac, _f_t)) = OdeSystem::<N>::jacobian(&self.drive, mode, &self.forcing(t), y)
+        {
             return jac;
         }
         let f0 = self.rhs(t, y);
@@ -183,7 +201,7 @@ impl Breakpoints {
     /// The next time to stop at after `t`: the next kink (unless ignored) or the end.
     pub fn next_stop<const N: usize>(self, model: &Model<N>, t: f64, t_end: f64) -> f64
     where
-        Drive: OdeSystem<N, Mode = Mode>,
+        Drive: OdeSystem<N, Mode = Mode, Forcing = Forcing>,
     {
         match self {
             Self::Ignore => t_end,

@@ -35,8 +35,9 @@ pub struct Linearisation {
 
 /// J = ∂f/∂y of the drive at `(t, y)` in `mode`, over the states it uses (4 or 7).
 pub fn jacobian(drive: &Drive, mode: Mode, t: f64, y: &State) -> DMatrix<f64> {
+    let at = drive.forcing(t);
     if drive.pilot.is_none() {
-        let (j, _) = drive.jacobian_direct(mode, t, y);
+        let (j, _) = drive.jacobian_direct(mode, &at, y);
         return DMatrix::from_fn(4, 4, |r, c| j[(r, c)]);
     }
     let scale = drive.state_scale();
@@ -45,7 +46,7 @@ pub fn jacobian(drive: &Drive, mode: Mode, t: f64, y: &State) -> DMatrix<f64> {
         let (mut yp, mut ym) = (*y, *y);
         yp[c] += h;
         ym[c] -= h;
-        (drive.rhs_full(mode, t, &yp)[r] - drive.rhs_full(mode, t, &ym)[r]) / (2.0 * h)
+        (drive.rhs_full(mode, &at, &yp)[r] - drive.rhs_full(mode, &at, &ym)[r]) / (2.0 * h)
     })
 }
 

@@ -11,7 +11,7 @@ use crate::model::load::ShaftMode;
 use crate::model::relief_valve::SpoolMode;
 use crate::model::stages::Stages;
 use crate::model::{
-    Drive, Inputs, Mode, NSTATE, OMEGA2, Outputs, P1, PC, State, V, VP, X, XP, pad, shrink,
+    Drive, Forcing, Inputs, Mode, NSTATE, OMEGA2, Outputs, P1, PC, State, V, VP, X, XP, pad, shrink,
 };
 use crate::params::{LoadKind, Params, ParamsError};
 use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
@@ -324,8 +324,8 @@ impl Simulation {
 /// The integrator, sized to the drive's valve: four states for the direct valve (with its
 /// analytic Jacobian), seven for the pilot-operated one. Its segments keep that size.
 enum Integ {
-    Direct(Integrator<4, Mode>),
-    Pilot(Integrator<NSTATE, Mode>),
+    Direct(Integrator<4, Mode, Forcing>),
+    Pilot(Integrator<NSTATE, Mode, Forcing>),
 }
 
 impl Integ {

@@ -141,7 +141,8 @@ impl Ledger {
         for (s, w) in GL2 {
             let t = seg.t0 + s * h;
             let y: State = super::pad(&seg.state_at(t));
-            let f = drive.flows(seg.mode, t, &y);
+            // The books read the flows and M2, never Mc: the feed's law alone is evaluated.
+            let f = drive.flows_at(seg.mode, &drive.feed_forcing(t), &y);
             let wh = w * h;
             let p1 = y[super::P1];
             e_min = e_min.min(f.modulus_pa);

@@ -40,28 +40,30 @@ impl FeedRipple {
 
     /// The ripple factor r(t), mean 1.
     pub fn factor(&self, t_s: f64) -> f64 {
-        if self.depth <= 0.0 {
-            return 1.0;
-        }
-        let (s1, s2) = self.sines(t_s);
-        (1.0 - self.depth) + self.depth * (PI / 4.0) * (s1.abs() + s2.abs())
-    }
-
-    /// sin Ωf·t and sin Ωf·(t − τ), from one sin/cos pair: sin(a − b) = sin a cos b − cos a sin b.
-    fn sines(&self, t_s: f64) -> (f64, f64) {
-        let (s, c) = (self.omega_rad_s * t_s).sin_cos();
-        let (sb, cb) = self.shift_sin_cos;
-        (s, s * cb - c * sb)
+        self.factor_and_rate(t_s).0
     }
 
     /// dr/dt [1/s], taken from the right at a kink (where the solver starts its steps).
     pub fn rate(&self, t_s: f64) -> f64 {
+        self.factor_and_rate(t_s).1
+    }
+
+    /// r(t) and dr/dt [1/s] together, from one sin/cos pair: the second sine by
+    /// sin(a − b) = sin a cos b − cos a sin b, its cosine by cos(a − b) = cos a cos b + sin a sin b.
+    /// The rate is taken from the right at a kink (where the solver starts its steps).
+    ///
+    /// The pair is `libm::sincos` (musl's, within 1 ulp like the system's), which takes half the
+    /// instructions of glibc's `sincos`: the solver asks for the feed some eight times a step.
+    pub fn factor_and_rate(&self, t_s: f64) -> (f64, f64) {
         if self.depth <= 0.0 {
-            return 0.0;
+            return (1.0, 0.0);
         }
         let w = self.omega_rad_s;
-        let half = |phase: f64| {
-            let (s, c) = phase.sin_cos();
+        let (s1, c1) = libm::sincos(w * t_s);
+        let (sb, cb) = self.shift_sin_cos;
+        let (s2, c2) = (s1 * cb - c1 * sb, c1 * cb + s1 * sb);
+        // d|sin φ|/dt = sign(sin φ)·cos φ·Ωf, with the sign of cos φ at a zero of sin φ.
+        let half_rate = |s: f64, c: f64| {
             let sign = if s.abs() > 1e-9 {
                 s.signum()
             } else {
@@ -69,7 +71,11 @@ impl FeedRipple {
             };
             sign * c * w
         };
-        self.depth * (PI / 4.0) * (half(w * t_s) + half(w * (t_s - self.shift_s)))
+        let k = self.depth * (PI / 4.0);
+        (
+            (1.0 - self.depth) + k * (s1.abs() + s2.abs()),
+            k * (half_rate(s1, c1) + half_rate(s2, c2)),
+        )
     }
 
     /// The first kink of r strictly after `t_s`.

@@ -44,45 +44,34 @@ pub enum ShaftMode {
 impl Load {
     /// The resistance moment Mc(t) [N·m].
     pub fn resistance_nm(&self, t_s: f64) -> f64 {
-        let rise = if self.rise_time_s > 0.0 {
-            1.0 - (-t_s / self.rise_time_s).exp()
-        } else {
-            1.0
-        };
-        let ripple = if self.ripple_nm > 0.0 {
-            self.ripple_nm * (self.ripple_rad_s * t_s).sin()
-        } else {
-            0.0
-        };
-        (self.torque_nm * rise + ripple).max(0.0)
+        self.resistance_and_rate(t_s).0
     }
 
     /// dMc/dt [N·m/s] (zero while the clamp at 0 holds).
     pub fn resistance_rate(&self, t_s: f64) -> f64 {
-        let rise = if self.rise_time_s > 0.0 {
-            1.0 - (-t_s / self.rise_time_s).exp()
+        self.resistance_and_rate(t_s).1
+    }
+
+    /// Mc(t) [N·m] and dMc/dt [N·m/s] together, from one exponential and one sin/cos pair
+    /// (`libm::sincos`, as the feed's: feed.rs).
+    pub fn resistance_and_rate(&self, t_s: f64) -> (f64, f64) {
+        let (rise, rise_rate) = if self.rise_time_s > 0.0 {
+            let decay = (-t_s / self.rise_time_s).exp();
+            (1.0 - decay, self.torque_nm * decay / self.rise_time_s)
         } else {
-            1.0
+            (1.0, 0.0)
         };
-        let ripple = if self.ripple_nm > 0.0 {
-            self.ripple_nm * (self.ripple_rad_s * t_s).sin()
+        let (ripple, ripple_rate) = if self.ripple_nm > 0.0 {
+            let (s, c) = libm::sincos(self.ripple_rad_s * t_s);
+            (self.ripple_nm * s, self.ripple_nm * self.ripple_rad_s * c)
         } else {
-            0.0
+            (0.0, 0.0)
         };
-        if self.torque_nm * rise + ripple < 0.0 {
-            return 0.0;
+        let mc = self.torque_nm * rise + ripple;
+        if mc < 0.0 {
+            return (0.0, 0.0);
         }
-        let rise_rate = if self.rise_time_s > 0.0 {
-            self.torque_nm * (-t_s / self.rise_time_s).exp() / self.rise_time_s
-        } else {
-            0.0
-        };
-        let ripple_rate = if self.ripple_nm > 0.0 {
-            self.ripple_nm * self.ripple_rad_s * (self.ripple_rad_s * t_s).cos()
-        } else {
-            0.0
-        };
-        rise_rate + ripple_rate
+        (mc, rise_rate + ripple_rate)
     }
 
     /// Shaft acceleration dω2/dt [rad/s²] for motor torque `m2` and load `mc`.
@@ -101,12 +90,20 @@ impl Load {
         }
     }
 
-    /// The event function of the current mode: `Some(g)`, the switch due when g < 0.
-    pub fn event(&self, mode: ShaftMode, omega2: f64, m2_nm: f64, mc_nm: f64) -> Option<f64> {
+    /// The event function of the current mode: `Some(g)`, the switch due when g < 0. The load
+    /// `mc_nm` is asked for only by a held shaft (a turning one waits for ω2 = 0), so the law's
+    /// exponential and sine are not evaluated at the solver's event checks while it turns.
+    pub fn event(
+        &self,
+        mode: ShaftMode,
+        omega2: f64,
+        m2_nm: f64,
+        mc_nm: impl FnOnce() -> f64,
+    ) -> Option<f64> {
         match (self.kind, mode) {
             (LoadKind::Active, _) => None,
             (LoadKind::Reactive, ShaftMode::Turning) => Some(omega2),
-            (LoadKind::Reactive, ShaftMode::Stuck) => Some(mc_nm - m2_nm),
+            (LoadKind::Reactive, ShaftMode::Stuck) => Some(mc_nm() - m2_nm),
         }
     }
 

@@ -111,6 +111,23 @@ pub struct Inputs {
     pub feed_m3_s: Option<f64>,
 }
 
+/// The drive's time laws at one instant: the pump's geometric feed Q10(t) (eq. 11, or the
+/// input) and the resistance moment Mc(t) (eq. 12, or the input), with their rates for the
+/// Jacobian's ∂f/∂t. It is everything the right-hand side reads of the time, so the solver
+/// evaluates it once per distinct time and hands it to every right-hand side and Jacobian at
+/// that time (of a step's seven, five are at its end).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Forcing {
+    /// Geometric feed Q10 [m³/s].
+    pub feed_m3_s: f64,
+    /// dQ10/dt [m³/s²] (zero while the feed is an input).
+    pub feed_rate_m3_s2: f64,
+    /// Resistance moment Mc [N·m].
+    pub load_nm: f64,
+    /// dMc/dt [N·m/s] (zero while the load is an input or clamped at 0).
+    pub load_rate_nm_s: f64,
+}
+
 /// Every output of the model (`docs/model.md`) at one instant, in SI.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
@@ -262,6 +279,44 @@ impl Drive {
         }
     }
 
+    /// The time laws at `t_s` (the inputs where they are set).
+    pub fn forcing(&self, t_s: f64) -> Forcing {
+        let (feed_m3_s, feed_rate_m3_s2) = self.feed_and_rate(t_s);
+        let (load_nm, load_rate_nm_s) = match self.inputs.load_torque_nm {
+            Some(m) => (m.max(0.0), 0.0),
+            None => self.load.resistance_and_rate(t_s),
+        };
+        Forcing {
+            feed_m3_s,
+            feed_rate_m3_s2,
+            load_nm,
+            load_rate_nm_s,
+        }
+    }
+
+    /// The feed's part of [`Self::forcing`] alone, for a caller of the flows that reads no load
+    /// (the run's books): the load's two fields are NaN, so a reading of them would show.
+    pub fn feed_forcing(&self, t_s: f64) -> Forcing {
+        let (feed_m3_s, feed_rate_m3_s2) = self.feed_and_rate(t_s);
+        Forcing {
+            feed_m3_s,
+            feed_rate_m3_s2,
+            load_nm: f64::NAN,
+            load_rate_nm_s: f64::NAN,
+        }
+    }
+
+    /// Q10 [m³/s] and dQ10/dt [m³/s²] at `t_s`.
+    fn feed_and_rate(&self, t_s: f64) -> (f64, f64) {
+        match self.inputs.feed_m3_s {
+            Some(q) => (q, 0.0),
+            None => {
+                let (r, r_t) = self.feed.factor_and_rate(t_s);
+                (self.pump.geometric_feed(r), self.pump.geometric_feed(r_t))
+            }
+        }
+    }
+
     /// The next kink of the feed law after `t` (none while the feed is an input).
     fn next_feed_kink(&self, t: f64) -> Option<f64> {
         match self.inputs.feed_m3_s {
@@ -327,12 +382,17 @@ impl Drive {
 
     /// Every flow of the node at `(t, y)` in `mode`.
     pub fn flows(&self, mode: Mode, t_s: f64, y: &State) -> Flows {
-        self.flows_at_modulus(mode, t_s, y, self.fluid.bulk_modulus_pa(y[P1]))
+        self.flows_at(mode, &self.forcing(t_s), y)
     }
 
-    /// [`Self::flows`] for a caller that has E(p1) already (`e`), which saves the one
+    /// Every flow of the node at state `y` in `mode` under the time laws `at`.
+    pub fn flows_at(&self, mode: Mode, at: &Forcing, y: &State) -> Flows {
+        self.flows_at_modulus(mode, at, y, self.fluid.bulk_modulus_pa(y[P1]))
+    }
+
+    /// [`Self::flows_at`] for a caller that has E(p1) already (`e`), which saves the one
     /// transcendental evaluation in the node's flows.
-    fn flows_at_modulus(&self, mode: Mode, t_s: f64, y: &State, e: f64) -> Flows {
+    fn flows_at_modulus(&self, mode: Mode, at: &Forcing, y: &State, e: f64) -> Flows {
         let (p1, omega2, x, v) = (y[P1], y[OMEGA2], y[X], y[V]);
         let dp = p1 - self.outlet_pa;
         let h = self.valve.opening_m(mode.spool, x);
@@ -346,7 +406,7 @@ impl Drive {
             }
         };
         Flows {
-            q10: self.feed_m3_s(t_s),
+            q10: at.feed_m3_s,
             q11: self.pump.leakage(p1, self.drain_pa),
             q12: self.pump.flow_over(p1, self.suction_pa),
             q14: self.pump.compression_flow(dp, e),
@@ -363,7 +423,7 @@ impl Drive {
             },
             modulus_pa: e,
             m2_nm: self.motor.torque(dp),
-            mc_nm: self.load_torque_nm(t_s),
+            mc_nm: at.load_nm,
         }
     }
 
@@ -424,9 +484,10 @@ impl Drive {
 
 /// The model on the full state, shared by both sizes the solver sees.
 impl Drive {
-    /// dy/dt on the full state (zero in the pilot states with a direct valve).
-    pub fn rhs_full(&self, mode: Mode, t: f64, y: &State) -> State {
-        let f = self.flows(mode, t, y);
+    /// dy/dt on the full state under the time laws `at` (zero in the pilot states with a
+    /// direct valve).
+    pub fn rhs_full(&self, mode: Mode, at: &Forcing, y: &State) -> State {
+        let f = self.flows_at(mode, at, y);
         let (dx, dv) = self.valve.motion(mode.spool, y[X], y[V], self.spool_dp(y));
         let domega = self
             .load
@@ -448,12 +509,18 @@ impl Drive {
         dy
     }
 
-    /// The analytic Jacobian ∂f/∂y and ∂f/∂t of the direct valve's four states.
-    pub fn jacobian_direct(&self, mode: Mode, t: f64, y: &State) -> (Matrix4<f64>, Vector4<f64>) {
+    /// The analytic Jacobian ∂f/∂y and ∂f/∂t of the direct valve's four states under the time
+    /// laws `at`.
+    pub fn jacobian_direct(
+        &self,
+        mode: Mode,
+        at: &Forcing,
+        y: &State,
+    ) -> (Matrix4<f64>, Vector4<f64>) {
         let (p1, omega2, x) = (y[P1], y[OMEGA2], y[X]);
         let dp = p1 - self.outlet_pa;
         let (e, e_p) = self.fluid.bulk_modulus_and_slope(p1);
-        let f = self.flows_at_modulus(mode, t, y, e);
+        let f = self.flows_at_modulus(mode, at, y, e);
         let net = f.net();
         let vc = self.node_volume_m3();
         let h = self.valve.opening_m(mode.spool, x);
@@ -490,17 +557,12 @@ impl Drive {
             jac[(3, 2)] = a_x;
             jac[(3, 3)] = a_v;
         }
-        let q10_t = if self.inputs.feed_m3_s.is_some() {
-            0.0
-        } else {
-            pm.displacement_m3_per_rad * pm.shaft_speed_rad_s * pm.control * self.feed.rate(t)
-        };
-        let omega_t = if turning && self.inputs.load_torque_nm.is_none() {
-            -self.load.resistance_rate(t) / mm.inertia_kg_m2
+        let omega_t = if turning {
+            -at.load_rate_nm_s / mm.inertia_kg_m2
         } else {
             0.0
         };
-        (jac, Vector4::new(k * q10_t, omega_t, 0.0, 0.0))
+        (jac, Vector4::new(k * at.feed_rate_m3_s2, omega_t, 0.0, 0.0))
     }
 
     /// The event functions of the mode on the full state.
@@ -516,7 +578,7 @@ impl Drive {
         }
         if self.load.kind == LoadKind::Reactive {
             let m2 = self.motor.torque(dp);
-            let mc = self.load_torque_nm(t);
+            let mc = || self.load_torque_nm(t);
             if let Some(gs) = self.load.event(mode.shaft, y[OMEGA2], m2, mc) {
                 g[n] = gs;
                 return n + 1;
@@ -579,19 +641,24 @@ pub fn shrink<const N: usize>(full: &State) -> SVector<f64, N> {
 /// The drive with a direct valve, as the solver sees it: four states, analytic Jacobian.
 impl OdeSystem<4> for Drive {
     type Mode = Mode;
+    type Forcing = Forcing;
 
-    fn rhs(&self, mode: Mode, t: f64, y: &Vector4<f64>) -> Vector4<f64> {
-        shrink(&self.rhs_full(mode, t, &pad(y)))
+    fn forcing(&self, t: f64) -> Forcing {
+        Drive::forcing(self, t)
+    }
+
+    fn rhs(&self, mode: Mode, at: &Forcing, y: &Vector4<f64>) -> Vector4<f64> {
+        shrink(&self.rhs_full(mode, at, &pad(y)))
     }
 
     fn jacobian(
         &self,
         mode: Mode,
-        t: f64,
+        at: &Forcing,
         y: &Vector4<f64>,
     ) -> Option<(Matrix4<f64>, Vector4<f64>)> {
         debug_assert!(self.pilot.is_none(), "a pilot valve needs all seven states");
-        Some(self.jacobian_direct(mode, t, &pad(y)))
+        Some(self.jacobian_direct(mode, at, &pad(y)))
     }
 
     fn scale(&self) -> Vector4<f64> {
@@ -616,9 +683,14 @@ impl OdeSystem<4> for Drive {
 /// The drive with a pilot-operated valve: all seven states; the Jacobian by differences.
 impl OdeSystem<NSTATE> for Drive {
     type Mode = Mode;
+    type Forcing = Forcing;
 
-    fn rhs(&self, mode: Mode, t: f64, y: &State) -> State {
-        self.rhs_full(mode, t, y)
+    fn forcing(&self, t: f64) -> Forcing {
+        Drive::forcing(self, t)
+    }
+
+    fn rhs(&self, mode: Mode, at: &Forcing, y: &State) -> State {
+        self.rhs_full(mode, at, y)
     }
 
     fn scale(&self) -> State {
@@ -658,7 +730,8 @@ mod tests {
             Vector4::new(60e6, 10.0, 7e-3, -0.2),
             Vector4::new(80e6, 12.0, 12e-3, 0.0),
         ];
-        let rhs = |mode, t, y: &Vector4<f64>| OdeSystem::<4>::rhs(&drive, mode, t, y);
+        let rhs =
+            |mode, t, y: &Vector4<f64>| OdeSystem::<4>::rhs(&drive, mode, &drive.forcing(t), y);
         let spools = [
             SpoolMode::Seated,
             SpoolMode::Covered,
@@ -673,7 +746,8 @@ mod tests {
                     shaft,
                 };
                 let t = 0.0123;
-                let (jac, f_t) = OdeSystem::<4>::jacobian(&drive, mode, t, y).expect("analytic");
+                let (jac, f_t) =
+                    OdeSystem::<4>::jacobian(&drive, mode, &drive.forcing(t), y).expect("analytic");
                 let scale = [1e3, 1e-4, 1e-8, 1e-6];
                 for j in 0..4 {
                     let mut yp = *y;

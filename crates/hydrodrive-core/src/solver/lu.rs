@@ -4,14 +4,24 @@
 
 use nalgebra::{SMatrix, SVector};
 
+/// The factors in rows: `lu[i]` is row i of L (below the diagonal, unit diagonal implied) and
+/// of U (on and above it), rows in pivot order. Plain arrays let the compiler see every bound,
+/// so the loops over the fixed size unroll without index checks, and a row swap is a swap of
+/// two arrays.
 pub struct Lu<const N: usize> {
-    lu: SMatrix<f64, N, N>,
+    lu: [[f64; N]; N],
     perm: [usize; N],
 }
 
 impl<const N: usize> Lu<N> {
     /// Factorises `a`; `None` if it is singular to working precision.
-    pub fn new(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+    pub fn new(m: SMatrix<f64, N, N>) -> Option<Self> {
+        let mut a = [[0.0; N]; N];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = m[(i, j)];
+            }
+        }
         let mut perm = [0; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
@@ -19,23 +29,24 @@ impl<const N: usize> Lu<N> {
         for k in 0..N {
             let mut piv = k;
             for i in k + 1..N {
-                if a[(i, k)].abs() > a[(piv, k)].abs() {
+                if a[i][k].abs() > a[piv][k].abs() {
                     piv = i;
                 }
             }
-            if a[(piv, k)] == 0.0 || !a[(piv, k)].is_finite() {
+            if a[piv][k] == 0.0 || !a[piv][k].is_finite() {
                 return None;
             }
             if piv != k {
-                a.swap_rows(piv, k);
+                a.swap(piv, k);
                 perm.swap(piv, k);
             }
-            let inv = 1.0 / a[(k, k)];
-            for i in k + 1..N {
-                let l = a[(i, k)] * inv;
-                a[(i, k)] = l;
-                for j in k + 1..N {
-                    a[(i, j)] -= l * a[(k, j)];
+            let pivot_row = a[k];
+            let inv = 1.0 / pivot_row[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let l = row[k] * inv;
+                row[k] = l;
+                for (x, p) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                    *x -= l * p;
                 }
             }
         }
@@ -44,22 +55,22 @@ impl<const N: usize> Lu<N> {
 
     /// Solves `A x = b`.
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut x = SVector::<f64, N>::zeros();
+        let mut x = [0.0; N];
         for i in 0..N {
             let mut s = b[self.perm[i]];
-            for j in 0..i {
-                s -= self.lu[(i, j)] * x[j];
+            for (l, xj) in self.lu[i][..i].iter().zip(&x[..i]) {
+                s -= l * xj;
             }
             x[i] = s;
         }
         for i in (0..N).rev() {
             let mut s = x[i];
-            for j in i + 1..N {
-                s -= self.lu[(i, j)] * x[j];
+            for (u, xj) in self.lu[i][i + 1..].iter().zip(&x[i + 1..]) {
+                s -= u * xj;
             }
-            x[i] = s / self.lu[(i, i)];
+            x[i] = s / self.lu[i][i];
         }
-        x
+        SVector::from(x)
     }
 }
 

@@ -1,9 +1,15 @@
 //! The integrator: an adaptive, error-controlled, L-stable Rosenbrock method for stiff systems
 //! whose right-hand side switches between modes at located events.
 //!
-//! It knows ODEs and nothing of hydraulics. A system implements [`OdeSystem`]: a right-hand side
-//! for each discrete `Mode`, signed event functions that say when the mode must change, the
-//! handler that changes it, and the times at which its forcing has a kink (breakpoints).
+//! It knows ODEs and nothing of hydraulics. A system implements [`OdeSystem`]: its forcing at a
+//! time (what the right-hand side reads of `t`), a right-hand side for each discrete `Mode`,
+//! signed event functions that say when the mode must change, the handler that changes it, and
+//! the times at which its forcing has a kink (breakpoints).
+//!
+//! The forcing is evaluated once per distinct time and handed to every right-hand side and
+//! Jacobian at that time: of a step's six right-hand sides and one Jacobian, five are at its end
+//! (stages 5 and 6, the end slope, the next step's Jacobian and first stage), so a system whose
+//! time laws are transcendental pays for them four times a step, not seven.
 //!
 //! Why a Rosenbrock method (RODAS, order 4 with an embedded order-3 estimate, Hairer & Wanner,
 //! *Solving ODEs II*, §IV.7): the system is small (4 states) and stiff (a spool time constant of
@@ -32,20 +38,30 @@ use nalgebra::{SMatrix, SVector};
 /// The most event functions a mode may have.
 pub const MAX_EVENTS: usize = 6;
 
-/// An ODE system `y' = f(mode, t, y)` with discrete modes switched at events.
+/// An ODE system `y' = f(mode, F(t), y)` with discrete modes switched at events, its time
+/// dependence all in the forcing `F(t)`.
 pub trait OdeSystem<const N: usize> {
     /// The discrete part of the state (which hard stop a body rests on, for instance).
     type Mode: Copy + PartialEq + std::fmt::Debug;
 
-    /// The right-hand side in the given mode; smooth in `t` between breakpoints and in `y`.
-    fn rhs(&self, mode: Self::Mode, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Everything the right-hand side and the Jacobian read of the time: the values of the
+    /// system's time laws (and their rates, for `∂f/∂t`), or the time itself.
+    type Forcing: Copy;
 
-    /// The Jacobian `∂f/∂y` and the time derivative `∂f/∂t` at `(t, y)`, where the system can
-    /// give them exactly; `None` (the default) makes the integrator use forward differences.
+    /// The forcing at time `t`.
+    fn forcing(&self, t: f64) -> Self::Forcing;
+
+    /// The right-hand side in the given mode under the forcing `at`; smooth in `t` between
+    /// breakpoints and in `y`.
+    fn rhs(&self, mode: Self::Mode, at: &Self::Forcing, y: &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// The Jacobian `∂f/∂y` and the time derivative `∂f/∂t` under the forcing `at`, where the
+    /// system can give them exactly; `None` (the default) makes the integrator use forward
+    /// differences.
     fn jacobian(
         &self,
         _mode: Self::Mode,
-        _t: f64,
+        _at: &Self::Forcing,
         _y: &SVector<f64, N>,
     ) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
         None
@@ -55,7 +71,9 @@ pub trait OdeSystem<const N: usize> {
     fn scale(&self) -> SVector<f64, N>;
 
     /// Writes the mode's event functions into `g` and returns how many there are. An event
-    /// fires when its function goes from `>= 0` to `< 0`.
+    /// fires when its function goes from `>= 0` to `< 0`. They take the time, not a forcing:
+    /// they are checked at times of their own inside each step (probes and root finding), so
+    /// a system evaluates a time law here only in a mode whose function reads one.
     fn events(
         &self,
         mode: Self::Mode,
@@ -226,8 +244,13 @@ mod tests {
 
     impl OdeSystem<2> for StiffLinear {
         type Mode = ();
-        fn rhs(&self, _: (), t: f64, y: &Vector2<f64>) -> Vector2<f64> {
-            Vector2::new(-1e6 * (y[0] - t.cos()), y[0])
+        /// cos t, the one time law.
+        type Forcing = f64;
+        fn forcing(&self, t: f64) -> f64 {
+            t.cos()
+        }
+        fn rhs(&self, _: (), cos_t: &f64, y: &Vector2<f64>) -> Vector2<f64> {
+            Vector2::new(-1e6 * (y[0] - cos_t), y[0])
         }
         fn scale(&self) -> Vector2<f64> {
             Vector2::new(1.0, 1.0)
@@ -284,7 +307,9 @@ mod tests {
 
     impl OdeSystem<2> for Ball {
         type Mode = u32; // number of bounces
-        fn rhs(&self, _: u32, _: f64, y: &Vector2<f64>) -> Vector2<f64> {
+        type Forcing = ();
+        fn forcing(&self, _: f64) {}
+        fn rhs(&self, _: u32, _: &(), y: &Vector2<f64>) -> Vector2<f64> {
             Vector2::new(y[1], -9.81)
         }
         fn scale(&self) -> Vector2<f64> {

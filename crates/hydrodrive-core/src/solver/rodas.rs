@@ -10,7 +10,10 @@
 //!
 //! with the stage-5 and stage-6 arguments at `t + h`; the embedded solution is
 //! `y + Σ a_5j k_j + k_5`, the new solution adds `k_6`, and `k_6` is the error estimate. The
-//! Jacobian and `f_t` come from forward differences and are reused when a step is retried.
+//! Jacobian and `f_t` come from the system (or forward differences) and are reused when a step
+//! is retried. The forcing is evaluated at the four distinct times of a step (`t + c_2 h`,
+//! `t + c_3 h`, `t + c_4 h`, `t + h`); the one at `t + h` also serves the end slope and the
+//! next step's Jacobian and first stage.
 
 use super::lu::Lu;
 use super::{MAX_EVENTS, OdeSystem, Options, Segment, SolverError, Stats};
@@ -58,11 +61,14 @@ const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 6.0;
 const SAFETY: f64 = 0.9;
 
-/// The integrator's state between steps.
-pub struct Integrator<const N: usize, M> {
+/// The integrator's state between steps, for a system of `N` states with modes `M` and
+/// forcing `F`.
+pub struct Integrator<const N: usize, M, F> {
     t: f64,
     y: SVector<f64, N>,
     f: SVector<f64, N>,
+    /// The system's forcing at `t`.
+    at: F,
     mode: M,
     h: f64,
     g: [f64; MAX_EVENTS],
@@ -80,7 +86,7 @@ struct Linearisation<const N: usize> {
     f_t: SVector<f64, N>,
 }
 
-impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
+impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<N, M, F> {
     /// Starts at `(t, y)` in `mode`, first resolving any event that holds already there.
     pub fn new<S>(
         sys: &S,
@@ -90,12 +96,13 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         opts: Options,
     ) -> Result<Self, SolverError>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         let mut me = Self {
             t,
             y,
             f: SVector::zeros(),
+            at: sys.forcing(t),
             mode,
             h: opts.h_init,
             g: [0.0; MAX_EVENTS],
@@ -113,9 +120,10 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
     /// tolerances are re-derived, pending events resolved and the slope re-evaluated.
     pub fn restart<S>(&mut self, sys: &S) -> Result<(), SolverError>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         self.atol = sys.scale() * self.opts.rtol;
+        self.at = sys.forcing(self.t);
         self.resolve_events_at_instant(sys)?;
         Ok(())
     }
@@ -129,7 +137,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         y: SVector<f64, N>,
     ) -> Result<(), SolverError>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         self.t = t;
         self.y = y;
@@ -157,10 +165,11 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
     }
 
     /// Applies every event that holds at the current instant (function already `< 0`), then
-    /// evaluates the slope and the event functions for the next step.
+    /// evaluates the slope and the event functions for the next step (`self.at` is the
+    /// forcing at the instant).
     fn resolve_events_at_instant<S>(&mut self, sys: &S) -> Result<(), SolverError>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         let mut count = 0;
         loop {
@@ -178,7 +187,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             sys.on_event(i, &mut self.mode, self.t, &mut self.y);
             self.stats.events += 1;
         }
-        self.f = sys.rhs(self.mode, self.t, &self.y);
+        self.f = sys.rhs(self.mode, &self.at, &self.y);
         self.stats.rhs_evals += 1;
         if !all_finite(&self.y) || !all_finite(&self.f) {
             return Err(SolverError::NonFinite { t_s: self.t });
@@ -188,10 +197,10 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
 
     fn linearise<S>(&mut self, sys: &S) -> Linearisation<N>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         self.stats.jacobians += 1;
-        if let Some((jac, f_t)) = sys.jacobian(self.mode, self.t, &self.y) {
+        if let Some((jac, f_t)) = sys.jacobian(self.mode, &self.at, &self.y) {
             return Linearisation { jac, f_t };
         }
         let sqrt_eps = f64::EPSILON.sqrt();
@@ -201,43 +210,48 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             let delta = sqrt_eps * self.y[j].abs().max(scale[j]);
             let mut yp = self.y;
             yp[j] += delta;
-            let fp = sys.rhs(self.mode, self.t, &yp);
+            let fp = sys.rhs(self.mode, &self.at, &yp);
             let dj = (fp - self.f) / (yp[j] - self.y[j]);
             jac.set_column(j, &dj);
         }
         let dt = sqrt_eps * self.t.abs().max(1e-3);
-        let f_t = (sys.rhs(self.mode, self.t + dt, &self.y) - self.f) / dt;
+        let f_t = (sys.rhs(self.mode, &sys.forcing(self.t + dt), &self.y) - self.f) / dt;
         self.stats.rhs_evals += N as u64 + 1;
         Linearisation { jac, f_t }
     }
 
-    /// One Rosenbrock step of size `h` from the current point: the new state and its weighted
-    /// RMS error (≤ 1 passes).
+    /// One Rosenbrock step of size `h` from the current point: the new state, its weighted
+    /// RMS error (≤ 1 passes) and the forcing at `t + h`.
     fn attempt<S>(
         &mut self,
         sys: &S,
         lin: &Linearisation<N>,
         h: f64,
-    ) -> Option<(SVector<f64, N>, f64)>
+    ) -> Option<(SVector<f64, N>, f64, F)>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         let w = SMatrix::<f64, N, N>::identity() / (GAMMA * h) - lin.jac;
         let lu = Lu::new(w)?;
         let (t, y, m) = (self.t, self.y, self.mode);
         let ft = lin.f_t * h;
         let k1 = lu.solve(&(self.f + ft * D1));
-        let f2 = sys.rhs(m, t + C2 * h, &(y + k1 * A21));
+        let f2 = sys.rhs(m, &sys.forcing(t + C2 * h), &(y + k1 * A21));
         let k2 = lu.solve(&(f2 + k1 * (C21 / h) + ft * D2));
-        let f3 = sys.rhs(m, t + C3 * h, &(y + k1 * A31 + k2 * A32));
+        let f3 = sys.rhs(m, &sys.forcing(t + C3 * h), &(y + k1 * A31 + k2 * A32));
         let k3 = lu.solve(&(f3 + (k1 * C31 + k2 * C32) / h + ft * D3));
-        let f4 = sys.rhs(m, t + C4 * h, &(y + k1 * A41 + k2 * A42 + k3 * A43));
+        let f4 = sys.rhs(
+            m,
+            &sys.forcing(t + C4 * h),
+            &(y + k1 * A41 + k2 * A42 + k3 * A43),
+        );
         let k4 = lu.solve(&(f4 + (k1 * C41 + k2 * C42 + k3 * C43) / h + ft * D4));
         let dy5 = k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54;
-        let f5 = sys.rhs(m, t + h, &(y + dy5));
+        let at_end = sys.forcing(t + h);
+        let f5 = sys.rhs(m, &at_end, &(y + dy5));
         let k5 = lu.solve(&(f5 + (k1 * C51 + k2 * C52 + k3 * C53 + k4 * C54) / h));
         let dy6 = dy5 + k5;
-        let f6 = sys.rhs(m, t + h, &(y + dy6));
+        let f6 = sys.rhs(m, &at_end, &(y + dy6));
         let k6 = lu.solve(&(f6 + (k1 * C61 + k2 * C62 + k3 * C63 + k4 * C64 + k5 * C65) / h));
         self.stats.rhs_evals += 5;
         let y_new = y + dy6 + k6;
@@ -246,7 +260,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             let sc = self.atol[i] + self.opts.rtol * y[i].abs().max(y_new[i].abs());
             sum += (k6[i] / sc).powi(2);
         }
-        Some((y_new, (sum / N as f64).sqrt()))
+        Some((y_new, (sum / N as f64).sqrt(), at_end))
     }
 
     /// Takes one accepted step that ends no later than `t_limit`, at the next breakpoint, or at
@@ -255,7 +269,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
     /// new mode.
     pub fn step<S>(&mut self, sys: &S, t_limit: f64) -> Result<Segment<N, M>, SolverError>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         let t_end = match sys.next_breakpoint(self.t) {
             Some(tb) if tb < t_limit => tb,
@@ -275,7 +289,9 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
                 });
             }
             let result = self.attempt(sys, &lin, h_try);
-            let Some((y_new, err)) = result.filter(|(y, e)| e.is_finite() && all_finite(y)) else {
+            let Some((y_new, err, at_stage_end)) =
+                result.filter(|(y, e, _)| e.is_finite() && all_finite(y))
+            else {
                 self.stats.rejected += 1;
                 h = h_try * FAC_MIN;
                 continue;
@@ -298,7 +314,14 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
             self.last_accepted = Some((h_try, err.max(1e-2)));
             self.stats.steps += 1;
             let t_new = if clipped { t_end } else { self.t + h_try };
-            let f_new = sys.rhs(self.mode, t_new, &y_new);
+            // The stages ended at t + h; a step clipped onto a limit may end a rounding away
+            // (the same time is the same bits).
+            let at_new = if t_new.to_bits() == (self.t + h_try).to_bits() {
+                at_stage_end
+            } else {
+                sys.forcing(t_new)
+            };
+            let f_new = sys.rhs(self.mode, &at_new, &y_new);
             self.stats.rhs_evals += 1;
             // The controller's proposal; a step shortened to land on a limit keeps the longer one.
             self.h = (h_try * fac).max(if clipped { h } else { 0.0 });
@@ -311,7 +334,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
                 f1: f_new,
                 mode: self.mode,
             };
-            return self.finish_step(sys, seg);
+            return self.finish_step(sys, seg, at_new);
         }
         Err(SolverError::StepSizeCollapse {
             t_s: self.t,
@@ -319,15 +342,16 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
         })
     }
 
-    /// Checks the accepted segment for events; moves the integrator to its end or to the
-    /// earliest event in it.
+    /// Checks the accepted segment for events; moves the integrator to its end (where the
+    /// forcing is `at_end`) or to the earliest event in it.
     fn finish_step<S>(
         &mut self,
         sys: &S,
         mut seg: Segment<N, M>,
+        at_end: F,
     ) -> Result<Segment<N, M>, SolverError>
     where
-        S: OdeSystem<N, Mode = M>,
+        S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         let mut g1 = [0.0; MAX_EVENTS];
         let n = sys.events(seg.mode, seg.t1, &seg.y1, &mut g1);
@@ -366,12 +390,14 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug> Integrator<N, M> {
                 self.t = seg.t1;
                 self.y = seg.y1;
                 self.f = seg.f1;
+                self.at = at_end;
                 self.g = g1;
                 self.n_g = n;
             }
             Some((i, t_root)) => {
                 let y_root = seg.state_at(t_root);
-                seg.f1 = sys.rhs(seg.mode, t_root, &y_root);
+                self.at = sys.forcing(t_root);
+                seg.f1 = sys.rhs(seg.mode, &self.at, &y_root);
                 self.stats.rhs_evals += 1;
                 seg.t1 = t_root;
                 seg.y1 = y_root;
