@@ -7,7 +7,9 @@
 //! - a sweep of the 7 PRG-22 sizes × 21 air contents (147 runs, target under 1 s on 2 cores);
 //! - what a recording costs next to the solve;
 //! - calibration: the full sensitivity table of `paper-160-ideal`, and a two-parameter fit of a
-//!   1.5 s recording.
+//!   1.5 s recording;
+//! - the integrator's floor: the step counts of the two paper-160 start-ups at the shipped
+//!   tolerance, taken on a model that costs nothing (`hydrodrive_core::solver::floor`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hydrodrive_core::params::PresetSource;
@@ -31,6 +33,25 @@ fn start_up(c: &mut Criterion) {
                 b.iter(|| Simulation::run(black_box(params.clone())).expect("runs"))
             });
         }
+    }
+    group.finish();
+}
+
+fn floor(c: &mut Criterion) {
+    // What the integrator's own arithmetic costs for a start-up's step count: W, its LU, six
+    // solves, the stage vectors, error norm, controller and event probes, with a free model.
+    use hydrodrive_core::solver::floor;
+    let mut group = c.benchmark_group("integrator floor");
+    for preset in ["paper-160-ideal", "paper-160-operating"] {
+        let params = PresetSource::find(preset)
+            .and_then(|s| s.resolve(&[]))
+            .expect("shipped presets resolve");
+        let t_end = params.run.t_end_s;
+        let rtol = params.run.rel_tol;
+        let steps = Simulation::run(params).expect("runs").stats().steps;
+        group.bench_function(format!("{preset}: {steps} steps"), |b| {
+            b.iter(|| floor::run(black_box(steps), t_end, rtol).expect("runs"))
+        });
     }
     group.finish();
 }
@@ -194,6 +215,6 @@ fn calibration(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
-    targets = start_up, live_frame, transient_frame, sweep, recording, calibration
+    targets = start_up, floor, live_frame, transient_frame, sweep, recording, calibration
 }
 criterion_main!(benches);

@@ -28,6 +28,7 @@
 //! method restarts from there. Known kinks in time (breakpoints) are stepped onto exactly. No step
 //! ever integrates across a switch.
 
+pub mod floor;
 mod lu;
 mod rodas;
 
