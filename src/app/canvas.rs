@@ -1,16 +1,17 @@
-//! The trace plots' data layer, drawn on the CPU: the plot area's background, the stage bands
-//! and every curve, anti-aliased on the CPU into one image per plot, which the renderer then
+//! The trace plots' data layer, drawn on the CPU: the plot area's background, egui_plot's grid,
+//! the stage bands and every curve, anti-aliased into one image per plot, which the renderer
 //! copies to the screen as a single opaque rectangle.
 //!
 //! Why: on a software renderer (Mesa's lavapipe, the GPU-less machines of teaching labs and
 //! virtual desktops) a curve handed over as egui line strips costs a thin, anti-aliased triangle
-//! per few pixels, each set up on the UI thread and shaded in partly covered blocks; nine curves
-//! of a live window took more of a frame than all the rest of the window (bench/README.md). One
-//! image per plot costs the same whatever the curves do: the stroking here (a few milliseconds of
-//! one core for nine curves) and one rectangle to copy.
+//! per few pixels, each set up on the UI thread and shaded in partly covered blocks; the nine
+//! curves, grid and bands of a live window took more of a frame than all the rest of the window
+//! (bench/README.md). Here the renderer copies one rectangle per plot, and the app pays for the
+//! stroking instead: about 40 % of the live window's 7.5 ms in the frame bench, on both cores.
 //!
-//! egui_plot keeps everything else: axes, grid, legend, hover, pan and zoom. It is handed the
-//! same curves with no width, so its legend and its hover read them without drawing them.
+//! egui_plot keeps everything else: axes and their labels, legend, hover, pan and zoom. It is
+//! handed the same curves with no width, so its legend and its hover read them without drawing
+//! them.
 //!
 //! In the native window the image goes to the GPU through a paint callback of our own
 //! ([`GpuCanvas`]): a textured rectangle without blending, the cheapest thing a rasteriser
@@ -73,6 +74,7 @@ impl Image {
     }
 
     /// The pixel at column `x`, row `y` (premultiplied RGBA).
+    #[cfg(test)]
     pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 4]> {
         (x < self.width && y < self.height).then(|| {
             let i = 4 * (y as usize * self.width as usize + x as usize);

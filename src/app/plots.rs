@@ -227,7 +227,7 @@ pub fn traces_ui(
     let ppp = ui.ctx().pixels_per_point();
     let group = Id::unique("hydrodrive-time-axis");
     let height = ((ui.available_height() - 8.0) / PANELS.len() as f32).max(60.0);
-    // Software renderers pay per triangle: two points per pixel column show every extreme.
+    // Two points per pixel column show every extreme (the canvas strokes them all).
     let max_points = (2.0 * ui.available_width()).max(200.0) as usize;
     let t_end = runs
         .first()
@@ -236,13 +236,12 @@ pub fn traces_ui(
     let spans = stages.map(|s| stage_spans(s, t_end)).unwrap_or_default();
     for (k, panel) in PANELS.iter().enumerate() {
         let unit = panel.unit;
-        // No background of its own: the window is cleared to the plots' colour, and each
+        // No background or grid of egui_plot's: the canvas paints both into its image, and each
         // coat of paint is what a software renderer pays for (see ARCHITECTURE.md).
         let plot_id = ui.make_persistent_id(("trace-plot", k));
         let mut plot = Plot::new(("trace-plot", k))
             .id(plot_id)
             .show_background(false)
-            // The grid is drawn into the canvas, under the curves (grid_lines).
             .show_grid(false)
             .height(height)
             .link_axis(group, [true, false])
@@ -278,9 +277,9 @@ pub fn traces_ui(
         if reset_view {
             plot = plot.reset();
         }
-        // The data layer (background, stage bands, curves) is drawn on the CPU into one image
-        // per plot (see canvas.rs); its slot comes before the plot so that the grid, legend and
-        // hover marks lie on top of it.
+        // The data layer (background, grid, stage bands, curves) is drawn on the CPU into one
+        // image per plot (see canvas.rs); its slot comes before the plot so that the labels,
+        // legend and hover marks lie on top of it.
         let slot = ui.painter().add(egui::Shape::Noop);
         let mut bands = Vec::new();
         let mut curves = Vec::new();

@@ -265,27 +265,18 @@ impl Drive {
 
     /// The geometric feed Q10(t) [m³/s]: the input if set, else eq. (11)'s law.
     pub fn feed_m3_s(&self, t_s: f64) -> f64 {
-        match self.inputs.feed_m3_s {
-            Some(q) => q,
-            None => self.pump.geometric_feed(self.feed.factor(t_s)),
-        }
+        self.feed_and_rate(t_s).0
     }
 
     /// The resistance moment Mc(t) [N·m]: the input if set, else eq. (12)'s law.
     pub fn load_torque_nm(&self, t_s: f64) -> f64 {
-        match self.inputs.load_torque_nm {
-            Some(m) => m.max(0.0),
-            None => self.load.resistance_nm(t_s),
-        }
+        self.load_and_rate(t_s).0
     }
 
     /// The time laws at `t_s` (the inputs where they are set).
     pub fn forcing(&self, t_s: f64) -> Forcing {
         let (feed_m3_s, feed_rate_m3_s2) = self.feed_and_rate(t_s);
-        let (load_nm, load_rate_nm_s) = match self.inputs.load_torque_nm {
-            Some(m) => (m.max(0.0), 0.0),
-            None => self.load.resistance_and_rate(t_s),
-        };
+        let (load_nm, load_rate_nm_s) = self.load_and_rate(t_s);
         Forcing {
             feed_m3_s,
             feed_rate_m3_s2,
@@ -306,7 +297,15 @@ impl Drive {
         }
     }
 
-    /// Q10 [m³/s] and dQ10/dt [m³/s²] at `t_s`.
+    /// Mc [N·m] and dMc/dt [N·m/s] at `t_s`: the input if set, else eq. (12)'s law.
+    fn load_and_rate(&self, t_s: f64) -> (f64, f64) {
+        match self.inputs.load_torque_nm {
+            Some(m) => (m.max(0.0), 0.0),
+            None => self.load.resistance_and_rate(t_s),
+        }
+    }
+
+    /// Q10 [m³/s] and dQ10/dt [m³/s²] at `t_s`: the input if set, else eq. (11)'s law.
     fn feed_and_rate(&self, t_s: f64) -> (f64, f64) {
         match self.inputs.feed_m3_s {
             Some(q) => (q, 0.0),
