@@ -293,15 +293,18 @@ pub fn traces_ui(
                 } else {
                     Color32::from_rgba_unmultiplied(120, 160, 120, 22)
                 };
-                bands.push(canvas::Band {
-                    from: a,
-                    to: b,
-                    fill,
-                });
                 // egui_plot keeps the stage's label and legend entry; the band itself is in the
                 // canvas. (A span with neither fill nor border colour would get a colour of
                 // egui_plot's choosing; the border's, at no width, is the legend's.)
                 let label = if k == 0 { STAGE_NAMES[stage] } else { "" };
+                bands.push((
+                    egui_plot::ItemId::new(label),
+                    canvas::Band {
+                        from: a,
+                        to: b,
+                        fill,
+                    },
+                ));
                 plot_ui.span(
                     Span::new(label, a..=b)
                         .fill(Color32::TRANSPARENT)
@@ -380,22 +383,17 @@ pub fn traces_ui(
                 }
             }
         });
-        // Curves hidden from the legend stay hidden in the canvas.
+        // Curves and stages hidden from the legend stay hidden in the canvas.
         let hidden = egui_plot::PlotMemory::load(ui.ctx(), plot_id)
             .map(|m| m.hidden_items)
             .unwrap_or_default();
-        let curves: Vec<_> = curves
-            .into_iter()
-            .filter(|(id, _)| !hidden.contains(id))
-            .map(|(_, c)| c)
-            .collect();
         canvases.push(Pending {
             slot,
             id: plot_id.with("canvas"),
             grid: grid_lines(ui, &shown.transform, ppp),
             transform: shown.transform,
-            bands,
-            curves,
+            bands: shown_items(bands, &hidden),
+            curves: shown_items(curves, &hidden),
         });
         let b = shown.transform.bounds();
         drawn.push(PanelBounds {
@@ -432,6 +430,15 @@ pub fn traces_ui(
         }
     }
     drawn
+}
+
+/// The items whose id (the one egui_plot gives an item of that name) the legend has not hidden.
+fn shown_items<T>(items: Vec<(egui_plot::ItemId, T)>, hidden: &egui_plot::ItemIdSet) -> Vec<T> {
+    items
+        .into_iter()
+        .filter(|(id, _)| !hidden.contains(id))
+        .map(|(_, item)| item)
+        .collect()
 }
 
 /// A plot's data layer waiting to be drawn.
@@ -565,6 +572,25 @@ mod tests {
             all.iter().any(|p| (p[1] - 90.0).abs() < 1e-9),
             "the one-sample spike survives thinning"
         );
+    }
+
+    #[test]
+    fn the_canvas_hides_what_the_legend_hides() {
+        // The canvas keys its curves and bands by ItemId::new(name): the id egui_plot gives a
+        // line or span of that name, which is what its legend puts in the hidden set.
+        use super::{STAGE_NAMES, shown_items};
+        use egui_plot::{ItemId, ItemIdSet, Line, PlotItem, Span};
+        let line = Line::new("p1 line pressure", vec![[0.0, 1.0], [1.0, 2.0]]);
+        let span = Span::new(STAGE_NAMES[1], 0.0..=1.0);
+        assert_eq!(PlotItem::id(&line), ItemId::new("p1 line pressure"));
+        assert_eq!(PlotItem::id(&span), ItemId::new(STAGE_NAMES[1]));
+        let mut hidden = ItemIdSet::default();
+        hidden.insert(PlotItem::id(&span));
+        let items = vec![
+            (ItemId::new(STAGE_NAMES[0]), "stage 1"),
+            (ItemId::new(STAGE_NAMES[1]), "stage 2"),
+        ];
+        assert_eq!(shown_items(items, &hidden), vec!["stage 1"]);
     }
 
     #[test]
