@@ -1,5 +1,6 @@
 //! The explorer's own cost per frame, independent of the renderer, `cargo bench --bench frame`:
-//! one UI pass of the whole window and its tessellation into triangles, at 1400 × 900 points,
+//! one UI pass of the whole window and its tessellation into triangles, at 1400 × 900 points, as
+//! the window on a software renderer runs it (see `window_context`),
 //! in Live mode at 1× on `paper-160-operating` with a full window of data (target: under
 //! 4 ms), and in Transient with three pinned runs. Each case prints its triangle count, what a
 //! software renderer pays for.
@@ -32,14 +33,25 @@ fn frame(ctx: &egui::Context, app: &mut ExplorerApp) -> usize {
         .sum()
 }
 
+/// A context as the window on a software renderer has it: the plots hand their images to the
+/// window's pipeline (BGRA paint callbacks; the copy to the GPU is the renderer's, outside the
+/// frame as the vertex buffers' upload is), and the look is the software renderer's.
+fn window_context() -> egui::Context {
+    let ctx = egui::Context::default();
+    hydrodrive::app::canvas::GpuCanvas::assume_installed(&ctx);
+    hydrodrive::app::software_renderer_style(&ctx);
+    ctx
+}
+
 fn explorer_frame(c: &mut Criterion) {
     let params = PresetSource::find("paper-160-operating")
         .and_then(|s| s.resolve(&[]))
         .expect("the shipped preset resolves");
     let mut group = c.benchmark_group("explorer frame 1400x900");
 
-    // Live at 1×: 1/60 s of simulated time per frame; six seconds fill the live window.
-    let ctx = egui::Context::default();
+    // Live at 1×: 1/60 s of simulated time per frame; six seconds fill the live window. The
+    // plots hand their images over as in the window (see `window_context`).
+    let ctx = window_context();
     let mut live = ExplorerApp::new_inline(params.clone(), RunMode::Live, 1.0 / 60.0);
     for _ in 0..360 {
         frame(&ctx, &mut live);
@@ -53,7 +65,7 @@ fn explorer_frame(c: &mut Criterion) {
     });
 
     // Transient with three pins: the view a knob drag redraws.
-    let ctx = egui::Context::default();
+    let ctx = window_context();
     let mut transient = ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0);
     for _ in 0..3 {
         for _ in 0..5 {

@@ -64,6 +64,36 @@ fn default_window() {
     snapshot(&mut h, "default_window");
 }
 
+/// The look on a software renderer (square corners, no feathering in the Traces view), which the
+/// window takes when its adapter is a CPU: the same window as `default_window`, to compare.
+#[test]
+fn the_software_renderer_look() {
+    let params = preset("paper-160-ideal");
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_max_steps(400)
+        .wgpu()
+        .build_eframe(move |cc| {
+            hydrodrive::app::software_renderer_style(&cc.egui_ctx);
+            ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0)
+        });
+    h.run_steps(4);
+    let style = h.ctx.global_style();
+    assert_eq!(
+        style.visuals.widgets.inactive.corner_radius,
+        egui::CornerRadius::ZERO
+    );
+    assert!(
+        !h.ctx.tessellation_options(|t| t.feathering),
+        "the Traces view draws without feathering"
+    );
+    snapshot(&mut h, "software_renderer_look");
+    // Views whose thin lines egui draws itself keep the feathering.
+    h.get_by_label("Spectrum").click();
+    h.run_steps(3);
+    assert!(h.ctx.tessellation_options(|t| t.feathering));
+}
+
 #[test]
 fn operating_630() {
     let mut h = harness("paper-630-operating", RunMode::Transient);

@@ -7,7 +7,7 @@
 //! per few pixels, each set up on the UI thread and shaded in partly covered blocks; the nine
 //! curves, grid and bands of a live window took more of a frame than all the rest of the window
 //! (bench/README.md). Here the renderer copies one rectangle per plot, and the app pays for the
-//! stroking instead: about 40 % of the live window's 7.5 ms in the frame bench, on both cores.
+//! stroking instead: about half of the live frame in the frame bench, on both cores.
 //!
 //! egui_plot keeps everything else: axes and their labels, legend, hover, pan and zoom. It is
 //! handed the same curves with no width, so its legend and its hover read them without drawing
@@ -53,66 +53,120 @@ pub struct Scene<'a> {
     pub curves: &'a [Curve],
 }
 
-/// An image in premultiplied RGBA, 8 bits a channel, sRGB-encoded (as egui's colours are).
+/// The byte order of an image's pixels: RGBA for an egui texture, BGRA for the window's own
+/// format (lavapipe copies a BGRA texture to a BGRA window several times faster than an RGBA
+/// one, bench/README.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Order {
+    Rgba,
+    Bgra,
+}
+
+impl Order {
+    /// The bytes of `c` in this order.
+    fn bytes(self, c: Color32) -> [u8; 4] {
+        let [r, g, b, a] = c.to_array();
+        match self {
+            Self::Rgba => [r, g, b, a],
+            Self::Bgra => [b, g, r, a],
+        }
+    }
+}
+
+/// An image in premultiplied colour, 8 bits a channel, sRGB-encoded (as egui's colours are),
+/// its pixels' bytes in `order`.
 pub struct Image {
     pub width: u32,
     pub height: u32,
-    pub rgba: Vec<u8>,
+    pub order: Order,
+    pub bytes: Vec<u8>,
 }
 
 impl Image {
-    fn new(width: u32, height: u32, fill: Color32) -> Option<Self> {
+    /// A `width` × `height` image filled with `fill`, in `buffer`'s memory (a previous frame's
+    /// image, so that a frame does not fault in fresh pages).
+    fn new(width: u32, height: u32, order: Order, fill: Color32, buffer: Vec<u8>) -> Option<Self> {
         if width == 0 || height == 0 {
             return None;
         }
-        let n = width as usize * height as usize;
+        let mut bytes = buffer;
+        bytes.resize(4 * width as usize * height as usize, 0);
+        bytes.as_chunks_mut::<4>().0.fill(order.bytes(fill));
         Some(Self {
             width,
             height,
-            rgba: fill.to_array().repeat(n),
+            order,
+            bytes,
         })
     }
 
-    /// The pixel at column `x`, row `y` (premultiplied RGBA).
+    /// The pixel at column `x`, row `y` (premultiplied RGBA, whatever the order).
     #[cfg(test)]
     pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 4]> {
         (x < self.width && y < self.height).then(|| {
             let i = 4 * (y as usize * self.width as usize + x as usize);
-            [
-                self.rgba[i],
-                self.rgba[i + 1],
-                self.rgba[i + 2],
-                self.rgba[i + 3],
-            ]
+            let [c0, g, c2, a] = [
+                self.bytes[i],
+                self.bytes[i + 1],
+                self.bytes[i + 2],
+                self.bytes[i + 3],
+            ];
+            match self.order {
+                Order::Rgba => [c0, g, c2, a],
+                Order::Bgra => [c2, g, c0, a],
+            }
         })
-    }
-
-    /// `colour` (premultiplied) over the pixel at `i` with coverage `cover` (0 … 255).
-    #[inline]
-    fn blend(&mut self, i: usize, colour: [u8; 4], cover: u8) {
-        let cover = u32::from(cover);
-        let keep = 255 - div255(u32::from(colour[3]) * cover);
-        for (c, d) in self.rgba[4 * i..4 * i + 4].iter_mut().enumerate() {
-            *d = (div255(u32::from(colour[c]) * cover) + div255(u32::from(*d) * keep)).min(255)
-                as u8;
-        }
     }
 
     /// `colour` over the pixel columns `x0..x1` and rows `y0..y1` (clipped to the image).
     fn fill_rect(&mut self, [x0, x1]: [i64; 2], [y0, y1]: [i64; 2], colour: Color32) {
         let (w, h) = (i64::from(self.width), i64::from(self.height));
         let (x0, x1) = (x0.clamp(0, w) as usize, x1.clamp(0, w) as usize);
-        let c = colour.to_array().map(u32::from);
-        let keep = 255 - c[3];
+        let brush = Brush::new(self.order.bytes(colour));
+        let (src, keep) = (brush.src[255], brush.keep[255]);
+        let (pixels, _) = self.bytes.as_chunks_mut::<4>();
         for y in y0.clamp(0, h)..y1.clamp(0, h) {
-            let row = &mut self.rgba[4 * (y as usize * w as usize)..][4 * x0..4 * x1];
-            for px in row.chunks_exact_mut(4) {
-                for (k, d) in px.iter_mut().enumerate() {
-                    *d = (c[k] + div255(u32::from(*d) * keep)).min(255) as u8;
-                }
+            for px in &mut pixels[y as usize * w as usize..][x0..x1] {
+                *px = over(u32::from_ne_bytes(*px), src, keep).to_ne_bytes();
             }
         }
     }
+}
+
+/// A premultiplied colour ready to be laid over pixels at any coverage v (0 … 255): its share
+/// at v as a packed pixel, and the share of the pixel under it that is kept.
+struct Brush {
+    src: [u32; 256],
+    keep: [u32; 256],
+}
+
+impl Brush {
+    fn new(colour: [u8; 4]) -> Self {
+        let mut brush = Self {
+            src: [0; 256],
+            keep: [0; 256],
+        };
+        for v in 0..256 {
+            let cover = v as u32;
+            brush.src[v] = u32::from_ne_bytes(colour.map(|c| div255(u32::from(c) * cover) as u8));
+            brush.keep[v] = 255 - div255(u32::from(colour[3]) * cover);
+        }
+        brush
+    }
+}
+
+/// The packed pixel `src` over the packed pixel `under`, of which `keep` / 255 stays: each
+/// channel `src + under·keep/255` (rounded as [`div255`]), two channels a multiplication. No
+/// channel overflows: a premultiplied colour's channels are at most its alpha, and
+/// `keep = 255 − alpha·v/255`.
+#[inline]
+fn over(under: u32, src: u32, keep: u32) -> u32 {
+    const PAIRS: u32 = 0x00FF_00FF;
+    let lo = (under & PAIRS) * keep + 0x0080_0080;
+    let hi = ((under >> 8) & PAIRS) * keep + 0x0080_0080;
+    let lo = ((lo + ((lo >> 8) & PAIRS)) >> 8) & PAIRS;
+    let hi = (hi + ((hi >> 8) & PAIRS)) & !PAIRS;
+    src + (lo | hi)
 }
 
 /// x / 255, rounded, for x ≤ 255².
@@ -121,30 +175,24 @@ fn div255(x: u32) -> u32 {
     (x + 128 + ((x + 128) >> 8)) >> 8
 }
 
-/// The image of `scene` for a plot whose area is `size_px` pixels; `to_px` maps plot
+/// Where a plot's image is drawn: its size in pixels, the byte order the screen takes, and the
+/// memory of the plot's previous image ([`target`]).
+pub struct Target {
+    pub size_px: [u32; 2],
+    pub order: Order,
+    pub buffer: Vec<u8>,
+}
+
+/// The image of `scene` for a plot whose area is `target.size_px` pixels; `to_px` maps plot
 /// coordinates to pixel coordinates inside it (origin at the top left). `None` for an empty area.
 pub fn rasterise(
-    size_px: [u32; 2],
+    target: Target,
     pixels_per_point: f32,
     to_px: impl Fn([f64; 2]) -> [f32; 2],
     scene: &Scene<'_>,
 ) -> Option<Image> {
-    let mut image = Image::new(size_px[0], size_px[1], scene.background)?;
-    let (w, h) = (i64::from(size_px[0]), i64::from(size_px[1]));
-    for line in scene.grid {
-        let at = i64::from(line.at_px);
-        if line.vertical {
-            image.fill_rect([at, at + 1], [0, h], line.colour);
-        } else {
-            image.fill_rect([0, w], [at, at + 1], line.colour);
-        }
-    }
-    for band in scene.bands {
-        let a = to_px([band.from, 0.0])[0].clamp(0.0, w as f32).round() as i64;
-        let b = to_px([band.to, 0.0])[0].clamp(0.0, w as f32).round() as i64;
-        image.fill_rect([a.min(b), a.max(b)], [0, h], band.fill);
-    }
-    let mut pen = Pen::new(size_px);
+    let mut image = under_curves(target.buffer, target.order, target.size_px, &to_px, scene)?;
+    let mut pen = Pen::new(target.size_px);
     let mut points = Vec::new();
     for curve in scene.curves {
         points.clear();
@@ -165,6 +213,32 @@ pub fn rasterise(
     Some(image)
 }
 
+/// The background, grid and bands of `scene`, in `buffer`'s memory.
+fn under_curves(
+    buffer: Vec<u8>,
+    order: Order,
+    size_px: [u32; 2],
+    to_px: &impl Fn([f64; 2]) -> [f32; 2],
+    scene: &Scene<'_>,
+) -> Option<Image> {
+    let mut image = Image::new(size_px[0], size_px[1], order, scene.background, buffer)?;
+    let (w, h) = (i64::from(size_px[0]), i64::from(size_px[1]));
+    for line in scene.grid {
+        let at = i64::from(line.at_px);
+        if line.vertical {
+            image.fill_rect([at, at + 1], [0, h], line.colour);
+        } else {
+            image.fill_rect([0, w], [at, at + 1], line.colour);
+        }
+    }
+    for band in scene.bands {
+        let a = to_px([band.from, 0.0])[0].clamp(0.0, w as f32).round() as i64;
+        let b = to_px([band.to, 0.0])[0].clamp(0.0, w as f32).round() as i64;
+        image.fill_rect([a.min(b), a.max(b)], [0, h], band.fill);
+    }
+    Some(image)
+}
+
 /// An anti-aliased polyline stroker for the plots' curves: a pixel near a segment is covered by
 /// how far its centre lies inside the line (its distance to the segment against half the width,
 /// with a one-pixel ramp), a curve's coverage is the largest of its segments' (so joints are
@@ -176,19 +250,27 @@ pub fn rasterise(
 struct Pen {
     width: usize,
     height: usize,
-    /// The coverage of the curve being drawn (0 … 255), column by column, and for each column
-    /// the rows touched.
+    /// The coverage of the curve being drawn (0 … 255), column by column, each column
+    /// `stride` rows long (the height rounded up to whole [`LANES`]), and for each column the
+    /// rows touched.
+    stride: usize,
     cover: Vec<u8>,
     touched: Vec<(usize, usize)>,
 }
 
+/// The rows the stroker evaluates at once: whole groups of four (one vector of f32), so that
+/// every group runs as vector instructions and no column ends in a row-by-row remainder.
+const LANES: usize = 4;
+
 impl Pen {
     fn new([w, h]: [u32; 2]) -> Self {
         let (w, h) = (w as usize, h as usize);
+        let stride = h.div_ceil(LANES) * LANES;
         Self {
             width: w,
             height: h,
-            cover: vec![0; w * h],
+            stride,
+            cover: vec![0; w * stride],
             touched: vec![(usize::MAX, 0); w],
         }
     }
@@ -197,6 +279,27 @@ impl Pen {
         let half = 0.5 * width_px.max(0.5);
         // A pixel is covered while its centre is nearer than this to the segment.
         let reach = half + 0.5;
+        self.cover_polyline(points, reach);
+        let brush = Brush::new(image.order.bytes(colour));
+        let (pixels, _) = image.bytes.as_chunks_mut::<4>();
+        for col in 0..self.width {
+            let (a, b) = std::mem::replace(&mut self.touched[col], (usize::MAX, 0));
+            if a > b {
+                continue;
+            }
+            for row in a..=b {
+                let v = usize::from(std::mem::take(&mut self.cover[col * self.stride + row]));
+                if v > 0 {
+                    let px = &mut pixels[row * self.width + col];
+                    *px = over(u32::from_ne_bytes(*px), brush.src[v], brush.keep[v]).to_ne_bytes();
+                }
+            }
+        }
+    }
+
+    /// The coverage of the polyline `points` with `reach` (half its width plus the ramp), into
+    /// the coverage buffer, and the rows touched in each column.
+    fn cover_polyline(&mut self, points: &[[f32; 2]], reach: f32) {
         let (w, h) = (self.width as f32, self.height as f32);
         for seg in points.windows(2) {
             let ([x0, y0], [x1, y1]) = (seg[0], seg[1]);
@@ -210,14 +313,15 @@ impl Pen {
             let (dx, dy) = (x1 - x0, y1 - y0);
             let len2 = dx * dx + dy * dy;
             let inv_len2 = if len2 > 0.0 { 1.0 / len2 } else { 0.0 };
+            let inv_dx = 1.0 / dx;
             for col in c0..=c1 {
                 let cx = col as f32 + 0.5;
                 // The rows this column can reach: the segment's heights over the column's
                 // x ± reach, widened by reach.
                 let (mut ra, mut rb) = (r0, r1);
                 if dx.abs() > 1e-3 {
-                    let ta = ((cx - reach - x0) / dx).clamp(0.0, 1.0);
-                    let tb = ((cx + reach - x0) / dx).clamp(0.0, 1.0);
+                    let ta = ((cx - reach - x0) * inv_dx).clamp(0.0, 1.0);
+                    let tb = ((cx + reach - x0) * inv_dx).clamp(0.0, 1.0);
                     let (ya, yb) = (y0 + ta * dy, y0 + tb * dy);
                     ra = ra.max((ya.min(yb) - reach).max(0.0) as usize);
                     rb = rb.min((ya.max(yb) + reach).max(0.0) as usize);
@@ -225,32 +329,28 @@ impl Pen {
                 if ra > rb {
                     continue;
                 }
-                // Branch-free over the column's rows (stored contiguously), so it vectorises.
-                let column = &mut self.cover[col * self.height..][ra..=rb];
+                // Branch-free over the column's rows (stored contiguously) in whole groups of
+                // LANES, so that it vectorises; the rows count in i32, which converts to f32
+                // lane by lane. Rows past the segment's reach get no coverage.
+                let (first, end) = (ra / LANES * LANES, (rb / LANES + 1) * LANES);
+                let column = &mut self.cover[col * self.stride..][first..end];
                 let ex0 = cx - x0;
-                for (k, cover) in column.iter_mut().enumerate() {
-                    let cy = (ra + k) as f32 + 0.5;
-                    let ey0 = cy - y0;
-                    let t = ((ex0 * dx + ey0 * dy) * inv_len2).clamp(0.0, 1.0);
-                    let (ex, ey) = (ex0 - t * dx, ey0 - t * dy);
-                    let c = (reach - (ex * ex + ey * ey).sqrt()).clamp(0.0, 1.0);
-                    *cover = (*cover).max((c * 255.0 + 0.5) as u8);
+                for (group, covers) in (0i32..).zip(column.chunks_exact_mut(LANES)) {
+                    let row0 = first as i32 + group * LANES as i32;
+                    for (k, cover) in (0i32..).zip(covers.iter_mut()) {
+                        let cy = (row0 + k) as f32 + 0.5;
+                        let ey0 = cy - y0;
+                        let t = ((ex0 * dx + ey0 * dy) * inv_len2).clamp(0.0, 1.0);
+                        let (ex, ey) = (ex0 - t * dx, ey0 - t * dy);
+                        let c = (reach - (ex * ex + ey * ey).sqrt()).clamp(0.0, 1.0);
+                        // c·255 rounded to an integer by adding 2²³ (where an f32's last bit is
+                        // worth 1): a bit cast, where a saturating `as u8` is scalar per lane.
+                        let level = (c * 255.0 + 8_388_608.0).to_bits() as u8;
+                        *cover = (*cover).max(level);
+                    }
                 }
                 let span = &mut self.touched[col];
                 *span = (span.0.min(ra), span.1.max(rb));
-            }
-        }
-        let colour = colour.to_array();
-        for col in 0..self.width {
-            let (a, b) = std::mem::replace(&mut self.touched[col], (usize::MAX, 0));
-            if a > b {
-                continue;
-            }
-            for row in a..=b {
-                let v = std::mem::take(&mut self.cover[col * self.height + row]);
-                if v > 0 {
-                    image.blend(row * self.width + col, colour, v);
-                }
             }
         }
     }
@@ -266,54 +366,74 @@ pub fn size_in_pixels(rect: Rect, pixels_per_point: f32) -> [u32; 2] {
     ]
 }
 
+/// Where the image of the plot `id` is drawn this frame: `size_px`, the byte order of the
+/// window (or of an egui texture), and the memory of the plot's last image once the renderer
+/// has let go of it.
+pub fn target(ctx: &egui::Context, id: egui::Id, size_px: [u32; 2]) -> Target {
+    let order = if GpuCanvas::installed(ctx) {
+        Order::Bgra
+    } else {
+        Order::Rgba
+    };
+    let buffer = ctx
+        .data_mut(|d| d.remove_temp::<Arc<Vec<u8>>>(buffer_id(id)))
+        .and_then(|b| Arc::try_unwrap(b).ok())
+        .unwrap_or_default();
+    Target {
+        size_px,
+        order,
+        buffer,
+    }
+}
+
+fn buffer_id(id: egui::Id) -> egui::Id {
+    id.with("image buffer")
+}
+
 /// Puts `image` on the screen over `rect`, as the shape at `slot` (reserved before the plot
 /// drew, so that the grid, legend and hover marks come on top): through [`GpuCanvas`] when the
-/// window has one, otherwise as an egui texture kept under `id`.
+/// window has one, otherwise as an egui texture kept under `id`. The image's memory is kept for
+/// the plot's next frame ([`target`]).
 pub fn show(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rect, image: Image) {
     let size = [image.width, image.height];
-    let shape = if GpuCanvas::installed(ui.ctx()) {
-        egui_wgpu::Callback::new_paint_callback(
+    let bytes = Arc::new(image.bytes);
+    let shape = match image.order {
+        Order::Bgra => egui_wgpu::Callback::new_paint_callback(
             rect,
             CanvasCallback {
                 id,
                 size,
-                bgra: Arc::new({
-                    // The texture is BGRA: lavapipe copies a BGRA texture to a BGRA window
-                    // several times faster than an RGBA one (bench/README.md).
-                    let mut v = image.rgba;
-                    for p in v.chunks_exact_mut(4) {
-                        p.swap(0, 2);
-                    }
-                    v
-                }),
+                bgra: Arc::clone(&bytes),
             },
         )
-        .into()
-    } else {
-        let image = egui::ColorImage::from_rgba_premultiplied(
-            [size[0] as usize, size[1] as usize],
-            &image.rgba,
-        );
-        let handle = match ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
-            Some(mut h) => {
-                h.set(image, egui::TextureOptions::NEAREST);
-                h
-            }
-            None => {
-                let h = ui
-                    .ctx()
-                    .load_texture("trace-canvas", image, egui::TextureOptions::NEAREST);
-                ui.ctx().data_mut(|d| d.insert_temp(id, h.clone()));
-                h
-            }
-        };
-        egui::Shape::image(
-            handle.id(),
-            rect,
-            Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-            Color32::WHITE,
-        )
+        .into(),
+        Order::Rgba => {
+            let image = egui::ColorImage::from_rgba_premultiplied(
+                [size[0] as usize, size[1] as usize],
+                &bytes,
+            );
+            let handle = match ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
+                Some(mut h) => {
+                    h.set(image, egui::TextureOptions::NEAREST);
+                    h
+                }
+                None => {
+                    let h =
+                        ui.ctx()
+                            .load_texture("trace-canvas", image, egui::TextureOptions::NEAREST);
+                    ui.ctx().data_mut(|d| d.insert_temp(id, h.clone()));
+                    h
+                }
+            };
+            egui::Shape::image(
+                handle.id(),
+                rect,
+                Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                Color32::WHITE,
+            )
+        }
     };
+    ui.ctx().data_mut(|d| d.insert_temp(buffer_id(id), bytes));
     ui.painter().set(slot, shape);
 }
 
@@ -440,6 +560,13 @@ impl GpuCanvas {
             format,
             textures: HashMap::new(),
         });
+        Self::assume_installed(ctx);
+    }
+
+    /// Makes the plots of `ctx` hand their images over as a window with this pipeline does
+    /// (BGRA, in paint callbacks), without a renderer to take them: what the frame bench
+    /// measures, so that it costs the window's own path.
+    pub fn assume_installed(ctx: &egui::Context) {
         ctx.data_mut(|d| d.insert_temp(installed_id(), true));
     }
 
@@ -577,16 +704,41 @@ mod tests {
             bands: &bands,
             curves: &curves,
         };
-        let image = rasterise([100, 50], 1.0, to_px, &scene).expect("non-empty");
-        let at = |x: u32, y: u32| image.pixel(x, y).expect("inside");
-        assert_eq!(at(20, 5), [0, 0, 200, 255], "band");
-        assert_eq!(at(80, 5), [10, 10, 10, 255], "background");
-        // The 2 px line covers rows 24 and 25 fully.
-        assert_eq!(at(80, 24), [255, 0, 0, 255]);
-        assert_eq!(at(30, 25), [255, 0, 0, 255]);
-        assert_eq!(at(80, 30), [10, 10, 10, 255]);
-        assert_eq!(at(90, 40), [0, 200, 0, 255], "grid column");
-        assert_eq!(at(89, 40), [10, 10, 10, 255]);
+        // Both byte orders hold the same colours; a used buffer of another size is refilled.
+        for order in [Order::Rgba, Order::Bgra] {
+            let image = rasterise(blank([100, 50], order, vec![7; 99]), 1.0, to_px, &scene)
+                .expect("non-empty");
+            let at = |x: u32, y: u32| image.pixel(x, y).expect("inside");
+            assert_eq!(image.bytes.len(), 4 * 100 * 50);
+            assert_eq!(at(20, 5), [0, 0, 200, 255], "band");
+            assert_eq!(at(80, 5), [10, 10, 10, 255], "background");
+            // The 2 px line covers rows 24 and 25 fully.
+            assert_eq!(at(80, 24), [255, 0, 0, 255]);
+            assert_eq!(at(30, 25), [255, 0, 0, 255]);
+            assert_eq!(at(80, 30), [10, 10, 10, 255]);
+            assert_eq!(at(90, 40), [0, 200, 0, 255], "grid column");
+            assert_eq!(at(89, 40), [10, 10, 10, 255]);
+        }
+        let bgra = rasterise(
+            blank([100, 50], Order::Bgra, Vec::new()),
+            1.0,
+            to_px,
+            &scene,
+        )
+        .expect("non-empty");
+        assert_eq!(
+            bgra.bytes[4 * (5 * 100 + 20)..][..4],
+            [200, 0, 0, 255],
+            "BGRA bytes"
+        );
+    }
+
+    fn blank(size_px: [u32; 2], order: Order, buffer: Vec<u8>) -> Target {
+        Target {
+            size_px,
+            order,
+            buffer,
+        }
     }
 
     #[test]
@@ -603,8 +755,9 @@ mod tests {
             bands: &[],
             curves: &curves,
         };
-        let image = rasterise([40, 20], 1.0, to_px, &scene).expect("non-empty");
-        assert!(image.rgba.chunks(4).all(|p| p[3] == 255));
+        let image = rasterise(blank([40, 20], Order::Rgba, Vec::new()), 1.0, to_px, &scene)
+            .expect("non-empty");
+        assert!(image.bytes.chunks(4).all(|p| p[3] == 255));
         // What stays finite is drawn: the far point's segments run almost straight down the
         // image at x 0 … 10 and at x 20 (half a pixel on each side of the line there) …
         let lit = |x, y| image.pixel(x, y).expect("inside")[0];
@@ -612,7 +765,7 @@ mod tests {
         // … and nothing smears across the rest.
         assert_eq!(lit(30, 5), 0);
         assert_eq!(lit(15, 2), 0);
-        assert!(rasterise([0, 20], 1.0, to_px, &scene).is_none());
+        assert!(rasterise(blank([0, 20], Order::Rgba, Vec::new()), 1.0, to_px, &scene).is_none());
     }
 
     #[test]

@@ -341,7 +341,13 @@ fn fluid_ui(ui: &mut egui::Ui, p: &mut Params, base: &Params, problem: Option<&P
         .y_axis_label("E [MPa]")
         .include_y(0.0)
         .show(ui, |pu| {
-            pu.line(Line::new("E(p1)", PlotPoints::from(modulus_curve(p))).color(Color32::GRAY))
+            // A plain line strip (not egui_plot's aggregation into bands, which breaks into
+            // dots where the software renderer's look draws without feathering).
+            pu.line(
+                Line::new("E(p1)", PlotPoints::from(modulus_curve(p)))
+                    .color(Color32::GRAY)
+                    .allow_band(false),
+            )
         });
     changed
 }

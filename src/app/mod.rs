@@ -156,6 +156,11 @@ impl ExplorerApp {
         if let Some(rs) = &cc.wgpu_render_state {
             canvas::GpuCanvas::install(&cc.egui_ctx, rs);
         }
+        if let Some(rs) = &cc.wgpu_render_state
+            && rs.adapter.get_info().device_type == eframe::wgpu::DeviceType::Cpu
+        {
+            software_renderer_style(&cc.egui_ctx);
+        }
         let ctx = cc.egui_ctx.clone();
         let make = |s: &Settings| Engine::new(s.params.clone(), s.run_mode);
         let (engine, settings) = match make(&settings) {
@@ -726,6 +731,7 @@ impl ExplorerApp {
         // One coat for the whole window: the panels are not filled, the window is cleared to
         // the plots' colour ([`eframe::App::clear_color`]), and in a test harness, which
         // clears to transparent, one rectangle stands in for the clear.
+        feathering_for(&ctx, self.view);
         let style = ctx.global_style();
         if self.inline {
             ui.painter()
@@ -947,6 +953,46 @@ pub fn run_explorer(preset: Option<Params>, live: bool) -> Result<(), ExplorerEr
         Box::new(move |cc| Ok(Box::new(ExplorerApp::new(cc, preset, live)))),
     )
     .map_err(ExplorerError::from)
+}
+
+/// The look on a software renderer (Mesa's lavapipe on a machine without a GPU): square corners,
+/// and no feathering in the Traces view (see [`feathering_for`]). A rounded widget is about a
+/// hundred thin triangles and feathering rings every edge with more; a CPU rasterises each of
+/// them (ARCHITECTURE.md, bench/README.md). On a GPU egui's own look stays.
+pub fn software_renderer_style(ctx: &egui::Context) {
+    ctx.data_mut(|d| d.insert_temp(software_look_id(), true));
+    ctx.all_styles_mut(|s| {
+        let square = egui::CornerRadius::ZERO;
+        let w = &mut s.visuals.widgets;
+        for state in [
+            &mut w.noninteractive,
+            &mut w.inactive,
+            &mut w.hovered,
+            &mut w.active,
+            &mut w.open,
+        ] {
+            state.corner_radius = square;
+        }
+        s.visuals.window_corner_radius = square;
+        s.visuals.menu_corner_radius = square;
+    });
+}
+
+fn software_look_id() -> egui::Id {
+    egui::Id::unique("hydrodrive-software-look")
+}
+
+/// Feathering for `view` under the software renderer's look: off in the Traces view, whose
+/// curves are all drawn anti-aliased by the canvas (what egui still draws there is text,
+/// rectangles and straight rules), on elsewhere, where egui's own thin lines (the sweep and
+/// spectrum plots, the schematic) would break into dots without it.
+fn feathering_for(ctx: &egui::Context, view: views::View) {
+    if ctx.data(|d| d.get_temp::<bool>(software_look_id()).unwrap_or(false)) {
+        let feathering = view != views::View::Traces;
+        if ctx.tessellation_options(|t| t.feathering) != feathering {
+            ctx.tessellation_options_mut(|t| t.feathering = feathering);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -316,7 +316,14 @@ pub fn traces_ui(
             for (r, run) in runs.iter().enumerate() {
                 let rows = visible_rows(run.trace, x_range);
                 for &signal in panel.signals {
-                    let pts = points(run.trace, signal, rows.clone(), max_points);
+                    // A pinned run (drawn 1 pt wide) keeps the extremes of every two pixel
+                    // columns: half the points to stroke, the same envelope.
+                    let budget = if run.colour.is_some() {
+                        max_points / 2
+                    } else {
+                        max_points
+                    };
+                    let pts = points(run.trace, signal, rows.clone(), budget);
                     for p in &pts {
                         (lo, hi) = (lo.min(p[1]), hi.max(p[1]));
                     }
@@ -330,8 +337,9 @@ pub fn traces_ui(
                     } else {
                         run.label.to_owned()
                     };
-                    // egui_plot gets the curve without a width: its legend and hover read it,
-                    // the canvas draws it.
+                    // egui_plot gets the curve without a width, and without the aggregation of
+                    // dense points into bands it would do for drawing it: its legend and hover
+                    // read it, the canvas draws it.
                     curves.push((
                         egui_plot::ItemId::new(&name),
                         canvas::Curve {
@@ -340,7 +348,12 @@ pub fn traces_ui(
                             width: if signal == Signal::Mc { 1.0 } else { width },
                         },
                     ));
-                    plot_ui.line(Line::new(name, PlotPoints::from(pts)).color(c).width(0.0));
+                    plot_ui.line(
+                        Line::new(name, PlotPoints::from(pts))
+                            .color(c)
+                            .width(0.0)
+                            .allow_band(false),
+                    );
                 }
             }
             if let Some(m) = measured {
@@ -403,9 +416,20 @@ pub fn traces_ui(
     }
     // The plots' images, drawn on both cores, then put in their slots.
     let background = ui.visuals().extreme_bg_color;
+    let targets: Vec<_> = canvases
+        .iter()
+        .map(|c| {
+            canvas::target(
+                ui.ctx(),
+                c.id,
+                canvas::size_in_pixels(*c.transform.frame(), ppp),
+            )
+        })
+        .collect();
     let images: Vec<_> = canvases
         .par_iter()
-        .map(|c| {
+        .zip(targets)
+        .map(|(c, target)| {
             let frame = *c.transform.frame();
             // The image's first pixel is the one egui_wgpu's viewport starts at (rounded).
             let origin = (frame.min.to_vec2() * ppp).round();
@@ -421,7 +445,7 @@ pub fn traces_ui(
                 bands: &c.bands,
                 curves: &c.curves,
             };
-            canvas::rasterise(canvas::size_in_pixels(frame, ppp), ppp, to_px, &scene)
+            canvas::rasterise(target, ppp, to_px, &scene)
         })
         .collect();
     for (c, image) in canvases.iter().zip(images) {
