@@ -122,8 +122,7 @@ impl Image {
     fn fill_rect(&mut self, [x0, x1]: [i64; 2], [y0, y1]: [i64; 2], colour: Color32) {
         let (w, h) = (i64::from(self.width), i64::from(self.height));
         let (x0, x1) = (x0.clamp(0, w) as usize, x1.clamp(0, w) as usize);
-        let brush = Brush::new(self.order.bytes(colour));
-        let (src, keep) = (brush.src[255], brush.keep[255]);
+        let (src, keep) = share(self.order.bytes(colour), 255);
         let (pixels, _) = self.bytes.as_chunks_mut::<4>();
         for y in y0.clamp(0, h)..y1.clamp(0, h) {
             for px in &mut pixels[y as usize * w as usize..][x0..x1] {
@@ -146,13 +145,20 @@ impl Brush {
             src: [0; 256],
             keep: [0; 256],
         };
-        for v in 0..256 {
-            let cover = v as u32;
-            brush.src[v] = u32::from_ne_bytes(colour.map(|c| div255(u32::from(c) * cover) as u8));
-            brush.keep[v] = 255 - div255(u32::from(colour[3]) * cover);
+        for (v, cover) in (0..256).zip(0u32..) {
+            (brush.src[v], brush.keep[v]) = share(colour, cover);
         }
         brush
     }
+}
+
+/// The share of the premultiplied `colour` at coverage `cover` (0 … 255) as a packed pixel, and
+/// the share of the pixel under it that is kept, for [`over`].
+fn share(colour: [u8; 4], cover: u32) -> (u32, u32) {
+    (
+        u32::from_ne_bytes(colour.map(|c| div255(u32::from(c) * cover) as u8)),
+        255 - div255(u32::from(colour[3]) * cover),
+    )
 }
 
 /// The packed pixel `src` over the packed pixel `under`, of which `keep` / 255 stays: each
@@ -191,8 +197,29 @@ pub fn rasterise(
     to_px: impl Fn([f64; 2]) -> [f32; 2],
     scene: &Scene<'_>,
 ) -> Option<Image> {
-    let mut image = under_curves(target.buffer, target.order, target.size_px, &to_px, scene)?;
-    let mut pen = Pen::new(target.size_px);
+    let size_px = target.size_px;
+    let mut image = Image::new(
+        size_px[0],
+        size_px[1],
+        target.order,
+        scene.background,
+        target.buffer,
+    )?;
+    let (w, h) = (i64::from(size_px[0]), i64::from(size_px[1]));
+    for line in scene.grid {
+        let at = i64::from(line.at_px);
+        if line.vertical {
+            image.fill_rect([at, at + 1], [0, h], line.colour);
+        } else {
+            image.fill_rect([0, w], [at, at + 1], line.colour);
+        }
+    }
+    for band in scene.bands {
+        let a = to_px([band.from, 0.0])[0].clamp(0.0, w as f32).round() as i64;
+        let b = to_px([band.to, 0.0])[0].clamp(0.0, w as f32).round() as i64;
+        image.fill_rect([a.min(b), a.max(b)], [0, h], band.fill);
+    }
+    let mut pen = Pen::new(size_px);
     let mut points = Vec::new();
     for curve in scene.curves {
         points.clear();
@@ -209,32 +236,6 @@ pub fn rasterise(
             curve.width * pixels_per_point,
             curve.colour,
         );
-    }
-    Some(image)
-}
-
-/// The background, grid and bands of `scene`, in `buffer`'s memory.
-fn under_curves(
-    buffer: Vec<u8>,
-    order: Order,
-    size_px: [u32; 2],
-    to_px: &impl Fn([f64; 2]) -> [f32; 2],
-    scene: &Scene<'_>,
-) -> Option<Image> {
-    let mut image = Image::new(size_px[0], size_px[1], order, scene.background, buffer)?;
-    let (w, h) = (i64::from(size_px[0]), i64::from(size_px[1]));
-    for line in scene.grid {
-        let at = i64::from(line.at_px);
-        if line.vertical {
-            image.fill_rect([at, at + 1], [0, h], line.colour);
-        } else {
-            image.fill_rect([0, w], [at, at + 1], line.colour);
-        }
-    }
-    for band in scene.bands {
-        let a = to_px([band.from, 0.0])[0].clamp(0.0, w as f32).round() as i64;
-        let b = to_px([band.to, 0.0])[0].clamp(0.0, w as f32).round() as i64;
-        image.fill_rect([a.min(b), a.max(b)], [0, h], band.fill);
     }
     Some(image)
 }
@@ -731,6 +732,44 @@ mod tests {
             [200, 0, 0, 255],
             "BGRA bytes"
         );
+    }
+
+    #[test]
+    fn the_packed_blend_is_the_per_channel_one() {
+        // Every coverage, for colours from transparent to opaque, over pixels across the range:
+        // each channel is c·v/255 + d·(255 − a·v/255)/255, each division rounded by div255.
+        let colours = [
+            [0, 0, 0, 0],
+            [30, 0, 22, 30],
+            [120, 160, 120, 160],
+            [255, 0, 0, 255],
+            [255, 255, 255, 255],
+        ];
+        let unders = [
+            [0, 0, 0, 0],
+            [10, 10, 10, 255],
+            [255, 128, 1, 255],
+            [255; 4],
+        ];
+        for colour in colours {
+            let brush = Brush::new(colour);
+            for v in 0..256 {
+                let cover = v as u32;
+                for under in unders {
+                    let keep = 255 - div255(u32::from(colour[3]) * cover);
+                    let expect: [u8; 4] = std::array::from_fn(|k| {
+                        (div255(u32::from(colour[k]) * cover) + div255(u32::from(under[k]) * keep))
+                            as u8
+                    });
+                    let got = over(u32::from_ne_bytes(under), brush.src[v], brush.keep[v]);
+                    assert_eq!(
+                        got.to_ne_bytes(),
+                        expect,
+                        "{colour:?} at {v} over {under:?}"
+                    );
+                }
+            }
+        }
     }
 
     fn blank(size_px: [u32; 2], order: Order, buffer: Vec<u8>) -> Target {
