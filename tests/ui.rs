@@ -890,3 +890,64 @@ fn any_clicking_leaves_the_explorer_working() {
         assert!(s.peak_p1_mpa.is_finite() && s.steady_n2_rpm.mean.is_finite());
     }
 }
+
+/// On a software renderer the window paints egui's meshes through a lean pipeline of its own
+/// (`painter.rs`), and the plots' images through another (`canvas.rs`, a texture stored column
+/// by column). The same window drawn by egui's renderer with the images as egui textures, then
+/// with the images through the window's pipeline, then with egui's meshes through the lean
+/// one: the same picture each time, but for the glyphs' filtering (the harness's egui renderer
+/// filters by hand, for reproducible snapshots).
+#[test]
+fn the_windows_own_pipelines_draw_what_egui_draws() {
+    let render = |canvas: bool, lean: bool| {
+        let params = preset("paper-160-ideal");
+        let mut h = Harness::builder()
+            .with_size(SIZE)
+            .with_max_steps(400)
+            .wgpu()
+            .build_eframe(move |cc| {
+                hydrodrive::app::software_renderer_style(&cc.egui_ctx);
+                let rs = cc.wgpu_render_state.as_ref().expect("a wgpu harness");
+                if canvas {
+                    hydrodrive::app::canvas::GpuCanvas::install(&cc.egui_ctx, rs);
+                }
+                if lean {
+                    assert!(hydrodrive::app::painter::LeanPainter::install(
+                        &cc.egui_ctx,
+                        rs
+                    ));
+                }
+                ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0)
+            });
+        h.run_steps(4);
+        h.render().expect("the harness renders")
+    };
+    let by_egui = render(false, false);
+    for (canvas, lean) in [(true, false), (true, true)] {
+        let ours = render(canvas, lean);
+        assert_eq!(by_egui.dimensions(), ours.dimensions());
+        let pixels = by_egui.as_raw().chunks(4).zip(ours.as_raw().chunks(4));
+        let (mut total, mut apart, mut sum) = (0usize, 0usize, 0u64);
+        for (a, b) in pixels {
+            let d = a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| x.abs_diff(*y))
+                .max()
+                .unwrap_or(0);
+            total += 1;
+            sum += u64::from(d);
+            if d > 32 {
+                apart += 1;
+            }
+        }
+        let mean = sum as f64 / total as f64;
+        // Identical on this machine's Mesa; a pipeline that lost or dimmed its meshes moves half
+        // the window (the lean shader at half strength: 47 % of the pixels, mean 54).
+        assert!(
+            apart * 1000 <= total && mean < 0.1,
+            "canvas {canvas}, lean {lean}: {apart} of {total} pixels apart by more than 32 \
+             levels, mean difference {mean:.3}"
+        );
+    }
+}

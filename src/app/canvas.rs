@@ -17,6 +17,7 @@
 //! ([`GpuCanvas`]): a textured rectangle without blending, the cheapest thing a rasteriser
 //! draws. Elsewhere (the test harness) it is an ordinary egui texture; the pixels are the same.
 
+use super::painter::LeanPainter;
 use eframe::egui::{self, Color32, Rect};
 use eframe::egui_wgpu::{self, wgpu};
 use std::collections::HashMap;
@@ -74,7 +75,12 @@ impl Order {
 }
 
 /// An image in premultiplied colour, 8 bits a channel, sRGB-encoded (as egui's colours are),
-/// its pixels' bytes in `order`.
+/// its pixels' bytes in `order`, stored column by column: pixel (x, y) at `x * height + y`.
+/// Column-major because the stroker covers a curve column by column: laying a curve over the
+/// image then reads and writes consecutive memory, where rows a plot's width apart each cost a
+/// cache line and a page (a stall on every pixel load, bench/README.md). The GPU takes the
+/// image as a texture `height` wide and samples it transposed; [`Image::row_major`] gives the
+/// usual layout for an egui texture.
 pub struct Image {
     pub width: u32,
     pub height: u32,
@@ -104,7 +110,7 @@ impl Image {
     #[cfg(test)]
     pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 4]> {
         (x < self.width && y < self.height).then(|| {
-            let i = 4 * (y as usize * self.width as usize + x as usize);
+            let i = 4 * (x as usize * self.height as usize + y as usize);
             let [c0, g, c2, a] = [
                 self.bytes[i],
                 self.bytes[i + 1],
@@ -121,14 +127,25 @@ impl Image {
     /// `colour` over the pixel columns `x0..x1` and rows `y0..y1` (clipped to the image).
     fn fill_rect(&mut self, [x0, x1]: [i64; 2], [y0, y1]: [i64; 2], colour: Color32) {
         let (w, h) = (i64::from(self.width), i64::from(self.height));
-        let (x0, x1) = (x0.clamp(0, w) as usize, x1.clamp(0, w) as usize);
+        let (y0, y1) = (y0.clamp(0, h) as usize, y1.clamp(0, h) as usize);
         let (src, keep) = share(self.order.bytes(colour), 255);
         let (pixels, _) = self.bytes.as_chunks_mut::<4>();
-        for y in y0.clamp(0, h)..y1.clamp(0, h) {
-            for px in &mut pixels[y as usize * w as usize..][x0..x1] {
+        for x in x0.clamp(0, w)..x1.clamp(0, w) {
+            for px in &mut pixels[x as usize * h as usize..][y0..y1] {
                 *px = over(u32::from_ne_bytes(*px), src, keep).to_ne_bytes();
             }
         }
+    }
+
+    /// The bytes row by row, as an egui texture takes them.
+    fn row_major(&self) -> Vec<u8> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (pixels, _) = self.bytes.as_chunks::<4>();
+        let mut rows = Vec::with_capacity(4 * w * h);
+        for y in 0..h {
+            rows.extend((0..w).flat_map(|x| pixels[x * h + y]));
+        }
+        rows
     }
 }
 
@@ -206,12 +223,25 @@ pub fn rasterise(
         target.buffer,
     )?;
     let (w, h) = (i64::from(size_px[0]), i64::from(size_px[1]));
+    // The grid's columns as rectangles; its rows all in one pass over the columns, since a
+    // row of a column-major image is a pixel in every column (see `Image`).
+    let mut rows = Vec::new();
     for line in scene.grid {
         let at = i64::from(line.at_px);
         if line.vertical {
             image.fill_rect([at, at + 1], [0, h], line.colour);
-        } else {
-            image.fill_rect([0, w], [at, at + 1], line.colour);
+        } else if (0..h).contains(&at) {
+            rows.push((at as usize, share(image.order.bytes(line.colour), 255)));
+        }
+    }
+    if !rows.is_empty() {
+        let height = h as usize;
+        let (pixels, _) = image.bytes.as_chunks_mut::<4>();
+        for column in pixels.chunks_exact_mut(height) {
+            for &(at, (src, keep)) in &rows {
+                let px = &mut column[at];
+                *px = over(u32::from_ne_bytes(*px), src, keep).to_ne_bytes();
+            }
         }
     }
     for band in scene.bands {
@@ -291,7 +321,7 @@ impl Pen {
             for row in a..=b {
                 let v = usize::from(std::mem::take(&mut self.cover[col * self.stride + row]));
                 if v > 0 {
-                    let px = &mut pixels[row * self.width + col];
+                    let px = &mut pixels[col * self.height + row];
                     *px = over(u32::from_ne_bytes(*px), brush.src[v], brush.keep[v]).to_ne_bytes();
                 }
             }
@@ -397,21 +427,32 @@ fn buffer_id(id: egui::Id) -> egui::Id {
 /// the plot's next frame ([`target`]).
 pub fn show(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rect, image: Image) {
     let size = [image.width, image.height];
+    let image_rows = match image.order {
+        Order::Rgba => image.row_major(),
+        Order::Bgra => Vec::new(),
+    };
     let bytes = Arc::new(image.bytes);
     let shape = match image.order {
-        Order::Bgra => egui_wgpu::Callback::new_paint_callback(
-            rect,
-            CanvasCallback {
+        Order::Bgra => {
+            let callback = CanvasCallback {
                 id,
                 size,
                 bgra: Arc::clone(&bytes),
-            },
-        )
-        .into(),
+            };
+            if LeanPainter::installed(ui.ctx()) {
+                // The lean painter draws it in its place among egui's meshes.
+                egui::Shape::Callback(egui::PaintCallback {
+                    rect,
+                    callback: Arc::new(callback),
+                })
+            } else {
+                egui_wgpu::Callback::new_paint_callback(rect, callback).into()
+            }
+        }
         Order::Rgba => {
             let image = egui::ColorImage::from_rgba_premultiplied(
                 [size[0] as usize, size[1] as usize],
-                &bytes,
+                &image_rows,
             );
             let handle = match ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
                 Some(mut h) => {
@@ -473,7 +514,8 @@ fn vs(@builtin(vertex_index) i: u32) -> Out {
 
 @fragment
 fn fs(in: Out) -> @location(0) vec4<f32> {
-    return textureSample(image, nearest, in.uv);
+    // The image is stored column by column: its texture is the plot's height wide.
+    return textureSample(image, nearest, in.uv.yx);
 }
 ";
 
@@ -577,7 +619,8 @@ impl GpuCanvas {
 }
 
 /// One plot's image, handed to the renderer for this frame.
-struct CanvasCallback {
+#[derive(Clone)]
+pub(crate) struct CanvasCallback {
     id: egui::Id,
     size: [u32; 2],
     bgra: Arc<Vec<u8>>,
@@ -599,9 +642,10 @@ impl egui_wgpu::CallbackTrait for CanvasCallback {
         if w == 0 || h == 0 {
             return Vec::new();
         }
+        // Column by column (see [`Image`]): a texture whose rows are the image's columns.
         let extent = wgpu::Extent3d {
-            width: w,
-            height: h,
+            width: h,
+            height: w,
             depth_or_array_layers: 1,
         };
         let stale = gpu.textures.get(&self.id).is_none_or(|t| t.2 != self.size);
@@ -645,8 +689,8 @@ impl egui_wgpu::CallbackTrait for CanvasCallback {
                 &self.bgra,
                 wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(4 * w),
-                    rows_per_image: Some(h),
+                    bytes_per_row: Some(4 * h),
+                    rows_per_image: Some(w),
                 },
                 extent,
             );
@@ -728,7 +772,7 @@ mod tests {
         )
         .expect("non-empty");
         assert_eq!(
-            bgra.bytes[4 * (5 * 100 + 20)..][..4],
+            bgra.bytes[4 * (20 * 50 + 5)..][..4],
             [200, 0, 0, 255],
             "BGRA bytes"
         );

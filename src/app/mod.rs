@@ -10,6 +10,7 @@ pub mod canvas;
 pub mod controls;
 pub mod engine;
 pub mod job;
+pub mod painter;
 pub mod plots;
 pub mod schematic;
 pub mod stream;
@@ -160,6 +161,7 @@ impl ExplorerApp {
             && rs.adapter.get_info().device_type == eframe::wgpu::DeviceType::Cpu
         {
             software_renderer_style(&cc.egui_ctx);
+            painter::LeanPainter::install(&cc.egui_ctx, rs);
         }
         let ctx = cc.egui_ctx.clone();
         let make = |s: &Settings| Engine::new(s.params.clone(), s.run_mode);
