@@ -10,6 +10,7 @@
 //! Discontinuities: r has a kink wherever either sine crosses zero, at t = nπ/Ωf and
 //! t = τ + nπ/Ωf. These are breakpoints: the solver steps onto each one exactly.
 
+use super::trig;
 use std::f64::consts::PI;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,14 +53,15 @@ impl FeedRipple {
     /// sin(a − b) = sin a cos b − cos a sin b, its cosine by cos(a − b) = cos a cos b + sin a sin b.
     /// The rate is taken from the right at a kink (where the solver starts its steps).
     ///
-    /// The pair is `libm::sincos` (musl's, within 1 ulp like the system's), which takes half the
-    /// instructions of glibc's `sincos`: the solver asks for the feed some eight times a step.
+    /// The pair is [`trig::sin_cos`], within 1 ulp of `libm::sincos` at about half its
+    /// instructions (its reduction is for the phases a law sees, not any double): the solver
+    /// asks for the feed some seven times a step.
     pub fn factor_and_rate(&self, t_s: f64) -> (f64, f64) {
         if self.depth <= 0.0 {
             return (1.0, 0.0);
         }
         let w = self.omega_rad_s;
-        let (s1, c1) = libm::sincos(w * t_s);
+        let (s1, c1) = trig::sin_cos(w * t_s);
         let (sb, cb) = self.shift_sin_cos;
         let (s2, c2) = (s1 * cb - c1 * sb, c1 * cb + s1 * sb);
         // d|sin φ|/dt = sign(sin φ)·cos φ·Ωf, with the sign of cos φ at a zero of sin φ.

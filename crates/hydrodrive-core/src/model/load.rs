@@ -17,6 +17,7 @@
 //! Discontinuities: the stick/slip switch is located by the solver as an event (functions
 //! ω2 when turning, Mc − M2 when stuck); the clamp at Mc ≥ 0 only binds with Mω > Mc0.
 
+use super::trig;
 use crate::params::LoadKind;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,7 +54,7 @@ impl Load {
     }
 
     /// Mc(t) [N·m] and dMc/dt [N·m/s] together, from one exponential and one sin/cos pair
-    /// (`libm::sincos`, as the feed's: feed.rs).
+    /// ([`trig::sin_cos`], as the feed's: feed.rs).
     pub fn resistance_and_rate(&self, t_s: f64) -> (f64, f64) {
         let (rise, rise_rate) = if self.rise_time_s > 0.0 {
             let decay = (-t_s / self.rise_time_s).exp();
@@ -62,7 +63,7 @@ impl Load {
             (1.0, 0.0)
         };
         let (ripple, ripple_rate) = if self.ripple_nm > 0.0 {
-            let (s, c) = libm::sincos(self.ripple_rad_s * t_s);
+            let (s, c) = trig::sin_cos(self.ripple_rad_s * t_s);
             (self.ripple_nm * s, self.ripple_nm * self.ripple_rad_s * c)
         } else {
             (0.0, 0.0)

@@ -35,6 +35,7 @@ pub mod pilot_valve;
 pub mod pump;
 pub mod relief_valve;
 pub mod stages;
+pub mod trig;
 
 use crate::params::units::{CM3, CM3_PER_REV, LITRE_PER_MIN, LPM_PER_MPA, MM, MPA, N_PER_MM};
 use crate::params::{LoadKind, Params, ValveKind};
