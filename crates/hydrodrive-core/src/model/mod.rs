@@ -100,6 +100,39 @@ pub struct Drive {
     pub outlet_pa: f64,
     /// Values set from outside (an FMU's importer) in place of the preset's laws.
     pub inputs: Inputs,
+    /// What the right-hand side and the outputs read of the parameters, worked out once.
+    derived: Derived,
+}
+
+/// Constants of the right-hand side and the outputs, taken from the elements once, at
+/// construction, rather than at each of the dozen evaluations a step: each is the expression
+/// its element's method computes, so the results are the same to the bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Derived {
+    /// The compressed volume Vc [m³].
+    node_volume_m3: f64,
+    /// The pump's share of it, (V1 + V10)/2 [m³].
+    pump_node_volume_m3: f64,
+    /// The motor's share of it, (V2 + V20)/2 [m³].
+    motor_node_volume_m3: f64,
+    /// The (main) spool's area S [m²].
+    valve_area_m2: f64,
+    /// The geometric feed at ripple factor 1, V1/(2π)·ω1·e [m³/s].
+    feed_per_factor_m3_s: f64,
+}
+
+impl Derived {
+    fn of(d: &Drive) -> Self {
+        let pump_node_volume_m3 = d.pump.node_volume_m3();
+        let motor_node_volume_m3 = d.motor.node_volume_m3();
+        Self {
+            node_volume_m3: pump_node_volume_m3 + motor_node_volume_m3 + d.line_volume_m3,
+            pump_node_volume_m3,
+            motor_node_volume_m3,
+            valve_area_m2: d.valve.area_m2(),
+            feed_per_factor_m3_s: d.pump.geometric_feed(1.0),
+        }
+    }
 }
 
 /// Inputs that replace a law of the preset while they are set: the load torque in place of
@@ -196,7 +229,7 @@ impl Drive {
     pub fn from_params(p: &Params) -> Self {
         let kl = LPM_PER_MPA.to_si(p.circuit.leak_unit_lpm_per_mpa);
         let feed_m3_s = LITRE_PER_MIN.to_si(p.pump.feed_lpm);
-        Self {
+        let mut drive = Self {
             pump: Pump {
                 displacement_m3_per_rad: feed_m3_s / p.pump.shaft_speed_rad_s,
                 shaft_speed_rad_s: p.pump.shaft_speed_rad_s,
@@ -261,7 +294,10 @@ impl Drive {
             drain_pa: MPA.to_si(p.circuit.drain_mpa),
             outlet_pa: MPA.to_si(p.circuit.outlet_mpa),
             inputs: Inputs::default(),
-        }
+            derived: Derived::default(),
+        };
+        drive.derived = Derived::of(&drive);
+        drive
     }
 
     /// The geometric feed Q10(t) [m³/s]: the input if set, else eq. (11)'s law.
@@ -312,7 +348,9 @@ impl Drive {
             Some(q) => (q, 0.0),
             None => {
                 let (r, r_t) = self.feed.factor_and_rate(t_s);
-                (self.pump.geometric_feed(r), self.pump.geometric_feed(r_t))
+                // Pump::geometric_feed, its product of constants taken once.
+                let q = self.derived.feed_per_factor_m3_s;
+                (q * r, q * r_t)
             }
         }
     }
@@ -327,7 +365,7 @@ impl Drive {
 
     /// The compressed volume Vc of the pressure node [m³].
     pub fn node_volume_m3(&self) -> f64 {
-        self.pump.node_volume_m3() + self.motor.node_volume_m3() + self.line_volume_m3
+        self.derived.node_volume_m3
     }
 
     /// The cold start: everything at rest, spool (and pilot) seated.
@@ -366,7 +404,7 @@ impl Drive {
         let q_p = ps.pilot_flow(mode.pilot, y[XP], y[PC] - self.outlet_pa, rho);
         let moving = |m: SpoolMode| matches!(m, SpoolMode::Covered | SpoolMode::Open);
         let main_swept = if moving(mode.spool) {
-            self.valve.area_m2() * y[V]
+            self.derived.valve_area_m2 * y[V]
         } else {
             0.0
         };
@@ -417,7 +455,7 @@ impl Drive {
             q3: q3_port + q_orifice,
             q3_tank: q3_port + q_pilot,
             swept: if moving {
-                self.valve.area_m2() * v
+                self.derived.valve_area_m2 * v
             } else {
                 0.0
             },
@@ -447,8 +485,8 @@ impl Drive {
             p1_pa: y[P1],
             m2_nm: f.m2_nm,
             omega2_rad_s: y[OMEGA2],
-            q1_m3_s: f.q10 - f.q11 - f.q12 - f.q14 - self.pump.node_volume_m3() * net_per_m3,
-            q2_m3_s: f.q20 + f.q21 + f.q22 + f.q24 + self.motor.node_volume_m3() * net_per_m3,
+            q1_m3_s: f.q10 - f.q11 - f.q12 - f.q14 - self.derived.pump_node_volume_m3 * net_per_m3,
+            q2_m3_s: f.q20 + f.q21 + f.q22 + f.q24 + self.derived.motor_node_volume_m3 * net_per_m3,
             q3_m3_s: f.q3_tank,
             valve_x_m: y[X],
             e_pa: f.modulus_pa,
@@ -539,7 +577,11 @@ impl Drive {
             - q3_dp;
         let net_w = -mm.displacement_m3_per_rad - mm.c2_m3 * omega2.signum() * dp / e;
         let net_x = if flowing { -q3_h } else { 0.0 };
-        let net_v = if moving { -self.valve.area_m2() } else { 0.0 };
+        let net_v = if moving {
+            -self.derived.valve_area_m2
+        } else {
+            0.0
+        };
         let k = e / vc;
         let mut jac = Matrix4::zeros();
         jac[(0, 0)] = e_p / vc * net + k * net_p;
