@@ -52,6 +52,80 @@ pub struct Scene<'a> {
     pub grid: &'a [GridLine],
     pub bands: &'a [Band],
     pub curves: &'a [Curve],
+    /// Curves stroked in an earlier frame, laid over the others ([`Layer`]).
+    pub over: Option<&'a Layer>,
+}
+
+/// Curves kept from frame to frame on a transparent image: the pinned runs, which a knob drag
+/// does not change, stroked once and then laid over each new image where they would have been
+/// stroked (after the current run's curves). Laying a premultiplied layer over a pixel is the
+/// same `over` as stroking onto it, so the picture is the same to a rounding of a level or two.
+pub struct Layer {
+    /// What the layer shows ([`fingerprint`] of its curves, the plot's bounds and size).
+    pub key: u64,
+    size_px: [u32; 2],
+    order: Order,
+    bytes: Vec<u8>,
+}
+
+impl Layer {
+    /// `curves` on a transparent image of `size_px` (see [`rasterise`] for `to_px`).
+    pub fn new(
+        key: u64,
+        size_px: [u32; 2],
+        order: Order,
+        pixels_per_point: f32,
+        to_px: impl Fn([f64; 2]) -> [f32; 2],
+        curves: &[Curve],
+    ) -> Option<Self> {
+        let mut image = Image::new(
+            size_px[0],
+            size_px[1],
+            order,
+            Color32::TRANSPARENT,
+            Vec::new(),
+        )?;
+        stroke_curves(&mut image, pixels_per_point, &to_px, curves);
+        Some(Self {
+            key,
+            size_px,
+            order,
+            bytes: image.bytes,
+        })
+    }
+
+    /// The layer over `image`, if it was made for one of this size and order.
+    fn lay_over(&self, image: &mut Image) {
+        if self.size_px != [image.width, image.height] || self.order != image.order {
+            return;
+        }
+        let (pixels, _) = image.bytes.as_chunks_mut::<4>();
+        let (layer, _) = self.bytes.as_chunks::<4>();
+        for (px, l) in pixels.iter_mut().zip(layer) {
+            if l[3] > 0 {
+                let keep = 255 - u32::from(l[3]);
+                *px = over(u32::from_ne_bytes(*px), u32::from_ne_bytes(*l), keep).to_ne_bytes();
+            }
+        }
+    }
+}
+
+/// A fingerprint of `curves` as they would be drawn (their points, colours and widths), folded
+/// into `seed` (FxHash's multiply and rotate, a few nanoseconds a point): a change of any of
+/// them changes it, but for a collision of 64-bit hashes.
+pub fn fingerprint(seed: u64, curves: &[Curve]) -> u64 {
+    const K: u64 = 0x517c_c1b7_2722_0a95;
+    let fold = |h: u64, v: u64| (h.rotate_left(5) ^ v).wrapping_mul(K);
+    curves.iter().fold(seed, |h, c| {
+        let h = fold(
+            fold(h, u64::from(u32::from_ne_bytes(c.colour.to_array()))),
+            u64::from(c.width.to_bits()),
+        );
+        let h = fold(h, c.points.len() as u64);
+        c.points
+            .iter()
+            .fold(h, |h, p| fold(fold(h, p[0].to_bits()), p[1].to_bits()))
+    })
 }
 
 /// The byte order of an image's pixels: RGBA for an egui texture, BGRA for the window's own
@@ -249,9 +323,23 @@ pub fn rasterise(
         let b = to_px([band.to, 0.0])[0].clamp(0.0, w as f32).round() as i64;
         image.fill_rect([a.min(b), a.max(b)], [0, h], band.fill);
     }
-    let mut pen = Pen::new(size_px);
+    stroke_curves(&mut image, pixels_per_point, &to_px, scene.curves);
+    if let Some(layer) = scene.over {
+        layer.lay_over(&mut image);
+    }
+    Some(image)
+}
+
+/// Each of `curves` stroked over `image`, in order.
+fn stroke_curves(
+    image: &mut Image,
+    pixels_per_point: f32,
+    to_px: &impl Fn([f64; 2]) -> [f32; 2],
+    curves: &[Curve],
+) {
+    let mut pen = Pen::new([image.width, image.height]);
     let mut points = Vec::new();
-    for curve in scene.curves {
+    for curve in curves {
         points.clear();
         points.extend(
             curve
@@ -260,14 +348,8 @@ pub fn rasterise(
                 .map(|&p| to_px(p))
                 .filter(|p| p[0].is_finite() && p[1].is_finite()),
         );
-        pen.stroke(
-            &mut image,
-            &points,
-            curve.width * pixels_per_point,
-            curve.colour,
-        );
+        pen.stroke(image, &points, curve.width * pixels_per_point, curve.colour);
     }
-    Some(image)
 }
 
 /// An anti-aliased polyline stroker for the plots' curves: a pixel near a segment is covered by
@@ -748,6 +830,7 @@ mod tests {
             grid: &grid,
             bands: &bands,
             curves: &curves,
+            over: None,
         };
         // Both byte orders hold the same colours; a used buffer of another size is refilled.
         for order in [Order::Rgba, Order::Bgra] {
@@ -824,6 +907,78 @@ mod tests {
         }
     }
 
+    /// Pinned runs kept as a layer and laid over the current run's curves: the picture of all
+    /// of them stroked in one go, to a level of rounding; a changed curve changes the key.
+    #[test]
+    fn a_kept_layer_draws_what_stroking_draws() {
+        let to_px = |p: [f64; 2]| [(p[0] * 10.0) as f32, (50.0 - p[1] * 10.0) as f32];
+        let wave = |phase: f64, colour: Color32, width: f32| Curve {
+            points: (0..=200)
+                .map(|i| {
+                    let t = f64::from(i) * 0.05;
+                    [t, 2.5 + 2.0 * (3.0 * t + phase).sin()]
+                })
+                .collect(),
+            colour,
+            width,
+        };
+        let current = [wave(0.0, Color32::from_rgb(230, 120, 30), 1.2)];
+        let pinned = [
+            wave(0.4, Color32::from_rgba_unmultiplied(80, 140, 230, 200), 1.0),
+            wave(0.8, Color32::from_rgb(150, 90, 200), 1.0),
+        ];
+        let all: Vec<Curve> = current
+            .iter()
+            .chain(&pinned)
+            .map(|c| Curve {
+                points: c.points.clone(),
+                colour: c.colour,
+                width: c.width,
+            })
+            .collect();
+        let bands = [Band {
+            from: 2.0,
+            to: 6.0,
+            fill: Color32::from_rgba_unmultiplied(120, 120, 160, 22),
+        }];
+        fn scene<'a>(curves: &'a [Curve], over: Option<&'a Layer>, bands: &'a [Band]) -> Scene<'a> {
+            Scene {
+                background: Color32::from_rgb(10, 10, 10),
+                grid: &[],
+                bands,
+                curves,
+                over,
+            }
+        }
+        for order in [Order::Rgba, Order::Bgra] {
+            let draw = |curves: &[Curve], over: Option<&Layer>| {
+                let target = blank([100, 50], order, Vec::new());
+                rasterise(target, 1.0, to_px, &scene(curves, over, &bands)).expect("non-empty")
+            };
+            let stroked = draw(&all, None);
+            let layer = Layer::new(7, [100, 50], order, 1.0, to_px, &pinned).expect("non-empty");
+            let laid = draw(&current, Some(&layer));
+            let most = stroked
+                .bytes
+                .iter()
+                .zip(&laid.bytes)
+                .map(|(a, b)| a.abs_diff(*b))
+                .max();
+            assert!(most.is_some_and(|d| d <= 1), "{order:?}: {most:?}");
+            assert!(
+                stroked.bytes != draw(&current, None).bytes,
+                "the pinned curves show"
+            );
+        }
+        let moved = [
+            wave(0.4, pinned[0].colour, 1.0),
+            wave(0.81, pinned[1].colour, 1.0),
+        ];
+        assert_ne!(fingerprint(1, &pinned), fingerprint(1, &moved));
+        assert_eq!(fingerprint(1, &pinned), fingerprint(1, &pinned));
+        assert_ne!(fingerprint(1, &pinned), fingerprint(2, &pinned));
+    }
+
     #[test]
     fn far_and_non_finite_points_neither_panic_nor_smear() {
         let to_px = |p: [f64; 2]| [p[0] as f32, p[1] as f32];
@@ -837,6 +992,7 @@ mod tests {
             grid: &[],
             bands: &[],
             curves: &curves,
+            over: None,
         };
         let image = rasterise(blank([40, 20], Order::Rgba, Vec::new()), 1.0, to_px, &scene)
             .expect("non-empty");

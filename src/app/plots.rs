@@ -10,6 +10,7 @@ use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::trace::Trace;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Most points drawn per curve; longer traces are thinned to the min and max of each bucket,
 /// so spikes survive. The plots ask for two per pixel column of their width, no more.
@@ -283,6 +284,7 @@ pub fn traces_ui(
         let slot = ui.painter().add(egui::Shape::Noop);
         let mut bands = Vec::new();
         let mut curves = Vec::new();
+        let mut pinned = Vec::new();
         let shown = plot.show(ui, |plot_ui| {
             if let Some((a, b)) = x_range {
                 plot_ui.set_plot_bounds_x(a..=b);
@@ -340,14 +342,19 @@ pub fn traces_ui(
                     // egui_plot gets the curve without a width, and without the aggregation of
                     // dense points into bands it would do for drawing it: its legend and hover
                     // read it, the canvas draws it.
-                    curves.push((
+                    let curve = (
                         egui_plot::ItemId::new(&name),
                         canvas::Curve {
                             points: pts.clone(),
                             colour: c,
                             width: if signal == Signal::Mc { 1.0 } else { width },
                         },
-                    ));
+                    );
+                    if run.colour.is_some() {
+                        pinned.push(curve);
+                    } else {
+                        curves.push(curve);
+                    }
                     plot_ui.line(
                         Line::new(name, PlotPoints::from(pts))
                             .color(c)
@@ -380,9 +387,17 @@ pub fn traces_ui(
                 }
             }
             // Fitted every frame (egui_plot's own fit is switched off for good by the first
-            // explicit bound, and a knob that moves a settled signal would leave it off-screen).
-            if let Some(y) = value_range(lo, hi, panel.min_span) {
-                plot_ui.set_plot_bounds_y(y);
+            // explicit bound, and a knob that moves a settled signal would leave it off-screen),
+            // in steps while something is dragged (see `steady_value_range`), afresh otherwise.
+            let axis_id = plot_id.with("value axis");
+            let dragging = plot_ui.ctx().dragged_id().is_some();
+            let kept = plot_ui
+                .ctx()
+                .data(|d| d.get_temp::<(f64, f64)>(axis_id))
+                .filter(|_| dragging);
+            if let Some(y) = steady_value_range(kept, lo, hi, panel.min_span) {
+                plot_ui.ctx().data_mut(|d| d.insert_temp(axis_id, y));
+                plot_ui.set_plot_bounds_y(y.0..=y.1);
             }
             if k == 0
                 && let Some(s) = stages
@@ -400,13 +415,17 @@ pub fn traces_ui(
         let hidden = egui_plot::PlotMemory::load(ui.ctx(), plot_id)
             .map(|m| m.hidden_items)
             .unwrap_or_default();
+        let mut curves = shown_items(curves, &hidden);
+        let pinned_from = curves.len();
+        curves.extend(shown_items(pinned, &hidden));
         canvases.push(Pending {
             slot,
             id: plot_id.with("canvas"),
             grid: grid_lines(ui, &shown.transform, ppp),
             transform: shown.transform,
             bands: shown_items(bands, &hidden),
-            curves: shown_items(curves, &hidden),
+            curves,
+            pinned_from,
         });
         let b = shown.transform.bounds();
         drawn.push(PanelBounds {
@@ -414,7 +433,9 @@ pub fn traces_ui(
             y: (b.min()[1], b.max()[1]),
         });
     }
-    // The plots' images, drawn on both cores, then put in their slots.
+    // The plots' images, drawn on both cores, then put in their slots. The pinned runs' layer
+    // of each plot is kept while its curves, bounds and size stay (a knob drag), and made once
+    // the same key has come twice in a row, so that a moving view (Live) does not pay for it.
     let background = ui.visuals().extreme_bg_color;
     let targets: Vec<_> = canvases
         .iter()
@@ -426,10 +447,18 @@ pub fn traces_ui(
             )
         })
         .collect();
-    let images: Vec<_> = canvases
+    let kept: Vec<Option<Kept>> = canvases
+        .iter()
+        .map(|c| {
+            ui.ctx()
+                .data(|d| d.get_temp::<Kept>(c.id.with("pinned layer")))
+        })
+        .collect();
+    let drawn_images: Vec<_> = canvases
         .par_iter()
         .zip(targets)
-        .map(|(c, target)| {
+        .zip(kept)
+        .map(|((c, target), kept)| {
             let frame = *c.transform.frame();
             // The image's first pixel is the one egui_wgpu's viewport starts at (rounded).
             let origin = (frame.min.to_vec2() * ppp).round();
@@ -439,15 +468,38 @@ pub fn traces_ui(
                     .position_from_point(&egui_plot::PlotPoint::new(p[0], p[1]));
                 [s.x * ppp - origin.x, s.y * ppp - origin.y]
             };
+            let (current, pinned) = c.curves.split_at(c.pinned_from);
+            let key = layer_key(&c.transform, pinned, target.size_px, ppp);
+            let layer = match kept {
+                _ if pinned.is_empty() => None,
+                Some(Kept::Layer(layer)) if layer.key == key => Some(layer),
+                Some(Kept::Seen(seen)) if seen == key => {
+                    canvas::Layer::new(key, target.size_px, target.order, ppp, to_px, pinned)
+                        .map(Arc::new)
+                }
+                _ => None,
+            };
             let scene = canvas::Scene {
                 background,
                 grid: &c.grid,
                 bands: &c.bands,
-                curves: &c.curves,
+                curves: if layer.is_some() { current } else { &c.curves },
+                over: layer.as_deref(),
             };
-            canvas::rasterise(target, ppp, to_px, &scene)
+            let image = canvas::rasterise(target, ppp, to_px, &scene);
+            let kept = match layer {
+                Some(layer) => Kept::Layer(layer),
+                None => Kept::Seen(key),
+            };
+            (image, kept)
         })
         .collect();
+    let mut images = Vec::with_capacity(drawn_images.len());
+    for (c, (image, kept)) in canvases.iter().zip(drawn_images) {
+        ui.ctx()
+            .data_mut(|d| d.insert_temp(c.id.with("pinned layer"), kept));
+        images.push(image);
+    }
     for (c, image) in canvases.iter().zip(images) {
         if let Some(image) = image {
             canvas::show(ui, c.slot, c.id, *c.transform.frame(), image);
@@ -472,7 +524,10 @@ struct Pending {
     transform: egui_plot::PlotTransform,
     grid: Vec<canvas::GridLine>,
     bands: Vec<canvas::Band>,
+    /// The current run's curves, then from `pinned_from` on the pinned runs', which are kept
+    /// between frames as a layer ([`canvas::Layer`]).
     curves: Vec<canvas::Curve>,
+    pinned_from: usize,
 }
 
 /// egui_plot's grid for this plot, as its own painting would draw it: the marks of the time
@@ -531,6 +586,54 @@ pub struct PanelBounds {
 
 /// The value axis for data from `lo` to `hi`: a 5 % margin either side, as egui_plot's own fit,
 /// or `min_span` centred on the data when that is wider. `None` without data.
+/// A plot's pinned-runs layer as kept between frames, or the key it would have had.
+#[derive(Clone)]
+enum Kept {
+    Layer(Arc<canvas::Layer>),
+    Seen(u64),
+}
+
+/// What a plot's pinned-runs layer depends on: its curves, the plot's bounds and its size.
+fn layer_key(
+    transform: &egui_plot::PlotTransform,
+    pinned: &[canvas::Curve],
+    size_px: [u32; 2],
+    ppp: f32,
+) -> u64 {
+    let b = transform.bounds();
+    let seed = [b.min()[0], b.min()[1], b.max()[0], b.max()[1]]
+        .iter()
+        .map(|v| v.to_bits())
+        .chain([
+            u64::from(size_px[0]),
+            u64::from(size_px[1]),
+            u64::from(ppp.to_bits()),
+        ])
+        .fold(0u64, |h, v| {
+            (h.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95)
+        });
+    canvas::fingerprint(seed, pinned)
+}
+
+/// The value axis for data `lo … hi`: the one `kept` from the last frame while it still holds
+/// the data and is not much wider than a fresh fit (by 30 %), else a fresh fit
+/// ([`value_range`]). Used while a knob is dragged, so that the axis moves in steps, not every
+/// frame: the picture holds still where it can, and the pinned runs' layer stays valid. Once
+/// the knob is let go the axis fits afresh.
+fn steady_value_range(
+    kept: Option<(f64, f64)>,
+    lo: f64,
+    hi: f64,
+    min_span: f64,
+) -> Option<(f64, f64)> {
+    let fit = value_range(lo, hi, min_span)?;
+    let fit = (*fit.start(), *fit.end());
+    Some(match kept {
+        Some((a, b)) if a <= lo && hi <= b && b - a <= 1.3 * (fit.1 - fit.0) => (a, b),
+        _ => fit,
+    })
+}
+
 fn value_range(lo: f64, hi: f64, min_span: f64) -> Option<std::ops::RangeInclusive<f64>> {
     if !(lo.is_finite() && hi.is_finite()) {
         return None;
@@ -552,6 +655,26 @@ mod tests {
         let r = super::value_range(15.93, 15.93, 1.0).expect("data");
         assert!((*r.start() - 15.43).abs() < 1e-12 && (*r.end() - 16.43).abs() < 1e-12);
         assert!(super::value_range(f64::INFINITY, f64::NEG_INFINITY, 1.0).is_none());
+    }
+
+    #[test]
+    fn the_value_axis_holds_still_while_the_data_stays_in_it() {
+        let fresh = super::steady_value_range(None, 10.0, 20.0, 1.0).expect("data");
+        assert_eq!(fresh, (9.5, 20.5));
+        // Data that moves a little inside it: the same axis.
+        assert_eq!(
+            super::steady_value_range(Some(fresh), 10.2, 19.6, 1.0),
+            Some(fresh)
+        );
+        // Data past it, or in a much narrower band: a fresh fit.
+        let wider = super::steady_value_range(Some(fresh), 10.0, 21.0, 1.0).expect("data");
+        assert!(wider.1 > 21.0 && wider != fresh, "{wider:?}");
+        let narrow = super::steady_value_range(Some(fresh), 14.0, 16.0, 1.0).expect("data");
+        assert!((narrow.0 - 13.9).abs() < 1e-12 && (narrow.1 - 16.1).abs() < 1e-12);
+        assert_eq!(
+            super::steady_value_range(Some(fresh), f64::NAN, 1.0, 1.0),
+            None
+        );
     }
 
     #[test]
