@@ -15,6 +15,10 @@
 //! multiplies, and the plots' images ([`super::canvas`]) in their places. What it leaves out is egui's
 //! dithering, a noise of less than one step of 8 bits in colour gradients; the window has
 //! none to speak of. On a GPU egui's renderer draws as before.
+//!
+//! Assumed, as the window is set up: one sample a pixel and no depth buffer (eframe's
+//! defaults), and no paint callbacks but the plots' images (any other would not be drawn:
+//! egui-wgpu's callback type does not let its contents be called from here).
 
 use super::canvas::CanvasCallback;
 use eframe::egui::{self, Rect, epaint};
@@ -116,20 +120,23 @@ impl egui::Plugin for LeanPainter {
             changes.push(TextureChange::Set(font, whole));
             self.known.insert(font);
         }
-        let delta = &output.textures_delta;
-        for (id, images) in &delta.set {
+        // Taken, not copied: egui's renderer draws none of egui's meshes now, so it need not
+        // keep (and upload) the textures too.
+        let mut delta = std::mem::take(&mut output.textures_delta);
+        for (id, images) in delta.set.drain() {
             if images.iter().any(|d| d.pos.is_none()) {
-                self.known.insert(*id);
+                self.known.insert(id);
             }
-            changes.extend(images.iter().map(|d| TextureChange::Set(*id, d.clone())));
+            changes.extend(images.into_iter().map(|d| TextureChange::Set(id, d)));
         }
-        for id in &delta.free {
-            self.known.remove(id);
-            changes.push(TextureChange::Free(*id));
+        for id in delta.free.drain() {
+            self.known.remove(&id);
+            changes.push(TextureChange::Free(id));
         }
-        if let Ok(mut queue) = self.textures.lock() {
-            queue.extend(changes);
-        }
+        self.textures
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .extend(changes);
         let screen = ctx.viewport_rect();
         output.shapes = vec![epaint::ClippedShape::new(
             screen,
@@ -507,11 +514,12 @@ impl egui_wgpu::CallbackTrait for LeanFrame {
         for id in std::mem::take(&mut gpu.to_free) {
             gpu.textures.remove(&id);
         }
-        let changes = gpu
-            .changes
-            .lock()
-            .map(|mut q| std::mem::take(&mut *q))
-            .unwrap_or_default();
+        let changes = std::mem::take(
+            &mut *gpu
+                .changes
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner),
+        );
         for change in changes {
             match change {
                 TextureChange::Set(id, delta) => gpu.update_texture(device, queue, id, &delta),

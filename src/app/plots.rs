@@ -388,7 +388,7 @@ pub fn traces_ui(
             }
             // Fitted every frame (egui_plot's own fit is switched off for good by the first
             // explicit bound, and a knob that moves a settled signal would leave it off-screen),
-            // in steps while something is dragged (see `steady_value_range`), afresh otherwise.
+            // in steps while anything is dragged (see `steady_value_range`), afresh otherwise.
             let axis_id = plot_id.with("value axis");
             let dragging = plot_ui.ctx().dragged_id().is_some();
             let kept = plot_ui
@@ -584,8 +584,6 @@ pub struct PanelBounds {
     pub y: (f64, f64),
 }
 
-/// The value axis for data from `lo` to `hi`: a 5 % margin either side, as egui_plot's own fit,
-/// or `min_span` centred on the data when that is wider. `None` without data.
 /// A plot's pinned-runs layer as kept between frames, or the key it would have had.
 #[derive(Clone)]
 enum Kept {
@@ -593,17 +591,20 @@ enum Kept {
     Seen(u64),
 }
 
-/// What a plot's pinned-runs layer depends on: its curves, the plot's bounds and its size.
+/// What a plot's pinned-runs layer depends on: its curves, the plot's bounds, its frame on the
+/// screen (where its pixels fall), its size in pixels and the pixels per point.
 fn layer_key(
     transform: &egui_plot::PlotTransform,
     pinned: &[canvas::Curve],
     size_px: [u32; 2],
     ppp: f32,
 ) -> u64 {
-    let b = transform.bounds();
+    let (b, f) = (transform.bounds(), transform.frame());
+    let frame = [f.min.x, f.min.y, f.max.x, f.max.y].map(|v| u64::from(v.to_bits()));
     let seed = [b.min()[0], b.min()[1], b.max()[0], b.max()[1]]
         .iter()
         .map(|v| v.to_bits())
+        .chain(frame)
         .chain([
             u64::from(size_px[0]),
             u64::from(size_px[1]),
@@ -617,9 +618,9 @@ fn layer_key(
 
 /// The value axis for data `lo … hi`: the one `kept` from the last frame while it still holds
 /// the data and is not much wider than a fresh fit (by 30 %), else a fresh fit
-/// ([`value_range`]). Used while a knob is dragged, so that the axis moves in steps, not every
-/// frame: the picture holds still where it can, and the pinned runs' layer stays valid. Once
-/// the knob is let go the axis fits afresh.
+/// ([`value_range`]). Used while anything is dragged (a knob, in practice), so that the axis
+/// moves in steps, not every frame: the picture holds still where it can, and the pinned runs'
+/// layer stays valid. Once the drag ends the axis fits afresh.
 fn steady_value_range(
     kept: Option<(f64, f64)>,
     lo: f64,
@@ -634,6 +635,8 @@ fn steady_value_range(
     })
 }
 
+/// The value axis for data from `lo` to `hi`: a 5 % margin either side, as egui_plot's own fit,
+/// or `min_span` centred on the data when that is wider. `None` without data.
 fn value_range(lo: f64, hi: f64, min_span: f64) -> Option<std::ops::RangeInclusive<f64>> {
     if !(lo.is_finite() && hi.is_finite()) {
         return None;
