@@ -920,6 +920,12 @@ fn the_windows_own_pipelines_draw_what_egui_draws() {
                 ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0)
             });
         h.run_steps(4);
+        // With the lean painter the window's whole output is its one paint callback.
+        let shapes = h.output().shapes.len();
+        assert!(
+            !lean || shapes == 1,
+            "{shapes} shapes handed to egui's renderer"
+        );
         h.render().expect("the harness renders")
     };
     let by_egui = render(false, false);
