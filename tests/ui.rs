@@ -64,19 +64,28 @@ fn default_window() {
     snapshot(&mut h, "default_window");
 }
 
-/// The look on a software renderer (square corners, no feathering in the Traces view), which the
-/// window takes when its adapter is a CPU: the same window as `default_window`, to compare.
-#[test]
-fn the_software_renderer_look() {
+/// `paper-160-ideal` in Transient on a wgpu harness with the software renderer's style, after
+/// `setup` has seen the creation context (to install the window's own pipelines).
+fn software_window(
+    setup: impl FnOnce(&eframe::CreationContext<'_>) + 'static,
+) -> Harness<'static, ExplorerApp> {
     let params = preset("paper-160-ideal");
-    let mut h = Harness::builder()
+    Harness::builder()
         .with_size(SIZE)
         .with_max_steps(400)
         .wgpu()
         .build_eframe(move |cc| {
             hydrodrive::app::software_renderer_style(&cc.egui_ctx);
+            setup(cc);
             ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0)
-        });
+        })
+}
+
+/// The look on a software renderer (square corners, no feathering in the Traces view), which the
+/// window takes when its adapter is a CPU: the same window as `default_window`, to compare.
+#[test]
+fn the_software_renderer_look() {
+    let mut h = software_window(|_| {});
     h.run_steps(4);
     let style = h.ctx.global_style();
     assert_eq!(
@@ -900,25 +909,18 @@ fn any_clicking_leaves_the_explorer_working() {
 #[test]
 fn the_windows_own_pipelines_draw_what_egui_draws() {
     let render = |canvas: bool, lean: bool| {
-        let params = preset("paper-160-ideal");
-        let mut h = Harness::builder()
-            .with_size(SIZE)
-            .with_max_steps(400)
-            .wgpu()
-            .build_eframe(move |cc| {
-                hydrodrive::app::software_renderer_style(&cc.egui_ctx);
-                let rs = cc.wgpu_render_state.as_ref().expect("a wgpu harness");
-                if canvas {
-                    hydrodrive::app::canvas::GpuCanvas::install(&cc.egui_ctx, rs);
-                }
-                if lean {
-                    assert!(hydrodrive::app::painter::LeanPainter::install(
-                        &cc.egui_ctx,
-                        rs
-                    ));
-                }
-                ExplorerApp::new_inline(params, RunMode::Transient, 1.0 / 60.0)
-            });
+        let mut h = software_window(move |cc| {
+            let rs = cc.wgpu_render_state.as_ref().expect("a wgpu harness");
+            if canvas {
+                hydrodrive::app::canvas::GpuCanvas::install(&cc.egui_ctx, rs);
+            }
+            if lean {
+                assert!(hydrodrive::app::painter::LeanPainter::install(
+                    &cc.egui_ctx,
+                    rs
+                ));
+            }
+        });
         h.run_steps(4);
         // With the lean painter the window's whole output is its one paint callback.
         let shapes = h.output().shapes.len();

@@ -110,13 +110,14 @@ impl Layer {
     }
 }
 
-/// A fingerprint of `curves` as they would be drawn (their points, colours and widths), folded
-/// into `seed` (FxHash's multiply and rotate, a few nanoseconds a point): a change of any of
-/// them changes it, but for a collision of 64-bit hashes.
-pub fn fingerprint(seed: u64, curves: &[Curve]) -> u64 {
+/// A fingerprint of `curves` as they would be drawn (their points, colours and widths) and of
+/// the `seed` words they are drawn under (FxHash's multiply and rotate, a few nanoseconds a
+/// point): a change of any of them changes it, but for a collision of 64-bit hashes.
+pub fn fingerprint(seed: &[u64], curves: &[Curve]) -> u64 {
     const K: u64 = 0x517c_c1b7_2722_0a95;
     let fold = |h: u64, v: u64| (h.rotate_left(5) ^ v).wrapping_mul(K);
-    curves.iter().fold(seed, |h, c| {
+    let h = seed.iter().fold(0, |h, &v| fold(h, v));
+    curves.iter().fold(h, |h, c| {
         let h = fold(
             fold(h, u64::from(u32::from_ne_bytes(c.colour.to_array()))),
             u64::from(c.width.to_bits()),
@@ -614,27 +615,7 @@ impl GpuCanvas {
             label: Some("trace canvas"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
         });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("trace canvas"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let layout = texture_layout(device, "trace canvas");
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("trace canvas"),
             bind_group_layouts: &[Some(&layout)],
@@ -700,6 +681,109 @@ impl GpuCanvas {
     }
 }
 
+/// The bind group layout of a sampled texture: the texture at binding 0, its sampler at 1, both
+/// for the fragment stage (the canvas's pipeline and the lean painter's, painter.rs).
+pub(crate) fn texture_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
+}
+
+/// A 2-D texture of `[width, height]` texels to be sampled and written to.
+pub(crate) fn new_texture(
+    device: &wgpu::Device,
+    label: &str,
+    [width, height]: [u32; 2],
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    })
+}
+
+/// `texture` with `sampler`, as [`texture_layout`] binds them.
+pub(crate) fn bind_texture(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    texture: &wgpu::Texture,
+    sampler: &wgpu::Sampler,
+    label: &str,
+) -> wgpu::BindGroup {
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ],
+    })
+}
+
+/// `texels` (4 bytes each, row by row) into `texture` over `[width, height]` from `[x, y]`.
+pub(crate) fn write_texture(
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    [x, y]: [u32; 2],
+    [width, height]: [u32; 2],
+    texels: &[u8],
+) {
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d { x, y, z: 0 },
+            aspect: wgpu::TextureAspect::All,
+        },
+        texels,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * width),
+            rows_per_image: Some(height),
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+}
+
 /// One plot's image, handed to the renderer for this frame.
 #[derive(Clone)]
 pub(crate) struct CanvasCallback {
@@ -725,57 +809,16 @@ impl egui_wgpu::CallbackTrait for CanvasCallback {
             return Vec::new();
         }
         // Column by column (see [`Image`]): a texture whose rows are the image's columns.
-        let extent = wgpu::Extent3d {
-            width: h,
-            height: w,
-            depth_or_array_layers: 1,
-        };
         let stale = gpu.textures.get(&self.id).is_none_or(|t| t.2 != self.size);
         if stale {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("trace canvas"),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: gpu.format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("trace canvas"),
-                layout: &gpu.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(&gpu.sampler),
-                    },
-                ],
-            });
+            let texture = new_texture(device, "trace canvas", [h, w], gpu.format);
+            let bind_group =
+                bind_texture(device, &gpu.layout, &texture, &gpu.sampler, "trace canvas");
             gpu.textures
                 .insert(self.id, (texture, bind_group, self.size));
         }
         if let Some((texture, _, _)) = gpu.textures.get(&self.id) {
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &self.bgra,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(4 * h),
-                    rows_per_image: Some(w),
-                },
-                extent,
-            );
+            write_texture(queue, texture, [0, 0], [h, w], &self.bgra);
         }
         Vec::new()
     }
@@ -974,9 +1017,9 @@ mod tests {
             wave(0.4, pinned[0].colour, 1.0),
             wave(0.81, pinned[1].colour, 1.0),
         ];
-        assert_ne!(fingerprint(1, &pinned), fingerprint(1, &moved));
-        assert_eq!(fingerprint(1, &pinned), fingerprint(1, &pinned));
-        assert_ne!(fingerprint(1, &pinned), fingerprint(2, &pinned));
+        assert_ne!(fingerprint(&[1], &pinned), fingerprint(&[1], &moved));
+        assert_eq!(fingerprint(&[1], &pinned), fingerprint(&[1], &pinned));
+        assert_ne!(fingerprint(&[1], &pinned), fingerprint(&[2], &pinned));
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //! defaults), and no paint callbacks but the plots' images (any other would not be drawn:
 //! egui-wgpu's callback type does not let its contents be called from here).
 
-use super::canvas::CanvasCallback;
+use super::canvas::{self, CanvasCallback};
 use eframe::egui::{self, Rect, epaint};
 use eframe::egui_wgpu::{self, wgpu};
 use std::collections::{HashMap, HashSet};
@@ -270,27 +270,7 @@ impl LeanGpu {
                 count: None,
             }],
         });
-        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("lean egui texture"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let texture_layout = canvas::texture_layout(device, "lean egui texture");
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("lean egui"),
             bind_group_layouts: &[Some(&locals_layout), Some(&texture_layout)],
@@ -383,46 +363,17 @@ impl LeanGpu {
                 None => return,
             },
             None => {
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("lean egui texture"),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8Unorm,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
+                let texture = canvas::new_texture(
+                    device,
+                    "lean egui texture",
+                    [w, h],
+                    wgpu::TextureFormat::Rgba8Unorm,
+                );
                 (texture, [0, 0])
             }
         };
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d {
-                    x: origin[0],
-                    y: origin[1],
-                    z: 0,
-                },
-                aspect: wgpu::TextureAspect::All,
-            },
-            bytemuck::cast_slice(&image.pixels),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(4 * w),
-                rows_per_image: Some(h),
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
+        let texels = bytemuck::cast_slice(&image.pixels);
+        canvas::write_texture(queue, &texture, origin, [w, h], texels);
         let keep = delta.pos.is_some()
             && self
                 .textures
@@ -433,21 +384,13 @@ impl LeanGpu {
                 .samplers
                 .entry(delta.options)
                 .or_insert_with(|| sampler(device, delta.options));
-            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("lean egui texture"),
-                layout: &self.texture_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(sampler),
-                    },
-                ],
-            });
+            let group = canvas::bind_texture(
+                device,
+                &self.texture_layout,
+                &texture,
+                sampler,
+                "lean egui texture",
+            );
             self.textures.insert(id, (texture, group, delta.options));
         }
     }

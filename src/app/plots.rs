@@ -494,13 +494,9 @@ pub fn traces_ui(
             (image, kept)
         })
         .collect();
-    let mut images = Vec::with_capacity(drawn_images.len());
     for (c, (image, kept)) in canvases.iter().zip(drawn_images) {
         ui.ctx()
             .data_mut(|d| d.insert_temp(c.id.with("pinned layer"), kept));
-        images.push(image);
-    }
-    for (c, image) in canvases.iter().zip(images) {
         if let Some(image) = image {
             canvas::show(ui, c.slot, c.id, *c.transform.frame(), image);
         }
@@ -600,20 +596,21 @@ fn layer_key(
     ppp: f32,
 ) -> u64 {
     let (b, f) = (transform.bounds(), transform.frame());
-    let frame = [f.min.x, f.min.y, f.max.x, f.max.y].map(|v| u64::from(v.to_bits()));
-    let seed = [b.min()[0], b.min()[1], b.max()[0], b.max()[1]]
-        .iter()
-        .map(|v| v.to_bits())
-        .chain(frame)
-        .chain([
-            u64::from(size_px[0]),
-            u64::from(size_px[1]),
-            u64::from(ppp.to_bits()),
-        ])
-        .fold(0u64, |h, v| {
-            (h.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95)
-        });
-    canvas::fingerprint(seed, pinned)
+    let [f0, f1, f2, f3] = [f.min.x, f.min.y, f.max.x, f.max.y].map(f32::to_bits);
+    let seed = [
+        b.min()[0].to_bits(),
+        b.min()[1].to_bits(),
+        b.max()[0].to_bits(),
+        b.max()[1].to_bits(),
+        u64::from(f0),
+        u64::from(f1),
+        u64::from(f2),
+        u64::from(f3),
+        u64::from(size_px[0]),
+        u64::from(size_px[1]),
+        u64::from(ppp.to_bits()),
+    ];
+    canvas::fingerprint(&seed, pinned)
 }
 
 /// The value axis for data `lo … hi`: the one `kept` from the last frame while it still holds
