@@ -47,7 +47,7 @@ if ! "$PY" -c "import $mods" 2>/dev/null; then
 fi
 if [ -z "${HYDRODRIVE:-}" ]; then
     cargo build --release --locked
-    HYDRODRIVE=target/release/hydrodrive
+    HYDRODRIVE="${CARGO_TARGET_DIR:-target}/release/hydrodrive"
 fi
 export HYDRODRIVE
 if [ "$want_compiled" = 1 ] && [ -z "${SOLVER_PEERS:-}" ]; then
