@@ -249,6 +249,7 @@ def plot(results, path, default_tol):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     style = {"hydrodrive": ("C3", "o", "-"), "scipy LSODA": ("C0", "s", "-"),
              "scipy Radau": ("C2", "^", "-"), "CVODE": ("C1", "D", "-"),
@@ -272,7 +273,18 @@ def plot(results, path, default_tol):
                     ax.axhline(star[0][1], color=c, ls=":", lw=0.8)
                     ax.plot(star[0][0], star[0][1], marker="*", color=c, ms=11, zorder=5)
         ax.set_title(preset, fontsize=10)
-        ax.set_xlabel("wall time per run [s]")
+        # Milliseconds as plain numbers; the 2s and 5s between decades labelled only when the
+        # axis spans under two decades (matplotlib's own minor labels, "3 × 10⁻⁴", run into
+        # each other there).
+        ms = FuncFormatter(lambda v, _: f"{v * 1e3:g}")
+        ax.xaxis.set_major_formatter(ms)
+        lo, hi = ax.get_xlim()
+        if math.log10(hi / lo) < 2:
+            ax.xaxis.set_minor_locator(LogLocator(subs=(2, 5)))
+            ax.xaxis.set_minor_formatter(ms)
+        else:
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("wall time per run [ms]")
         ax.set_ylabel("RMS error of the p1 trace [MPa]")
         ax.grid(True, which="major", lw=0.4, alpha=0.6)
         ax.tick_params(labelsize=8)
