@@ -80,7 +80,10 @@ pub struct Mode {
     pub shaft: ShaftMode,
 }
 
-/// The drive, in SI, built from valid [`Params`].
+/// The drive, in SI, built from valid [`Params`]. Its elements are public to be read; to change
+/// one, build a new drive from changed parameters ([`Drive::from_params`]), since the drive keeps
+/// constants worked out from them at construction (the compressed volume and its shares, the
+/// spool area, the feed per ripple factor).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drive {
     pub pump: Pump,
