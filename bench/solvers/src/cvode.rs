@@ -408,10 +408,11 @@ where
         }
         t_prev = t_ret;
     }
+    let complete = rec.finish(t_end);
     let (s, r) = cv.counts();
     drop(cv);
     let wall_s = started.elapsed().as_secs_f64();
-    if !rec.complete(t_end) {
+    if !complete {
         return Err(format!("CVODE: the trace ends short of {t_end} s"));
     }
     let mut out = Outcome::from_recorder(rec, drive, wall_s);

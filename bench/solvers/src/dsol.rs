@@ -379,7 +379,7 @@ where
         }
         t_prev = t_hi;
     }
-    if !rec.complete(t_end) {
+    if !rec.finish(t_end) {
         return Err(format!("diffsol: the trace ends short of {t_end} s"));
     }
     let stats = solver.get_statistics();

@@ -39,6 +39,10 @@ pub enum SimError {
     NotHeld { t_s: f64, now_s: f64 },
 }
 
+/// How many samples wait for the trace at most (80 bytes each): a long call hands them over in
+/// batches of about this size.
+const PENDING_ROWS_MAX: usize = 256;
+
 pub struct Simulation {
     params: Params,
     drive: Drive,
@@ -56,6 +60,9 @@ pub struct Simulation {
     /// Whether accepted steps are sampled into the trace (a co-simulation or a fit that reads
     /// the state itself keeps none).
     keep_trace: bool,
+    /// Samples taken but not yet in the trace: the steps of one call append here and the call
+    /// hands them to the trace, column by column, before it returns (empty between calls).
+    pending_rows: Vec<(f64, Outputs)>,
     /// The last accepted step, widened to the full state: what [`Self::outputs_at`] reads
     /// between the steps' ends.
     last_step: Option<Segment<NSTATE, Mode>>,
@@ -87,6 +94,7 @@ impl Simulation {
             peak_p1: (0.0, f64::NEG_INFINITY),
             ledger: Ledger::default(),
             keep_trace: true,
+            pending_rows: Vec::new(),
             last_step: None,
         };
         me.reserve_trace();
@@ -185,13 +193,18 @@ impl Simulation {
     pub fn advance_past(&mut self, t_s: f64, horizon_s: f64) -> Result<(), SimError> {
         let horizon = horizon_s.max(t_s);
         let tol = self.params.run.sample_interval_s * 1e-6;
+        let mut result = Ok(());
         while self.integ.t() < t_s - tol {
-            with_integrator!(&mut self.integ, i => {
-                let seg = i.step(&self.drive, horizon)?;
-                self.take_step(&seg);
+            with_integrator!(&mut self.integ, i => match i.step(&self.drive, horizon) {
+                Ok(seg) => self.take_step(&seg),
+                Err(e) => {
+                    result = Err(e.into());
+                    break;
+                }
             });
         }
-        Ok(())
+        self.flush_rows();
+        result
     }
 
     /// The mode and state at `t_s`: the current ones, or from the last step's interpolant when
@@ -238,13 +251,24 @@ impl Simulation {
     /// every sample up to the time reached.
     pub fn step_to(&mut self, t_s: f64) -> Result<(), SimError> {
         let tol = self.params.run.sample_interval_s * 1e-6;
+        let mut result = Ok(());
         while self.integ.t() < t_s - tol {
-            with_integrator!(&mut self.integ, i => {
-                let seg = i.step(&self.drive, t_s)?;
-                self.take_step(&seg);
+            with_integrator!(&mut self.integ, i => match i.step(&self.drive, t_s) {
+                Ok(seg) => self.take_step(&seg),
+                Err(e) => {
+                    result = Err(e.into());
+                    break;
+                }
             });
         }
-        Ok(())
+        self.flush_rows();
+        result
+    }
+
+    /// Hands the pending samples to the trace.
+    fn flush_rows(&mut self) {
+        self.trace.extend_rows(&self.pending_rows);
+        self.pending_rows.clear();
     }
 
     /// Books an accepted step, notes its peak and samples the trace on it (the segment is in
@@ -271,6 +295,9 @@ impl Simulation {
         if !self.keep_trace {
             return;
         }
+        if self.pending_rows.len() >= PENDING_ROWS_MAX {
+            self.flush_rows();
+        }
         loop {
             let k = self.samples_since_base + 1;
             let tk = self.sample_base_s + k as f64 * dt;
@@ -278,7 +305,7 @@ impl Simulation {
                 break;
             }
             let o = self.drive.outputs(seg.mode, tk, &pad(&seg.state_at(tk)));
-            self.trace.push(tk, &o);
+            self.pending_rows.push((tk, o));
             self.samples_since_base = k;
         }
     }

@@ -79,6 +79,23 @@ impl Trace {
         self.mc_nm.push(o.mc_nm);
     }
 
+    /// Appends `rows` (time, outputs), column by column: each column grows once for them all,
+    /// which is what the solver's samples of one step take (a push per value checks the room
+    /// of every column for every row).
+    pub fn extend_rows(&mut self, rows: &[(f64, Outputs)]) {
+        self.t_s.extend(rows.iter().map(|r| r.0));
+        self.p1_pa.extend(rows.iter().map(|r| r.1.p1_pa));
+        self.m2_nm.extend(rows.iter().map(|r| r.1.m2_nm));
+        self.omega2_rad_s
+            .extend(rows.iter().map(|r| r.1.omega2_rad_s));
+        self.q1_m3_s.extend(rows.iter().map(|r| r.1.q1_m3_s));
+        self.q2_m3_s.extend(rows.iter().map(|r| r.1.q2_m3_s));
+        self.q3_m3_s.extend(rows.iter().map(|r| r.1.q3_m3_s));
+        self.valve_x_m.extend(rows.iter().map(|r| r.1.valve_x_m));
+        self.e_pa.extend(rows.iter().map(|r| r.1.e_pa));
+        self.mc_nm.extend(rows.iter().map(|r| r.1.mc_nm));
+    }
+
     /// Reserves room for `n` more samples in every column.
     pub fn reserve(&mut self, n: usize) {
         for c in self.columns_mut() {
@@ -181,5 +198,58 @@ impl Trace {
                 i - 1
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outputs(i: usize) -> Outputs {
+        let x = i as f64;
+        Outputs {
+            p1_pa: 1e6 * x,
+            m2_nm: 2.0 * x,
+            omega2_rad_s: 3.0 * x,
+            q1_m3_s: 4e-4 * x,
+            q2_m3_s: 5e-4 * x,
+            q3_m3_s: 6e-4 * x,
+            valve_x_m: 7e-4 * x,
+            e_pa: 8e8 * x,
+            mc_nm: 9.0 * x,
+        }
+    }
+
+    #[test]
+    fn rows_appended_together_are_the_rows_pushed_one_by_one() {
+        let rows: Vec<(f64, Outputs)> = (0..7).map(|i| (i as f64 * 5e-4, outputs(i))).collect();
+        let mut pushed = Trace::default();
+        for (t, o) in &rows {
+            pushed.push(*t, o);
+        }
+        let mut appended = Trace::default();
+        appended.extend_rows(&rows[..3]);
+        appended.extend_rows(&[]);
+        appended.extend_rows(&rows[3..]);
+        assert_eq!(appended, pushed);
+        assert_eq!(appended.len(), 7);
+        let o = outputs(6);
+        let row6: Vec<u64> = appended.columns().iter().map(|c| c[6].to_bits()).collect();
+        let want: Vec<u64> = [
+            rows[6].0,
+            o.p1_pa,
+            o.m2_nm,
+            o.omega2_rad_s,
+            o.q1_m3_s,
+            o.q2_m3_s,
+            o.q3_m3_s,
+            o.valve_x_m,
+            o.e_pa,
+            o.mc_nm,
+        ]
+        .iter()
+        .map(|v| v.to_bits())
+        .collect();
+        assert_eq!(row6, want, "each value in its own column");
     }
 }

@@ -124,6 +124,32 @@ fn a_smaller_valve_stroke_mid_run_projects_the_spool_into_it() {
 }
 
 #[test]
+fn advancing_frame_by_frame_takes_the_steps_and_samples_of_one_call() {
+    // The explorer's live run: each frame advances past its instant, every step aimed at the
+    // run's end. The samples of a call reach the trace when it returns, in batches in a long
+    // call: the trace must be the one call's, bit for bit, whatever the batching.
+    for name in ["paper-160-ideal", "paper-160-operating"] {
+        let whole = Simulation::run(preset(name)).expect("runs");
+        let mut framed = Simulation::new(preset(name)).expect("valid");
+        let mut t = 0.0f64;
+        while t < 1.5 {
+            t = (t + 1.0 / 60.0).min(1.5);
+            framed.advance_past(t, 1.5).expect("runs");
+            assert!(
+                framed
+                    .trace()
+                    .t_s
+                    .last()
+                    .is_some_and(|&last| last > t - 5e-4),
+                "{name}: the samples up to {t} s are in the trace when the call returns"
+            );
+        }
+        assert_eq!(csv_bytes(&framed), csv_bytes(&whole), "{name}");
+        assert_eq!(framed.stats(), whole.stats(), "{name}");
+    }
+}
+
+#[test]
 fn a_start_up_trace_holds_in_a_quarter_megabyte() {
     // 3001 samples × 10 columns × 8 B = 240 kB, and the buffers are reserved once for the run.
     let sim = Simulation::run(preset("paper-160-operating")).expect("runs");
