@@ -445,8 +445,13 @@ impl Pen {
                 }
                 // Branch-free over the column's rows (stored contiguously) in whole groups of
                 // LANES, so that it vectorises; the rows count in i32, which converts to f32
-                // lane by lane. Rows past the segment's reach get no coverage.
-                let (first, end) = (ra / LANES * LANES, (rb / LANES + 1) * LANES);
+                // lane by lane. The groups start at the first row reached (moved up where the
+                // last group would pass the column's end), not at a multiple of LANES: the
+                // padding rows are then under LANES in all, not up to twice that. Rows past
+                // the segment's reach get no coverage.
+                let rows = (rb - ra + 1).div_ceil(LANES) * LANES;
+                let first = ra.min(self.stride - rows);
+                let end = first + rows;
                 let column = &mut self.cover[col * self.stride..][first..end];
                 let ex0 = cx - x0;
                 for (group, covers) in (0i32..).zip(column.chunks_exact_mut(LANES)) {
