@@ -79,9 +79,9 @@ impl Trace {
         self.mc_nm.push(o.mc_nm);
     }
 
-    /// Appends `rows` (time, outputs), column by column: each column grows once for them all,
-    /// which is what the solver's samples of one step take (a push per value checks the room
-    /// of every column for every row).
+    /// Appends `rows` (time, outputs), column by column: each column grows once for them all
+    /// (a push per value checks the room of every column for every row). A simulation hands
+    /// over the samples of each stepping call so.
     pub fn extend_rows(&mut self, rows: &[(f64, Outputs)]) {
         self.t_s.extend(rows.iter().map(|r| r.0));
         self.p1_pa.extend(rows.iter().map(|r| r.1.p1_pa));
