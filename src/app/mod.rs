@@ -809,6 +809,7 @@ impl ExplorerApp {
                                 .filter(|_| self.run_mode == RunMode::Transient),
                             x_range,
                             reset_view,
+                            self.run_mode == RunMode::Live,
                         );
                     }
                     views::View::Schematic => schematic::schematic_view_ui(

@@ -214,7 +214,8 @@ fn stage_spans(stages: &Stages, t_end: f64) -> Vec<(usize, f64, f64)> {
 /// start-up zoom), `None` fits it to the runs and leaves it to the user's pan and zoom;
 /// `reset_view` forgets that pan and zoom (the time axis has changed kind). Each value axis
 /// fits what is drawn, never narrower than its panel's least span. Returns each panel's
-/// bounds as drawn, `(x, y)` ranges.
+/// bounds as drawn, `(x, y)` ranges. `scrolling` (Live: the curves move every frame) thins every
+/// curve as a pinned run always is, to the extremes of every two pixel columns.
 pub fn traces_ui(
     ui: &mut egui::Ui,
     runs: &[Run],
@@ -222,6 +223,7 @@ pub fn traces_ui(
     stages: Option<&Stages>,
     x_range: Option<(f64, f64)>,
     reset_view: bool,
+    scrolling: bool,
 ) -> Vec<PanelBounds> {
     let mut drawn = Vec::with_capacity(PANELS.len());
     let mut canvases = Vec::with_capacity(PANELS.len());
@@ -318,9 +320,10 @@ pub fn traces_ui(
             for (r, run) in runs.iter().enumerate() {
                 let rows = visible_rows(run.trace, x_range);
                 for &signal in panel.signals {
-                    // A pinned run (drawn 1 pt wide) keeps the extremes of every two pixel
-                    // columns: half the points to stroke, the same envelope.
-                    let budget = if run.colour.is_some() {
+                    // A pinned run (drawn 1 pt wide), and every curve while they scroll, keeps
+                    // the extremes of every two pixel columns: half the points to stroke, the
+                    // same envelope.
+                    let budget = if run.colour.is_some() || scrolling {
                         max_points / 2
                     } else {
                         max_points
