@@ -189,7 +189,8 @@ impl Simulation {
 
     /// Integrates until the solver's steps have passed `t_s`, each step aimed at `horizon_s`
     /// (≥ `t_s`), so the steps are where the solver wants them, whatever `t_s` is: stepping on
-    /// to a string of instants gives the same steps as one call to `horizon_s`.
+    /// to a string of instants gives the same steps as one call to `horizon_s`. The call's
+    /// samples are in the trace when it returns, also on a solver error.
     pub fn advance_past(&mut self, t_s: f64, horizon_s: f64) -> Result<(), SimError> {
         let horizon = horizon_s.max(t_s);
         let tol = self.params.run.sample_interval_s * 1e-6;
@@ -250,19 +251,7 @@ impl Simulation {
     /// Integrates to `t_s`, sampling the trace on the way. On a solver error the trace holds
     /// every sample up to the time reached.
     pub fn step_to(&mut self, t_s: f64) -> Result<(), SimError> {
-        let tol = self.params.run.sample_interval_s * 1e-6;
-        let mut result = Ok(());
-        while self.integ.t() < t_s - tol {
-            with_integrator!(&mut self.integ, i => match i.step(&self.drive, t_s) {
-                Ok(seg) => self.take_step(&seg),
-                Err(e) => {
-                    result = Err(e.into());
-                    break;
-                }
-            });
-        }
-        self.flush_rows();
-        result
+        self.advance_past(t_s, t_s)
     }
 
     /// Hands the pending samples to the trace.
