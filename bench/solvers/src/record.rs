@@ -3,14 +3,11 @@
 //! four stages (t_close) by hydrodrive's rule, and the work counts.
 
 use hydrodrive_core::model::stages::Stages;
-use hydrodrive_core::model::{Drive, Mode, Outputs, P1, State};
-use hydrodrive_core::trace::Trace;
+use hydrodrive_core::model::{Drive, Mode, P1, State};
+use hydrodrive_core::trace::{RowBatch, Trace};
 
 /// Bisection steps for a maximum of p1 inside a step (the bracket shrinks 2^-60).
 const PEAK_BISECTIONS: usize = 60;
-/// Samples held before they go to the trace together (hydrodrive's `Simulation` batches them
-/// so, and the peers pay what it pays).
-const PENDING_ROWS_MAX: usize = 256;
 
 /// The trace and the peak of a run as it goes.
 pub struct Recorder {
@@ -19,8 +16,9 @@ pub struct Recorder {
     /// Grid points sampled after t = 0.
     k: u64,
     pub trace: Trace,
-    /// Samples not yet in the trace ([`Self::finish`] hands over the last of them).
-    pending: Vec<(f64, Outputs)>,
+    /// Samples not yet in the trace, batched as hydrodrive's `Simulation` batches them, so the
+    /// peers pay what it pays ([`Self::finish`] hands over the last of them).
+    pending: RowBatch,
     /// (t s, p1 Pa).
     pub peak: (f64, f64),
     /// (t, dp1/dt) at the end of the last step, the start of the next one unless the method
@@ -45,7 +43,7 @@ impl Recorder {
             tol: sample_interval_s * 1e-6,
             k: 0,
             trace,
-            pending: Vec::new(),
+            pending: RowBatch::default(),
             peak: (0.0, y0[P1]),
             last_slope: None,
         }
@@ -72,11 +70,8 @@ impl Recorder {
                 return Ok(());
             }
             let y = interp(tk)?;
-            if self.pending.len() >= PENDING_ROWS_MAX {
-                self.trace.extend_rows(&self.pending);
-                self.pending.clear();
-            }
-            self.pending.push((tk, drive.outputs(mode, tk, &y)));
+            self.pending
+                .push(&mut self.trace, tk, drive.outputs(mode, tk, &y));
             self.k = k;
         }
     }
@@ -126,8 +121,7 @@ impl Recorder {
     /// Hands the last samples to the trace; whether it then holds every grid point to
     /// `t_end_s`.
     pub fn finish(&mut self, t_end_s: f64) -> bool {
-        self.trace.extend_rows(&self.pending);
-        self.pending.clear();
+        self.pending.flush(&mut self.trace);
         (self.k as f64 * self.dt) > t_end_s - self.dt * 0.5
     }
 }

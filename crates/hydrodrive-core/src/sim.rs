@@ -15,7 +15,7 @@ use crate::model::{
 };
 use crate::params::{LoadKind, Params, ParamsError};
 use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
-use crate::trace::Trace;
+use crate::trace::{RowBatch, Trace};
 
 /// `with_integrator!(integ, i => expr)` evaluates `expr` with `i` bound to the integrator of
 /// whichever size [`Integ`] holds (the code is the same for both, generic in `N`).
@@ -39,10 +39,6 @@ pub enum SimError {
     NotHeld { t_s: f64, now_s: f64 },
 }
 
-/// How many samples wait for the trace at most (80 bytes each): a long call hands them over in
-/// batches of about this size.
-const PENDING_ROWS_MAX: usize = 256;
-
 pub struct Simulation {
     params: Params,
     drive: Drive,
@@ -62,7 +58,7 @@ pub struct Simulation {
     keep_trace: bool,
     /// Samples taken but not yet in the trace: the steps of one call append here and the call
     /// hands them to the trace, column by column, before it returns (empty between calls).
-    pending_rows: Vec<(f64, Outputs)>,
+    pending_rows: RowBatch,
     /// The last accepted step, widened to the full state: what [`Self::outputs_at`] reads
     /// between the steps' ends.
     last_step: Option<Segment<NSTATE, Mode>>,
@@ -94,7 +90,7 @@ impl Simulation {
             peak_p1: (0.0, f64::NEG_INFINITY),
             ledger: Ledger::default(),
             keep_trace: true,
-            pending_rows: Vec::new(),
+            pending_rows: RowBatch::default(),
             last_step: None,
         };
         me.reserve_trace();
@@ -204,7 +200,7 @@ impl Simulation {
                 }
             });
         }
-        self.flush_rows();
+        self.pending_rows.flush(&mut self.trace);
         result
     }
 
@@ -254,12 +250,6 @@ impl Simulation {
         self.advance_past(t_s, t_s)
     }
 
-    /// Hands the pending samples to the trace.
-    fn flush_rows(&mut self) {
-        self.trace.extend_rows(&self.pending_rows);
-        self.pending_rows.clear();
-    }
-
     /// Books an accepted step, notes its peak and samples the trace on it (the segment is in
     /// the integrator's own size; only the sampled points are widened to the full state).
     fn take_step<const N: usize>(&mut self, seg: &Segment<N, Mode>) {
@@ -284,9 +274,6 @@ impl Simulation {
         if !self.keep_trace {
             return;
         }
-        if self.pending_rows.len() >= PENDING_ROWS_MAX {
-            self.flush_rows();
-        }
         loop {
             let k = self.samples_since_base + 1;
             let tk = self.sample_base_s + k as f64 * dt;
@@ -294,7 +281,7 @@ impl Simulation {
                 break;
             }
             let o = self.drive.outputs(seg.mode, tk, &pad(&seg.state_at(tk)));
-            self.pending_rows.push((tk, o));
+            self.pending_rows.push(&mut self.trace, tk, o);
             self.samples_since_base = k;
         }
     }

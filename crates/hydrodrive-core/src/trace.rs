@@ -17,6 +17,34 @@ pub struct Trace {
     pub mc_nm: Vec<f64>,
 }
 
+/// Samples on their way to a trace: held, then handed over together, column by column
+/// ([`Trace::extend_rows`]), at most [`RowBatch::MAX`] at a time. A solver that samples its steps
+/// pushes here and flushes before the trace is read.
+#[derive(Clone, Debug, Default)]
+pub struct RowBatch {
+    rows: Vec<(f64, Outputs)>,
+}
+
+impl RowBatch {
+    /// Rows held at most (80 bytes each).
+    pub const MAX: usize = 256;
+
+    /// Holds the row (`t_s`, `o`), first handing the held ones to `trace` if there are
+    /// [`Self::MAX`] of them.
+    pub fn push(&mut self, trace: &mut Trace, t_s: f64, o: Outputs) {
+        if self.rows.len() >= Self::MAX {
+            self.flush(trace);
+        }
+        self.rows.push((t_s, o));
+    }
+
+    /// Hands every held row to `trace`.
+    pub fn flush(&mut self, trace: &mut Trace) {
+        trace.extend_rows(&self.rows);
+        self.rows.clear();
+    }
+}
+
 /// m³/s → l/min.
 pub const M3_S_TO_LPM: f64 = 60_000.0;
 /// rad/s → rpm.
@@ -218,6 +246,29 @@ mod tests {
             e_pa: 8e8 * x,
             mc_nm: 9.0 * x,
         }
+    }
+
+    #[test]
+    fn a_batch_holds_its_rows_until_it_is_full_or_flushed() {
+        let mut trace = Trace::default();
+        let mut batch = RowBatch::default();
+        for i in 0..=RowBatch::MAX {
+            batch.push(&mut trace, i as f64, outputs(i));
+        }
+        assert_eq!(
+            trace.len(),
+            RowBatch::MAX,
+            "the full batch went over, the last row waits"
+        );
+        batch.flush(&mut trace);
+        assert_eq!(trace.len(), RowBatch::MAX + 1);
+        let mut pushed = Trace::default();
+        for i in 0..=RowBatch::MAX {
+            pushed.push(i as f64, &outputs(i));
+        }
+        assert_eq!(trace, pushed, "in order, each value in its place");
+        batch.flush(&mut trace);
+        assert_eq!(trace.len(), RowBatch::MAX + 1, "a flushed batch is empty");
     }
 
     #[test]
