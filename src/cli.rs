@@ -201,13 +201,24 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
                     .unwrap_or_default();
                 outln!("{name:<22} {desc}");
             }
+            for (name, text) in hydrodrive_core::circuit::SHIPPED_CIRCUITS {
+                let desc = hydrodrive_core::circuit::CircuitPreset::parse(name, text)
+                    .map(|p| p.description)
+                    .unwrap_or_default();
+                outln!("{name:<22} {desc}");
+            }
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Presets {
             action: Some(PresetsAction::Show { name, sets }),
         }) => {
-            let params = PresetSource::find(&name)?.resolve(&sets)?;
-            out!("{}", params.to_toml());
+            let source = PresetSource::find(&name)?;
+            if source.is_circuit() {
+                let circuit = source.resolve_circuit(&key_values(&sets)?)?;
+                out!("{}", circuit.to_toml());
+            } else {
+                out!("{}", source.resolve(&sets)?.to_toml());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Reproduce { out, json }) => reproduce(out, json),
@@ -227,6 +238,10 @@ fn explorer(preset: Option<&str>, live: bool) -> Result<ExitCode, Failure> {
 }
 
 fn run(args: RunArgs) -> Result<ExitCode, Failure> {
+    let source = PresetSource::find(&args.preset)?;
+    if source.is_circuit() {
+        return run_circuit(&args, &source);
+    }
     let mut sets = args.sets.clone();
     if let Some(t) = args.t_end {
         sets.push(format!("run.t_end_s={t}"));
@@ -317,6 +332,82 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
     }
 }
 
+/// `KEY=VALUE` texts as `(key, value)` pairs; a text without `=` is refused.
+fn key_values(texts: &[String]) -> Result<Vec<(String, String)>, Failure> {
+    texts
+        .iter()
+        .map(|text| {
+            text.split_once('=')
+                .filter(|(k, v)| !k.trim().is_empty() && !v.trim().is_empty())
+                .map(|(k, v)| (k.trim().to_owned(), v.trim().to_owned()))
+                .ok_or_else(|| {
+                    Failure::Input(format!(
+                        "--set '{text}': expected KEY=VALUE, e.g. pipe.length_m=20"
+                    ))
+                })
+        })
+        .collect()
+}
+
+/// `run` of a circuit of elements: the same outputs as the drive's (text, JSON, CSV), its
+/// columns the circuit's.
+fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failure> {
+    use hydrodrive_core::circuit::Circuit;
+    use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation, CircuitSummary};
+    let mut sets = key_values(&args.sets)?;
+    if let Some(t) = args.t_end {
+        sets.push(("run.t_end_s".to_owned(), t.to_string()));
+    }
+    if !args.changes.is_empty() {
+        return Err(Failure::Input(
+            "--change is not taken by a circuit of elements yet: run it with --set".to_owned(),
+        ));
+    }
+    if args.rrd.is_some() || args.connect.is_some() {
+        return Err(Failure::Input(
+            "a circuit of elements is not recorded for Rerun yet: write --csv or --json".to_owned(),
+        ));
+    }
+    if let Some(path) = &args.csv {
+        record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
+    }
+    let preset = source.resolve_circuit(&sets)?;
+    let label = &source.label;
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..args.repeat {
+        let started = std::time::Instant::now();
+        let circuit = Circuit::build(&preset, label)?;
+        let mut sim = CircuitSimulation::new(circuit).map_err(|e| Failure::Input(e.to_string()))?;
+        let failure = sim.run_to_end().err();
+        best = best.min(started.elapsed().as_secs_f64());
+        last = Some((sim, failure));
+    }
+    let Some((sim, failure)) = last else {
+        return Err(Failure::Input("--repeat must be at least 1".to_owned()));
+    };
+    let mut summary = CircuitSummary::of(&sim);
+    summary.wall_time_s = best;
+    if let Some(path) = &args.csv {
+        record::write_atomically(path, |w| csv::write_circuit_trace(w, sim.trace()))
+            .map_err(|e| Failure::Run(e.to_string()))?;
+    }
+    if args.json {
+        let mut value = serde_json::to_value(&summary).map_err(|e| Failure::Run(e.to_string()))?;
+        if let (Some(e), Some(obj)) = (&failure, value.as_object_mut()) {
+            obj.insert("error".into(), serde_json::Value::String(e.to_string()));
+        }
+        outln!("{value}");
+    } else {
+        out!("{}", summary.to_text());
+    }
+    match failure {
+        None => Ok(ExitCode::SUCCESS),
+        Some(e @ CircuitError::Solver(_)) => Err(Failure::Run(e.to_string())),
+        Some(e) => Err(Failure::Input(e.to_string())),
+    }
+}
+
 /// `T:KEY=VALUE` changes, in time order; a time outside the run or a malformed one is refused.
 fn parse_changes(texts: &[String]) -> Result<Vec<(f64, String)>, Failure> {
     let mut out = Vec::new();
@@ -375,13 +466,19 @@ fn reproduce(out: Option<PathBuf>, json: bool) -> Result<ExitCode, Failure> {
 }
 
 fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
+    let base = PresetSource::find(&args.preset)?;
+    if base.is_circuit() {
+        return Err(hydrodrive_core::params::ParamsError::IsCircuit {
+            source_name: base.label,
+        }
+        .into());
+    }
     let vary = args
         .vary
         .iter()
         .map(|v| Variation::parse(v))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| Failure::Input(e.to_string()))?;
-    let base = PresetSource::find(&args.preset)?;
     let planned =
         sweeps::plan(&base, &args.sets, &vary).map_err(|e| Failure::Input(e.to_string()))?;
     for path in [&args.csv, &args.rrd].into_iter().flatten() {

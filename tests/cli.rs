@@ -87,16 +87,13 @@ fn presets_lists_every_shipped_preset() {
     let o = hydrodrive(&["presets"]);
     assert!(o.status.success());
     let text = stdout(&o);
-    for name in hydrodrive_core::params::SHIPPED_PRESETS
+    let shipped = hydrodrive_core::params::SHIPPED_PRESETS
         .iter()
-        .map(|(n, _)| *n)
-    {
+        .chain(hydrodrive_core::circuit::SHIPPED_CIRCUITS);
+    for name in shipped.clone().map(|(n, _)| *n) {
         assert!(text.contains(name), "{name} missing");
     }
-    assert_eq!(
-        text.lines().count(),
-        hydrodrive_core::params::SHIPPED_PRESETS.len()
-    );
+    assert_eq!(text.lines().count(), shipped.count());
 }
 
 #[test]
@@ -455,4 +452,156 @@ fn fit_recovers_a_value_from_a_recording_and_refuses_bad_data_in_one_line() {
     }
     let _ = std::fs::remove_file(&data);
     let _ = std::fs::remove_file(&out);
+}
+
+#[test]
+fn a_circuit_runs_with_its_columns_and_its_summary() {
+    let path = temp("hammer.csv");
+    let o = hydrodrive(&[
+        "run",
+        "--preset",
+        "circuit-water-hammer",
+        "--csv",
+        path.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for needle in [
+        "circuit-water-hammer",
+        "peak [MPa]",
+        "p2",
+        "n_motor_rpm",
+        "mode changes",
+    ] {
+        assert!(text.contains(needle), "missing '{needle}' in\n{text}");
+    }
+    let csv = std::fs::read_to_string(&path).expect("written");
+    let header = csv.lines().next().expect("a header");
+    assert!(
+        header.starts_with("t_s,p_p1_mpa,p_p2_mpa,p_pa_mpa,q_pump_lpm,q_relief_lpm,x_relief_mm"),
+        "{header}"
+    );
+    for column in [
+        "q_pipe_a_lpm",
+        "q_pipe_b_lpm",
+        "x_valve_mm",
+        "n_motor_rpm",
+        "m_motor_nm",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "{column} in {header}"
+        );
+    }
+    // 1.5 s at 0.2 ms: 7501 rows and the header.
+    assert_eq!(csv.lines().count(), 7502);
+    let _ = std::fs::remove_file(&path);
+    let o = hydrodrive(&["run", "--preset", "circuit-cylinder", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("one JSON object");
+    assert_eq!(v["nodes"][0]["node"], "p1");
+    assert!(v["events"].as_array().is_some_and(|e| !e.is_empty()));
+}
+
+#[test]
+fn presets_show_of_a_circuit_reads_back_to_the_same_run() {
+    let o = hydrodrive(&[
+        "presets",
+        "show",
+        "circuit-meter-in",
+        "--set",
+        "meter.diameter_mm=2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = stdout(&o);
+    assert!(
+        toml.contains("[[element]]") && toml.contains("diameter_mm = 2.0"),
+        "{toml}"
+    );
+    let file = temp("circuit.toml");
+    std::fs::write(&file, &toml).expect("written");
+    let (a, b) = (temp("a.csv"), temp("b.csv"));
+    let o = hydrodrive(&[
+        "run",
+        "--preset",
+        "circuit-meter-in",
+        "--set",
+        "meter.diameter_mm=2",
+        "--csv",
+        a.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hydrodrive(&[
+        "run",
+        "--preset",
+        file.to_str().expect("utf-8"),
+        "--csv",
+        b.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&a).expect("a"),
+        std::fs::read(&b).expect("b"),
+        "the shown circuit runs the same"
+    );
+    for f in [file, a, b] {
+        let _ = std::fs::remove_file(f);
+    }
+}
+
+#[test]
+fn bad_circuits_and_what_takes_no_circuit_exit_2_with_one_line() {
+    let file = temp("bad.toml");
+    std::fs::write(
+        &file,
+        "[[element]]\nid = \"pump\"\nkind = \"pump\"\nin = \"tank\"\nout = \"p1\"\n\n\
+         [[element]]\nid = \"hose\"\nkind = \"line\"\na = \"p1\"\nb = \"p2\"\n",
+    )
+    .expect("written");
+    let path = file.to_str().expect("utf-8");
+    let cases: [(&[&str], &str); 5] = [
+        (&["run", "--preset", path], "element 'hose'"),
+        (
+            &[
+                "run",
+                "--preset",
+                "circuit-cylinder",
+                "--set",
+                "lift.stroke_mm=-1",
+            ],
+            "lift.stroke_mm = -1 mm is out of range",
+        ),
+        (
+            &[
+                "run",
+                "--preset",
+                "circuit-cylinder",
+                "--set",
+                "lift.lenght_m=1",
+            ],
+            "no parameter 'lenght_m'",
+        ),
+        (
+            &["gui", "--preset", "circuit-cylinder"],
+            "circuit of elements",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "circuit-cylinder",
+                "--vary",
+                "lift.load_n=1,2",
+            ],
+            "circuit of elements",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = hydrodrive(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_file(file);
 }

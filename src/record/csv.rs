@@ -1,6 +1,7 @@
 //! The trace as CSV, one row per sample, in the column order of the contract:
 //! `t_s,p1_mpa,m2_nm,n2_rpm,q1_lpm,q2_lpm,q3_lpm,valve_x_mm,e_mpa,mc_nm,stage`.
 
+use hydrodrive_core::circuit::sim::CircuitTrace;
 use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::sweep::{SweepRun, Variation};
@@ -24,6 +25,23 @@ pub fn write_trace(w: &mut dyn Write, trace: &Trace, stages: &Stages) -> std::io
         let row = std::iter::once(t).chain(Signal::ALL.map(|s| s.value(trace, i)));
         let mut rec: Vec<String> = row.map(|v| v.to_string()).collect();
         rec.push(stages.stage_at(t).to_string());
+        out.write_record(&rec)?;
+    }
+    out.flush()
+}
+
+/// Writes a circuit's trace: `t_s`, then every column of the circuit in its engineering unit
+/// (`p_<node>_mpa`, `q_<id>_lpm`, …, `Circuit::columns`).
+pub fn write_circuit_trace(w: &mut dyn Write, trace: &CircuitTrace) -> std::io::Result<()> {
+    let mut out = ::csv::Writer::from_writer(w);
+    out.write_record(std::iter::once("t_s").chain(trace.columns.iter().map(|c| c.name.as_str())))?;
+    let mut rec: Vec<String> = Vec::with_capacity(trace.columns.len() + 1);
+    for (i, t) in trace.t_s.iter().enumerate() {
+        rec.clear();
+        rec.push(t.to_string());
+        for (c, values) in trace.columns.iter().zip(&trace.values) {
+            rec.push(c.quantity.from_si(values[i]).to_string());
+        }
         out.write_record(&rec)?;
     }
     out.flush()

@@ -11,6 +11,7 @@
 //! - [`params`]: the one table of parameters ([`params::table::ROWS`]), the preset schema,
 //!   defaults, overrides and validation (engineering units).
 //! - [`model`]: the physics, one file per element, SI inside, no I/O (`docs/model.md`).
+//! - [`circuit`]: elements of the library composed into circuits at named nodes, and their runs.
 //! - [`solver`]: a stiff, adaptive Rosenbrock integrator with located events; no hydraulics.
 //! - [`sim`]: [`sim::Simulation`], the one object the CLI, the GUI and the tests drive.
 //! - [`trace`], [`summary`]: the sampled outputs, the steady window and the key figures.
@@ -20,6 +21,7 @@
 //! - [`paper`]: the paper's reproduction table.
 
 pub mod analysis;
+pub mod circuit;
 pub mod fit;
 pub mod model;
 pub mod paper;

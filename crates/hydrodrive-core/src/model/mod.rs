@@ -26,15 +26,22 @@
 //! solver, and the feed ripple's kinks in time, which are breakpoints. Initial state: all zero,
 //! spool seated, shaft at rest (a cold start: the pump is switched on at t = 0).
 
+pub mod accumulator;
 pub mod balance;
+pub mod check_valve;
+pub mod cylinder;
+pub mod distributor;
+pub mod element;
 pub mod feed;
 pub mod fluid;
+pub mod line;
 pub mod load;
 pub mod motor;
 pub mod pilot_valve;
 pub mod pump;
 pub mod relief_valve;
 pub mod stages;
+pub mod throttle;
 pub mod trig;
 
 use crate::params::units::{CM3, CM3_PER_REV, LITRE_PER_MIN, LPM_PER_MPA, MM, MPA, N_PER_MM};

@@ -14,6 +14,17 @@
 //! load.rs and the pressure node in mod.rs.
 //!
 //! Discontinuities: none here; the shaft at rest is a mode of the load (load.rs).
+//!
+//! As an element of a circuit (`kind = "motor"`, ports `a` and `b`) the motor carries its shaft
+//! and its load: q = V2/(2π)·ω2 + CL·(p_a − p_b), M2 = V2/(2π)·ηm·(p_a − p_b),
+//! J·dω2/dt = M2 − Mc(t), with the load law and the shaft's modes of load.rs.
+
+use super::element::{
+    Ctx, Element, ElementChoice, ElementRow, Kind, Quantity, Signal, closed, positive,
+};
+use super::load::{Load, ShaftMode};
+use crate::params::LoadKind;
+use crate::params::units::{CM3_PER_REV, HERTZ, KG_M2, LPM_PER_MPA, NM, NUMBER, SECOND};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motor {
@@ -57,5 +68,226 @@ impl Motor {
     /// The motor's share of the compressed volume, (V2 + V20)/2 [m³].
     pub fn node_volume_m3(&self) -> f64 {
         0.5 * (std::f64::consts::TAU * self.displacement_m3_per_rad + self.inactive_volume_m3)
+    }
+}
+
+/// The kind `motor`: the shaft and its load are the element's.
+pub static KIND: Kind = Kind {
+    name: "motor",
+    summary: "a hydraulic motor with its shaft and load law (eq. 12, reactive or active)",
+    ports: &["a", "b"],
+    rows: &[
+        ElementRow::new(
+            "displacement_cm3",
+            CM3_PER_REV,
+            160.0,
+            positive(1e6),
+            "V2",
+            "displacement",
+            "Working volume per revolution.",
+        )
+        .knob(20.0, 1000.0),
+        ElementRow::new(
+            "inertia_kg_m2",
+            KG_M2,
+            3.6,
+            positive(1e6),
+            "J",
+            "inertia",
+            "Moment of inertia of the shaft and what it drives.",
+        )
+        .knob(0.1, 20.0),
+        ElementRow::new(
+            "mech_efficiency",
+            NUMBER,
+            0.9,
+            closed(0.01, 1.0),
+            "ηm",
+            "efficiency",
+            "Mechanical efficiency: the share of the ideal torque the shaft gives.",
+        ),
+        ElementRow::new(
+            "leakage_lpm_per_mpa",
+            LPM_PER_MPA,
+            0.05,
+            closed(0.0, 1e3),
+            "CL",
+            "leakage",
+            "Leakage from a to b past the motor per MPa of pressure drop.",
+        ),
+        ElementRow::new(
+            "load_torque_nm",
+            NM,
+            365.0,
+            closed(0.0, 1e7),
+            "Mc0",
+            "load",
+            "Steady resistance moment of the load, eq. (12).",
+        )
+        .knob(0.0, 3000.0),
+        ElementRow::new(
+            "load_rise_s",
+            SECOND,
+            0.0,
+            closed(0.0, 100.0),
+            "T",
+            "rise",
+            "Rise time of the load moment (0: a step at t = 0).",
+        ),
+        ElementRow::new(
+            "load_ripple_nm",
+            NM,
+            0.0,
+            closed(0.0, 1e7),
+            "Mω",
+            "ripple",
+            "Amplitude of the load's sinusoidal ripple.",
+        ),
+        ElementRow::new(
+            "load_ripple_hz",
+            HERTZ,
+            2.0,
+            closed(0.0, 1e4),
+            "ΩL/2π",
+            "ripple frequency",
+            "Frequency of the load's ripple.",
+        ),
+    ],
+    choices: &[ElementChoice {
+        field: "load",
+        words: &["reactive", "active"],
+        help: "reactive: a resistance that holds the shaft at rest while |M2| ≤ Mc; active: a hanging load that pulls whatever the shaft does",
+    }],
+    source: false,
+    build: |v| {
+        Ok(Box::new(MotorElement {
+            motor: Motor {
+                displacement_m3_per_rad: v.si("displacement_cm3"),
+                inactive_volume_m3: 0.0,
+                c2_m3: 0.0,
+                leak_m3_per_s_pa: v.si("leakage_lpm_per_mpa"),
+                flow_over_m3_per_s_pa: 0.0,
+                mech_efficiency: v.si("mech_efficiency"),
+                inertia_kg_m2: v.si("inertia_kg_m2"),
+            },
+            load: Load {
+                kind: if v.word("load") == "active" {
+                    LoadKind::Active
+                } else {
+                    LoadKind::Reactive
+                },
+                torque_nm: v.si("load_torque_nm"),
+                rise_time_s: v.si("load_rise_s"),
+                ripple_nm: v.si("load_ripple_nm"),
+                ripple_rad_s: std::f64::consts::TAU * v.si("load_ripple_hz"),
+            },
+        }))
+    },
+};
+
+/// The motor as a circuit's element: its flows, shaft and load, in SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorElement {
+    /// The flows and torque (leakage a → b in `leak_m3_per_s_pa`).
+    pub motor: Motor,
+    pub load: Load,
+}
+
+fn shaft_mode(mode: u8) -> ShaftMode {
+    if mode == 1 {
+        ShaftMode::Stuck
+    } else {
+        ShaftMode::Turning
+    }
+}
+
+fn shaft_code(mode: ShaftMode) -> u8 {
+    match mode {
+        ShaftMode::Turning => 0,
+        ShaftMode::Stuck => 1,
+    }
+}
+
+impl Element for MotorElement {
+    fn states(&self) -> usize {
+        1
+    }
+
+    fn max_events(&self) -> usize {
+        1
+    }
+
+    fn initial(&self, _: &[f64], s: &mut [f64]) -> u8 {
+        s[0] = 0.0;
+        shaft_code(self.load.initial_mode())
+    }
+
+    fn scale(&self, s: &mut [f64]) {
+        s[0] = 1.0;
+    }
+
+    fn eval(&self, _: &Ctx, mode: u8, t: f64, p: &[f64], s: &[f64], q: &mut [f64], ds: &mut [f64]) {
+        let dp = p[0] - p[1];
+        let flow = self.motor.geometric_flow(s[0]) + self.motor.leakage(p[0], p[1]);
+        q[0] = flow;
+        q[1] = -flow;
+        ds[0] = self.load.acceleration(
+            shaft_mode(mode),
+            self.motor.inertia_kg_m2,
+            self.motor.torque(dp),
+            self.load.resistance_nm(t),
+        );
+    }
+
+    fn events(&self, _: &Ctx, mode: u8, t: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {
+        let m2 = self.motor.torque(p[0] - p[1]);
+        match self
+            .load
+            .event(shaft_mode(mode), s[0], m2, || self.load.resistance_nm(t))
+        {
+            Some(value) => {
+                g[0] = value;
+                1
+            }
+            None => 0,
+        }
+    }
+
+    fn on_event(&self, _: usize, mode: &mut u8, _: f64, s: &mut [f64]) {
+        let mut shaft = shaft_mode(*mode);
+        self.load.on_event(&mut shaft, &mut s[0]);
+        *mode = shaft_code(shaft);
+    }
+
+    fn signals(&self) -> &'static [Signal] {
+        const SIGNALS: &[Signal] = &[
+            Signal::of(Quantity::Speed),
+            Signal::of(Quantity::Torque),
+            Signal::of(Quantity::Flow),
+        ];
+        SIGNALS
+    }
+
+    fn signal_values(
+        &self,
+        _: &Ctx,
+        _: u8,
+        _: f64,
+        p: &[f64],
+        s: &[f64],
+        q: &[f64],
+        out: &mut [f64],
+    ) {
+        out[0] = s[0];
+        out[1] = self.motor.torque(p[0] - p[1]);
+        out[2] = q[0];
+    }
+
+    fn mode_name(&self, mode: u8) -> &'static str {
+        if mode == 1 {
+            "held by its load"
+        } else {
+            "turning"
+        }
     }
 }

@@ -12,6 +12,14 @@
 //! cavity (V1 + V10)/2 is part of the compressed volume of the pressure node.
 //!
 //! Discontinuities: none (the feed ripple's kinks are breakpoints of feed.rs).
+//!
+//! As an element of a circuit (`kind = "pump"`, ports `in` and `out`) the pump is a flow
+//! source: q = Q10·r(t) − CL·(p_out − p_in), its geometric feed with the ripple of feed.rs, less
+//! a leakage back to its inlet. The paper's own drive keeps eqs. (2)/(4) above.
+
+use super::element::{Ctx, Element, ElementRow, Kind, closed, positive};
+use super::feed::FeedRipple;
+use crate::params::units::{LITRE_PER_MIN, LPM_PER_MPA, NUMBER, RAD_PER_S, SECOND};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pump {
@@ -51,5 +59,97 @@ impl Pump {
     /// The pump's share of the compressed volume, (V1 + V10)/2 [m³].
     pub fn node_volume_m3(&self) -> f64 {
         0.5 * (std::f64::consts::TAU * self.displacement_m3_per_rad + self.inactive_volume_m3)
+    }
+}
+
+/// The kind `pump`: a flow source with the feed ripple of eq. (11).
+pub static KIND: Kind = Kind {
+    name: "pump",
+    summary: "a fixed-displacement pump: its geometric feed with the ripple of eq. (11), less its leakage",
+    ports: &["in", "out"],
+    rows: &[
+        ElementRow::new(
+            "feed_lpm",
+            LITRE_PER_MIN,
+            100.0,
+            positive(10_000.0),
+            "Q10",
+            "feed",
+            "Geometric feed at the pump's speed.",
+        )
+        .knob(10.0, 300.0),
+        ElementRow::new(
+            "leakage_lpm_per_mpa",
+            LPM_PER_MPA,
+            0.05,
+            closed(0.0, 1e3),
+            "CL",
+            "leakage",
+            "Leakage from outlet back to inlet per MPa of pressure rise.",
+        ),
+        ElementRow::new(
+            "ripple_depth",
+            NUMBER,
+            0.0,
+            closed(0.0, 1.0),
+            "k",
+            "ripple depth",
+            "Depth of the feed ripple of eq. (11): 0 a constant feed, 1 the full ripple.",
+        )
+        .knob(0.0, 1.0),
+        ElementRow::new(
+            "ripple_rad_s",
+            RAD_PER_S,
+            125.0,
+            positive(1e5),
+            "Ωf",
+            "ripple",
+            "Angular frequency of the ripple's half-sines.",
+        ),
+        ElementRow::new(
+            "ripple_shift_s",
+            SECOND,
+            0.05,
+            closed(0.0, 10.0),
+            "τ",
+            "shift",
+            "Shift between the ripple's two half-sines.",
+        ),
+    ],
+    choices: &[],
+    source: true,
+    build: |v| {
+        Ok(Box::new(PumpElement {
+            feed_m3_s: v.si("feed_lpm"),
+            leak_m3_per_s_pa: v.si("leakage_lpm_per_mpa"),
+            ripple: FeedRipple::new(
+                v.si("ripple_depth"),
+                v.si("ripple_rad_s"),
+                v.si("ripple_shift_s"),
+            ),
+        }))
+    },
+};
+
+/// The pump as a circuit's element, in SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PumpElement {
+    /// Geometric feed Q10 [m³/s].
+    pub feed_m3_s: f64,
+    /// Leakage CL [m³/(s·Pa)].
+    pub leak_m3_per_s_pa: f64,
+    pub ripple: FeedRipple,
+}
+
+impl Element for PumpElement {
+    fn eval(&self, _: &Ctx, _: u8, t: f64, p: &[f64], _: &[f64], q: &mut [f64], _: &mut [f64]) {
+        let delivery =
+            self.feed_m3_s * self.ripple.factor(t) - self.leak_m3_per_s_pa * (p[1] - p[0]);
+        q[0] = delivery;
+        q[1] = -delivery;
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.ripple.next_kink(t)
     }
 }

@@ -25,6 +25,13 @@
 //! a step) so the right-hand side stays smooth; the event ends the step where h = 0. The orifice
 //! root is regularised below |Δp| = 1 kPa (laminar, linear in Δp) so its slope stays finite at
 //! Δp = 0; above that it is exactly eq. (3).
+//!
+//! As an element of a circuit (`kind = "relief_valve"`, ports `in` and `out`) the same spool
+//! sees Δp = p_in − p_out; the volume its motion sweeps, S·v, leaves the inlet's node and reaches
+//! the outlet's (the spring chamber drains there).
+
+use super::element::{Ctx, Element, ElementRow, Kind, Quantity, Signal, closed, positive};
+use crate::params::units::{KG, MM, N_PER_MM, N_S_PER_M, NUMBER};
 
 /// Below this pressure drop the orifice law turns laminar (linear) [Pa].
 pub const LAMINAR_DP_PA: f64 = 1_000.0;
@@ -198,6 +205,225 @@ impl ReliefValve {
                 SpoolMode::Open
             }
         };
+    }
+}
+
+/// The kind `relief_valve`: the direct-acting valve above between two nodes.
+pub static KIND: Kind = Kind {
+    name: "relief_valve",
+    summary: "a direct-acting pressure relief (safety) valve: a spring-loaded spool with overlap",
+    ports: &["in", "out"],
+    rows: &[
+        ElementRow::new(
+            "spring_rate_n_per_mm",
+            N_PER_MM,
+            196.133,
+            positive(1e6),
+            "Cs",
+            "spring",
+            "Spring rate: with the preload it sets the cracking pressure.",
+        )
+        .knob(5.0, 1000.0),
+        ElementRow::new(
+            "preload_mm",
+            MM,
+            1.25,
+            closed(0.0, 1e3),
+            "x0",
+            "preload",
+            "Spring compression with the spool seated.",
+        )
+        .knob(0.0, 20.0),
+        ElementRow::new(
+            "overlap_mm",
+            MM,
+            5.3,
+            closed(0.0, 1e3),
+            "xz",
+            "overlap",
+            "Spool travel before the port starts to open.",
+        ),
+        ElementRow::new(
+            "stroke_mm",
+            MM,
+            12.0,
+            positive(1e3),
+            "xmax",
+            "stroke",
+            "Spool travel to its stop.",
+        ),
+        ElementRow::new(
+            "diameter_mm",
+            MM,
+            8.0,
+            positive(1e3),
+            "d",
+            "diameter",
+            "Spool and port diameter.",
+        ),
+        ElementRow::new(
+            "mass_kg",
+            KG,
+            0.05,
+            positive(1e3),
+            "m",
+            "mass",
+            "Moving mass of the spool.",
+        ),
+        ElementRow::new(
+            "damping_n_s_per_m",
+            N_S_PER_M,
+            2500.0,
+            closed(0.0, 1e8),
+            "b",
+            "damping",
+            "Viscous damping of the spool: it sets the valve's lag.",
+        )
+        .knob(0.0, 20_000.0),
+        ElementRow::new(
+            "discharge_coeff",
+            NUMBER,
+            0.65,
+            closed(0.01, 1.0),
+            "μ",
+            "discharge",
+            "Discharge coefficient of the port.",
+        ),
+        ElementRow::new(
+            "flow_force_coeff",
+            NUMBER,
+            0.0,
+            closed(0.0, 1.0),
+            "kf",
+            "flow force",
+            "Steady flow force coefficient (cos of the jet angle; 0 leaves it out).",
+        ),
+    ],
+    choices: &[],
+    source: false,
+    build: |v| {
+        let valve = ReliefValve {
+            spring_rate_n_per_m: v.si("spring_rate_n_per_mm"),
+            preload_m: v.si("preload_mm"),
+            overlap_m: v.si("overlap_mm"),
+            stroke_m: v.si("stroke_mm"),
+            diameter_m: v.si("diameter_mm"),
+            mass_kg: v.si("mass_kg"),
+            damping_n_s_per_m: v.si("damping_n_s_per_m"),
+            discharge_coeff: v.si("discharge_coeff"),
+            flow_force_coeff: v.si("flow_force_coeff"),
+        };
+        if valve.overlap_m >= valve.stroke_m {
+            return Err((
+                "overlap_mm",
+                "the overlap must be less than the stroke, or the valve could never open"
+                    .to_owned(),
+            ));
+        }
+        Ok(Box::new(valve))
+    },
+};
+
+fn spool_mode(mode: u8) -> SpoolMode {
+    match mode {
+        0 => SpoolMode::Seated,
+        1 => SpoolMode::Covered,
+        2 => SpoolMode::Open,
+        _ => SpoolMode::AtStop,
+    }
+}
+
+fn spool_code(mode: SpoolMode) -> u8 {
+    match mode {
+        SpoolMode::Seated => 0,
+        SpoolMode::Covered => 1,
+        SpoolMode::Open => 2,
+        SpoolMode::AtStop => 3,
+    }
+}
+
+impl Element for ReliefValve {
+    fn states(&self) -> usize {
+        2
+    }
+
+    fn max_events(&self) -> usize {
+        2
+    }
+
+    fn scale(&self, s: &mut [f64]) {
+        s[0] = self.stroke_m * 0.01;
+        s[1] = self.stroke_m;
+    }
+
+    fn eval(
+        &self,
+        ctx: &Ctx,
+        mode: u8,
+        _: f64,
+        p: &[f64],
+        s: &[f64],
+        q: &mut [f64],
+        ds: &mut [f64],
+    ) {
+        let m = spool_mode(mode);
+        let dp = p[0] - p[1];
+        let flow = self.flow(self.opening_m(m, s[0]), dp, ctx.fluid.density_kg_m3);
+        let swept = if matches!(m, SpoolMode::Covered | SpoolMode::Open) {
+            self.area_m2() * s[1]
+        } else {
+            0.0
+        };
+        q[0] = flow + swept;
+        q[1] = -flow - swept;
+        let (dx, dv) = self.motion(m, s[0], s[1], dp);
+        ds[0] = dx;
+        ds[1] = dv;
+    }
+
+    fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {
+        ReliefValve::events(self, spool_mode(mode), s[0], p[0] - p[1], g)
+    }
+
+    fn on_event(&self, index: usize, mode: &mut u8, _: f64, s: &mut [f64]) {
+        let mut m = spool_mode(*mode);
+        let (mut x, mut v) = (s[0], s[1]);
+        ReliefValve::on_event(self, index, &mut m, &mut x, &mut v);
+        (s[0], s[1]) = (x, v);
+        *mode = spool_code(m);
+    }
+
+    fn signals(&self) -> &'static [Signal] {
+        const SIGNALS: &[Signal] = &[
+            Signal::of(Quantity::Flow),
+            Signal::of(Quantity::Position),
+            Signal::of(Quantity::Velocity),
+        ];
+        SIGNALS
+    }
+
+    fn signal_values(
+        &self,
+        _: &Ctx,
+        _: u8,
+        _: f64,
+        _: &[f64],
+        s: &[f64],
+        q: &[f64],
+        out: &mut [f64],
+    ) {
+        out[0] = q[0];
+        out[1] = s[0];
+        out[2] = s[1];
+    }
+
+    fn mode_name(&self, mode: u8) -> &'static str {
+        match spool_mode(mode) {
+            SpoolMode::Seated => "seated",
+            SpoolMode::Covered => "lifted, port covered",
+            SpoolMode::Open => "open",
+            SpoolMode::AtStop => "at its stop",
+        }
     }
 }
 

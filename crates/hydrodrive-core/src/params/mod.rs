@@ -691,6 +691,19 @@ pub enum ParamsError {
         unit: &'static str,
         rule: String,
     },
+    #[error("{source_name}: element '{id}': {message}")]
+    Element {
+        source_name: String,
+        /// The element's id (or the node's name).
+        id: String,
+        /// The key to change, when it is about one.
+        key: Option<String>,
+        message: String,
+    },
+    #[error(
+        "{source_name} is a circuit of elements: `run` and `presets show` take it; the explorer, the FMU, sweeps, sensitivity and fits take the paper's drive only, so far"
+    )]
+    IsCircuit { source_name: String },
     #[error("{source_name}: {message}")]
     Inconsistent {
         source_name: String,
@@ -704,10 +717,12 @@ impl ParamsError {
     /// The dotted key the error is about, if it is about one.
     pub fn key(&self) -> Option<&str> {
         match self {
-            Self::Parse { key, .. } | Self::BadOverride { key, .. } => key.as_deref(),
+            Self::Parse { key, .. } | Self::BadOverride { key, .. } | Self::Element { key, .. } => {
+                key.as_deref()
+            }
             Self::OutOfRange { key, .. } => Some(key),
             Self::Inconsistent { key, .. } => Some(key),
-            Self::Read { .. } | Self::UnknownPreset { .. } => None,
+            Self::Read { .. } | Self::UnknownPreset { .. } | Self::IsCircuit { .. } => None,
         }
     }
 
@@ -736,7 +751,11 @@ impl PresetSource {
     /// A shipped preset by name, or a file when `name_or_path` ends in `.toml` or names an
     /// existing file.
     pub fn find(name_or_path: &str) -> Result<Self, ParamsError> {
-        if let Some((_, text)) = SHIPPED_PRESETS.iter().find(|(n, _)| *n == name_or_path) {
+        if let Some((_, text)) = SHIPPED_PRESETS
+            .iter()
+            .chain(crate::circuit::SHIPPED_CIRCUITS)
+            .find(|(n, _)| *n == name_or_path)
+        {
             return Ok(Self {
                 label: format!("preset '{name_or_path}'"),
                 text: (*text).to_owned(),
@@ -757,14 +776,44 @@ impl PresetSource {
             name: name_or_path.to_owned(),
             known: SHIPPED_PRESETS
                 .iter()
+                .chain(crate::circuit::SHIPPED_CIRCUITS)
                 .map(|(n, _)| *n)
                 .collect::<Vec<_>>()
                 .join(", "),
         })
     }
 
-    /// Parses the text, applies the `key=value` overrides in order, and validates.
+    /// Whether the preset is a circuit of elements ([`crate::circuit::CircuitPreset`]) rather
+    /// than the paper's drive.
+    pub fn is_circuit(&self) -> bool {
+        crate::circuit::is_circuit(&self.text)
+    }
+
+    /// The circuit this preset describes, with the `(key, value)` overrides applied in order,
+    /// checked.
+    pub fn resolve_circuit(
+        &self,
+        overrides: &[(String, String)],
+    ) -> Result<crate::circuit::CircuitPreset, ParamsError> {
+        let mut preset = crate::circuit::CircuitPreset::parse(&self.label, &self.text)?;
+        let label = if overrides.is_empty() {
+            self.label.clone()
+        } else {
+            format!("{} with overrides", self.label)
+        };
+        preset.apply(overrides, &label)?;
+        preset.validate(&label)?;
+        Ok(preset)
+    }
+
+    /// Parses the text, applies the `key=value` overrides in order, and validates. A circuit
+    /// of elements is refused ([`ParamsError::IsCircuit`]): it has no drive's parameters.
     pub fn resolve(&self, overrides: &[String]) -> Result<Params, ParamsError> {
+        if self.is_circuit() {
+            return Err(ParamsError::IsCircuit {
+                source_name: self.label.clone(),
+            });
+        }
         let mut table: toml::Table =
             self.text
                 .parse()

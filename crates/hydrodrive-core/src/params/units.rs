@@ -117,6 +117,32 @@ pub const PERCENT: Unit = Unit {
     si_symbol: "",
     to_si: |x| x / 100.0,
 };
+pub const METRE: Unit = Unit {
+    symbol: "m",
+    si_symbol: "m",
+    to_si: |x| x,
+};
+pub const LITRE: Unit = Unit {
+    symbol: "l",
+    si_symbol: "m³",
+    to_si: |x| x * 1e-3,
+};
+pub const MM2: Unit = Unit {
+    symbol: "mm²",
+    si_symbol: "m²",
+    to_si: |x| x * 1e-6,
+};
+pub const NEWTON: Unit = Unit {
+    symbol: "N",
+    si_symbol: "N",
+    to_si: |x| x,
+};
+/// Kinematic viscosity: mm²/s (centistokes) to m²/s.
+pub const MM2_PER_S: Unit = Unit {
+    symbol: "mm²/s",
+    si_symbol: "m²/s",
+    to_si: |x| x * 1e-6,
+};
 /// The leakage unit kL: l/min per MPa, to m³/(s·Pa).
 pub const LPM_PER_MPA: Unit = Unit {
     symbol: "l/min per MPa",

@@ -36,8 +36,9 @@ pub use rodas::Integrator;
 
 use nalgebra::{SMatrix, SVector};
 
-/// The most event functions a mode may have.
-pub const MAX_EVENTS: usize = 6;
+/// The most event functions a mode may have (a circuit's elements together: each kind says how
+/// many it can have, and a circuit that could need more is refused when it is built).
+pub const MAX_EVENTS: usize = 16;
 
 /// An ODE system `y' = f(mode, F(t), y)` with discrete modes switched at events, its time
 /// dependence all in the forcing `F(t)`.

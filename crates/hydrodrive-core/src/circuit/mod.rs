@@ -1,0 +1,499 @@
+//! A circuit: elements of the library (`model::element::KINDS`) joined at named hydraulic
+//! nodes, assembled into one ODE system for the integrator.
+//!
+//! ```text
+//! y = [p_1 … p_k (the nodes' pressures), s_1 (element 1's states), s_2, …]
+//! dp_k/dt = (Σ flows into node k) / (V_k/E(p_k) + Σ compliance its elements add)
+//! ds_e/dt = element e's own equations
+//! ```
+//!
+//! `tank` is the reservoir at 0 gauge pressure: a port on it is not a state. Every other node is
+//! a state with its own volume (`[[node]]`, default 0.05 l of passages and fittings) and the
+//! circuit's working fluid. An element's mode is one byte of [`CircuitMode`]; its event
+//! functions are the circuit's, in element order; its time laws' kinks are the circuit's
+//! breakpoints. The integrator is sized to the circuit (8, 16, 32 or 64 states, padded with
+//! states that stay 0), so a step allocates nothing and its linear algebra stays on the stack;
+//! the Jacobian is by differences over the circuit's own states only.
+
+pub mod preset;
+pub mod sim;
+
+use crate::model::element::{Ctx, Element, Kind, MAX_PORTS, Signal, Values};
+use crate::model::fluid::Fluid;
+use crate::params::ParamsError;
+use crate::params::units::{LITRE, MM2_PER_S, MPA, PERCENT};
+use crate::solver::{MAX_EVENTS, OdeSystem};
+use nalgebra::{SMatrix, SVector};
+pub use preset::{CircuitPreset, is_circuit};
+use std::sync::Arc;
+
+/// The reservoir's node name.
+pub const TANK: &str = "tank";
+
+/// The volume of a node no `[[node]]` sizes [l].
+pub const DEFAULT_NODE_VOLUME_L: f64 = 0.05;
+
+/// The most elements a circuit may have.
+pub const MAX_ELEMENTS: usize = 32;
+
+/// The most states a circuit may have (nodes and elements' own).
+pub const MAX_STATES: usize = 64;
+
+/// The scale of a node's pressure for the absolute tolerance [Pa].
+const PRESSURE_SCALE_PA: f64 = 1e6;
+
+macro_rules! shipped_circuits {
+    ($($name:literal),* $(,)?) => {
+        &[$(($name, include_str!(concat!("../../../../presets/", $name, ".toml")))),*]
+    };
+}
+
+/// The shipped circuit presets, embedded: `(name, TOML text)`.
+pub const SHIPPED_CIRCUITS: &[(&str, &str)] = shipped_circuits!(
+    "circuit-water-hammer",
+    "circuit-cylinder",
+    "circuit-meter-in",
+);
+
+/// Each element's mode, one byte an element.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CircuitMode(pub [u8; MAX_ELEMENTS]);
+
+/// One node of a built circuit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    pub name: String,
+    /// Its own volume [m³].
+    pub volume_m3: f64,
+    /// Its pressure at t = 0 [Pa].
+    pub initial_pa: f64,
+}
+
+/// One element of a built circuit.
+#[derive(Clone, Debug)]
+pub struct Placed {
+    pub id: String,
+    pub kind: &'static Kind,
+    /// The node index on each port (`None`: the tank).
+    pub ports: [Option<usize>; MAX_PORTS],
+    /// Where its states start in the state vector.
+    pub offset: usize,
+    pub states: usize,
+    pub model: Arc<dyn Element>,
+}
+
+/// A circuit in SI, ready to solve.
+#[derive(Clone, Debug)]
+pub struct Circuit {
+    pub preset: CircuitPreset,
+    pub fluid: Fluid,
+    pub viscosity_m2_s: f64,
+    pub nodes: Vec<Node>,
+    pub elements: Vec<Placed>,
+    /// All states: the nodes' pressures, then the elements' own.
+    pub states: usize,
+    scale: Vec<f64>,
+}
+
+/// One output column of a circuit's trace.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    /// As the CSV names it (`p_p1_mpa`, `q_hose_a_lpm`).
+    pub name: String,
+    pub quantity: crate::model::element::Quantity,
+    /// The element it belongs to (`None`: a node's pressure).
+    pub element: Option<usize>,
+}
+
+impl Circuit {
+    /// Builds a checked preset ([`CircuitPreset::validate`] first); `label` names it in errors.
+    pub fn build(preset: &CircuitPreset, label: &str) -> Result<Self, ParamsError> {
+        preset.validate(label)?;
+        let fluid = Fluid {
+            density_kg_m3: preset.fluid_value("density_kg_m3"),
+            polytropic_index: preset.fluid_value("polytropic_index"),
+            modulus_slope: preset.fluid_value("modulus_slope"),
+            modulus_pa: MPA.to_si(preset.fluid_value("modulus_mpa")),
+            air_fraction: PERCENT.to_si(preset.fluid_value("air_content_pct")),
+        };
+        let viscosity_m2_s = MM2_PER_S.to_si(preset.fluid_value("viscosity_mm2_s"));
+        let ctx = Ctx {
+            fluid: &fluid,
+            viscosity_m2_s,
+        };
+        let mut nodes: Vec<Node> = Vec::new();
+        let index_of = |name: &str, nodes: &mut Vec<Node>| -> Option<usize> {
+            if name == TANK {
+                return None;
+            }
+            if let Some(i) = nodes.iter().position(|n| n.name == name) {
+                return Some(i);
+            }
+            let spec = preset.nodes.iter().find(|n| n.name == name);
+            let values = spec.map_or([DEFAULT_NODE_VOLUME_L, 0.0], |n| n.values);
+            nodes.push(Node {
+                name: name.to_owned(),
+                volume_m3: LITRE.to_si(values[0]),
+                initial_pa: MPA.to_si(values[1]),
+            });
+            Some(nodes.len() - 1)
+        };
+        for n in preset.nodes.iter().filter(|n| n.declared) {
+            index_of(&n.name, &mut nodes);
+        }
+        let mut placed = Vec::new();
+        let mut events = 0;
+        if preset.elements.len() > MAX_ELEMENTS {
+            return Err(circuit_error(
+                label,
+                format!(
+                    "the circuit has {} elements; at most {MAX_ELEMENTS}",
+                    preset.elements.len()
+                ),
+            ));
+        }
+        for e in &preset.elements {
+            let values = Values {
+                kind: e.kind,
+                ctx,
+                numbers: &e.numbers,
+                words: &e.words,
+            };
+            let model: Arc<dyn Element> =
+                (e.kind.build)(&values)
+                    .map(Arc::from)
+                    .map_err(|(field, message)| {
+                        preset::element_error(
+                            label,
+                            &e.id,
+                            Some(&format!("{}.{field}", e.id)),
+                            message,
+                        )
+                    })?;
+            let mut ports = [None; MAX_PORTS];
+            for (slot, node) in ports.iter_mut().zip(&e.ports) {
+                *slot = index_of(node, &mut nodes);
+            }
+            events += model.max_events();
+            placed.push(Placed {
+                id: e.id.clone(),
+                kind: e.kind,
+                ports,
+                offset: 0,
+                states: model.states(),
+                model,
+            });
+        }
+        let mut offset = nodes.len();
+        for p in &mut placed {
+            p.offset = offset;
+            offset += p.states;
+        }
+        if offset > MAX_STATES {
+            return Err(circuit_error(
+                label,
+                format!(
+                    "the circuit has {offset} states ({} nodes and the elements' own); at most {MAX_STATES}: use fewer line segments",
+                    nodes.len()
+                ),
+            ));
+        }
+        if events > MAX_EVENTS {
+            return Err(circuit_error(
+                label,
+                format!(
+                    "the circuit's elements can switch at {events} events at once; at most {MAX_EVENTS}"
+                ),
+            ));
+        }
+        let mut scale = vec![PRESSURE_SCALE_PA; offset];
+        for p in &placed {
+            p.model.scale(&mut scale[p.offset..p.offset + p.states]);
+        }
+        let me = Self {
+            preset: preset.clone(),
+            fluid,
+            viscosity_m2_s,
+            nodes,
+            elements: placed,
+            states: offset,
+            scale,
+        };
+        let (mode, y) = me.initial();
+        for (k, n) in me.nodes.iter().enumerate() {
+            let added: f64 = me
+                .elements
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.ports.contains(&Some(k)))
+                .map(|(i, e)| {
+                    let mut c = [0.0; MAX_PORTS];
+                    let p = me.port_pressures(e, &y);
+                    e.model.compliance(
+                        &me.ctx(),
+                        mode.0[i],
+                        &p[..e.kind.ports.len()],
+                        &y[e.offset..e.offset + e.states],
+                        &mut c,
+                    );
+                    c.iter()
+                        .zip(&e.ports)
+                        .filter(|(_, port)| **port == Some(k))
+                        .map(|(c, _)| *c)
+                        .sum::<f64>()
+                })
+                .sum();
+            if n.volume_m3 <= 0.0 && added <= 0.0 {
+                return Err(preset::element_error(
+                    label,
+                    &n.name,
+                    Some(&format!("node.{}.volume_l", n.name)),
+                    "the node has no volume: give it one, or its pressure could not be solved"
+                        .to_owned(),
+                ));
+            }
+        }
+        Ok(me)
+    }
+
+    /// The working fluid as the elements read it.
+    pub fn ctx(&self) -> Ctx<'_> {
+        Ctx {
+            fluid: &self.fluid,
+            viscosity_m2_s: self.viscosity_m2_s,
+        }
+    }
+
+    /// The state and modes at t = 0: the nodes at their initial pressures, each element's own.
+    pub fn initial(&self) -> (CircuitMode, Vec<f64>) {
+        let mut y = vec![0.0; self.states];
+        for (k, n) in self.nodes.iter().enumerate() {
+            y[k] = n.initial_pa;
+        }
+        let mut mode = CircuitMode([0; MAX_ELEMENTS]);
+        for (i, e) in self.elements.iter().enumerate() {
+            let p = self.port_pressures(e, &y);
+            let (_, rest) = y.split_at_mut(e.offset);
+            mode.0[i] = e
+                .model
+                .initial(&p[..e.kind.ports.len()], &mut rest[..e.states]);
+        }
+        (mode, y)
+    }
+
+    fn port_pressures(&self, e: &Placed, y: &[f64]) -> [f64; MAX_PORTS] {
+        let mut p = [0.0; MAX_PORTS];
+        for (slot, port) in p.iter_mut().zip(&e.ports) {
+            if let Some(k) = port {
+                *slot = y[*k];
+            }
+        }
+        p
+    }
+
+    /// dy/dt at `(t, y)` in `mode` into `dy` (both of at least [`Self::states`] values).
+    pub fn rhs_into(&self, mode: &CircuitMode, t: f64, y: &[f64], dy: &mut [f64]) {
+        let ctx = self.ctx();
+        let nodes = self.nodes.len();
+        let mut inflow = [0.0; MAX_STATES];
+        let mut compliance = [0.0; MAX_STATES];
+        for (k, n) in self.nodes.iter().enumerate() {
+            compliance[k] = n.volume_m3 / self.fluid.bulk_modulus_pa(y[k]);
+        }
+        for (i, e) in self.elements.iter().enumerate() {
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let mut q = [0.0; MAX_PORTS];
+            let mut c = [0.0; MAX_PORTS];
+            let s = &y[e.offset..e.offset + e.states];
+            let ds = &mut dy[e.offset..e.offset + e.states];
+            e.model
+                .eval(&ctx, mode.0[i], t, &p[..np], s, &mut q[..np], ds);
+            e.model
+                .compliance(&ctx, mode.0[i], &p[..np], s, &mut c[..np]);
+            for j in 0..np {
+                if let Some(k) = e.ports[j] {
+                    inflow[k] -= q[j];
+                    compliance[k] += c[j];
+                }
+            }
+        }
+        for k in 0..nodes {
+            dy[k] = inflow[k] / compliance[k];
+        }
+    }
+
+    /// The output columns, in order: every node's pressure, then each element's signals.
+    pub fn columns(&self) -> Vec<Column> {
+        use crate::model::element::Quantity;
+        let mut out: Vec<Column> = self
+            .nodes
+            .iter()
+            .map(|n| Column {
+                name: Signal::of(Quantity::Pressure).column(&n.name),
+                quantity: Quantity::Pressure,
+                element: None,
+            })
+            .collect();
+        for (i, e) in self.elements.iter().enumerate() {
+            for s in e.model.signals() {
+                out.push(Column {
+                    name: s.column(&e.id),
+                    quantity: s.quantity,
+                    element: Some(i),
+                });
+            }
+        }
+        out
+    }
+
+    /// The outputs at `(t, y)` in `mode`, in SI, in the order of [`Self::columns`].
+    pub fn outputs_into(&self, mode: &CircuitMode, t: f64, y: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(&y[..self.nodes.len()]);
+        let ctx = self.ctx();
+        let mut scratch = [0.0; MAX_STATES];
+        for (i, e) in self.elements.iter().enumerate() {
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let mut q = [0.0; MAX_PORTS];
+            let s = &y[e.offset..e.offset + e.states];
+            e.model.eval(
+                &ctx,
+                mode.0[i],
+                t,
+                &p[..np],
+                s,
+                &mut q[..np],
+                &mut scratch[..e.states],
+            );
+            let start = out.len();
+            out.resize(start + e.model.signals().len(), 0.0);
+            e.model
+                .signal_values(&ctx, mode.0[i], t, &p[..np], s, &q[..np], &mut out[start..]);
+        }
+    }
+
+    /// The index of a node by name.
+    pub fn node(&self, name: &str) -> Option<usize> {
+        self.nodes.iter().position(|n| n.name == name)
+    }
+
+    /// The index of an element by id.
+    pub fn element(&self, id: &str) -> Option<usize> {
+        self.elements.iter().position(|e| e.id == id)
+    }
+
+    fn events_into(&self, mode: &CircuitMode, t: f64, y: &[f64], g: &mut [f64]) -> usize {
+        let ctx = self.ctx();
+        let mut n = 0;
+        for (i, e) in self.elements.iter().enumerate() {
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let s = &y[e.offset..e.offset + e.states];
+            n += e.model.events(&ctx, mode.0[i], t, &p[..np], s, &mut g[n..]);
+        }
+        n
+    }
+
+    fn on_event_at(&self, index: usize, mode: &mut CircuitMode, t: f64, y: &mut [f64]) {
+        let ctx = self.ctx();
+        let mut n = 0;
+        let mut scratch = [0.0; MAX_EVENTS];
+        for (i, e) in self.elements.iter().enumerate() {
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let count = e.model.events(
+                &ctx,
+                mode.0[i],
+                t,
+                &p[..np],
+                &y[e.offset..e.offset + e.states],
+                &mut scratch,
+            );
+            if index < n + count {
+                e.model.on_event(
+                    index - n,
+                    &mut mode.0[i],
+                    t,
+                    &mut y[e.offset..e.offset + e.states],
+                );
+                return;
+            }
+            n += count;
+        }
+    }
+}
+
+fn circuit_error(label: &str, message: String) -> ParamsError {
+    ParamsError::Parse {
+        source_name: label.to_owned(),
+        key: None,
+        message,
+    }
+}
+
+/// The circuit as the solver sees it, padded to `N` states (the rest held at 0).
+impl<const N: usize> OdeSystem<N> for Circuit {
+    type Mode = CircuitMode;
+    /// The time itself: each element evaluates its own laws.
+    type Forcing = f64;
+
+    fn forcing(&self, t: f64) -> f64 {
+        t
+    }
+
+    fn rhs(&self, mode: CircuitMode, t: &f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut dy = SVector::<f64, N>::zeros();
+        self.rhs_into(&mode, *t, y.as_slice(), dy.as_mut_slice());
+        dy
+    }
+
+    fn jacobian(
+        &self,
+        mode: CircuitMode,
+        t: &f64,
+        y: &SVector<f64, N>,
+    ) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
+        let sqrt_eps = f64::EPSILON.sqrt();
+        let f0 = OdeSystem::<N>::rhs(self, mode, t, y);
+        let mut jac = SMatrix::<f64, N, N>::zeros();
+        for j in 0..self.states {
+            let mut yp = *y;
+            let delta = sqrt_eps * y[j].abs().max(self.scale[j]);
+            yp[j] += delta;
+            let fp = OdeSystem::<N>::rhs(self, mode, t, &yp);
+            jac.set_column(j, &((fp - f0) / (yp[j] - y[j])));
+        }
+        let dt = sqrt_eps * t.abs().max(1e-3);
+        let f_t = (OdeSystem::<N>::rhs(self, mode, &(t + dt), y) - f0) / dt;
+        Some((jac, f_t))
+    }
+
+    fn scale(&self) -> SVector<f64, N> {
+        let mut s = SVector::<f64, N>::repeat(1.0);
+        s.as_mut_slice()[..self.states].copy_from_slice(&self.scale);
+        s
+    }
+
+    fn events(
+        &self,
+        mode: CircuitMode,
+        t: f64,
+        y: &SVector<f64, N>,
+        g: &mut [f64; MAX_EVENTS],
+    ) -> usize {
+        self.events_into(&mode, t, y.as_slice(), g)
+    }
+
+    fn on_event(&self, index: usize, mode: &mut CircuitMode, t: f64, y: &mut SVector<f64, N>) {
+        self.on_event_at(index, mode, t, y.as_mut_slice());
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.elements
+            .iter()
+            .filter_map(|e| e.model.next_breakpoint(t))
+            .min_by(f64::total_cmp)
+    }
+}

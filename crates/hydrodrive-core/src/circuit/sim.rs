@@ -1,0 +1,385 @@
+//! `CircuitSimulation`: a circuit stepped to a time, sampled at a fixed interval from each
+//! step's interpolant, with each node's peak located on the steps and each element's mode
+//! changes logged. No wall clock inside: two runs give the same numbers, bit for bit.
+
+use super::{Circuit, CircuitMode, Column, MAX_STATES};
+use crate::params::ParamsError;
+use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
+use nalgebra::SVector;
+
+/// `with_sized!(integ, i => expr)`: `expr` with `i` bound to the integrator of whichever size
+/// [`Sized`] holds.
+macro_rules! with_sized {
+    ($integ:expr, $i:ident => $e:expr) => {
+        match $integ {
+            Sized::S8($i) => $e,
+            Sized::S16($i) => $e,
+            Sized::S32($i) => $e,
+            Sized::S64($i) => $e,
+        }
+    };
+}
+
+/// Why a circuit's run could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum CircuitError {
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    #[error("the solver stopped: {0} (the trace is kept up to there)")]
+    Solver(#[from] SolverError),
+}
+
+/// A circuit's sampled outputs, in SI, a column each ([`Circuit::columns`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CircuitTrace {
+    pub columns: Vec<Column>,
+    /// Sample times [s].
+    pub t_s: Vec<f64>,
+    /// One vector per column, as long as `t_s`.
+    pub values: Vec<Vec<f64>>,
+}
+
+impl CircuitTrace {
+    /// The values of the column called `name`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .position(|c| c.name == name)
+            .map(|i| self.values[i].as_slice())
+    }
+
+    fn push(&mut self, t: f64, row: &[f64]) {
+        self.t_s.push(t);
+        for (col, v) in self.values.iter_mut().zip(row) {
+            col.push(*v);
+        }
+    }
+}
+
+/// An element's mode change: when, which element, and what it now is.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModeChange {
+    pub t_s: f64,
+    pub element: usize,
+    /// The new mode, in words ("open", "at the top stop").
+    pub what: &'static str,
+}
+
+/// The integrator, sized to the circuit.
+enum Sized {
+    S8(Box<Integrator<8, CircuitMode, f64>>),
+    S16(Box<Integrator<16, CircuitMode, f64>>),
+    S32(Box<Integrator<32, CircuitMode, f64>>),
+    S64(Box<Integrator<64, CircuitMode, f64>>),
+}
+
+fn padded<const N: usize>(y: &[f64]) -> SVector<f64, N> {
+    let mut v = SVector::<f64, N>::zeros();
+    v.as_mut_slice()[..y.len()].copy_from_slice(y);
+    v
+}
+
+impl Sized {
+    fn new(
+        c: &Circuit,
+        mode: CircuitMode,
+        t: f64,
+        y: &[f64],
+        o: Options,
+    ) -> Result<Self, SolverError> {
+        Ok(match c.states {
+            0..=8 => Self::S8(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            9..=16 => Self::S16(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            17..=32 => Self::S32(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            _ => Self::S64(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+        })
+    }
+}
+
+/// A circuit's run.
+pub struct CircuitSimulation {
+    circuit: Circuit,
+    integ: Sized,
+    trace: CircuitTrace,
+    samples: u64,
+    interval_s: f64,
+    /// Each node's highest pressure and when, located on the steps: `(t s, p Pa)`.
+    peaks: Vec<(f64, f64)>,
+    changes: Vec<ModeChange>,
+    row: Vec<f64>,
+}
+
+impl CircuitSimulation {
+    /// A run of a built circuit at t = 0.
+    pub fn new(circuit: Circuit) -> Result<Self, CircuitError> {
+        let (mode, y) = circuit.initial();
+        let opts = Options {
+            rtol: circuit.preset.run_value("rel_tol"),
+            h_max: (circuit.preset.run_value("t_end_s") / 10.0).clamp(1e-4, 0.05),
+            ..Options::default()
+        };
+        let integ = Sized::new(&circuit, mode, 0.0, &y, opts)?;
+        let columns = circuit.columns();
+        let mut me = Self {
+            interval_s: circuit.preset.run_value("sample_interval_s"),
+            peaks: circuit.nodes.iter().map(|n| (0.0, n.initial_pa)).collect(),
+            trace: CircuitTrace {
+                values: vec![Vec::new(); columns.len()],
+                columns,
+                t_s: Vec::new(),
+            },
+            circuit,
+            integ,
+            samples: 0,
+            changes: Vec::new(),
+            row: Vec::new(),
+        };
+        let (mode, y) = me.now();
+        me.sample(mode, 0.0, &y);
+        Ok(me)
+    }
+
+    /// Runs a whole circuit to its `run.t_end_s`.
+    pub fn run(circuit: Circuit) -> Result<Self, CircuitError> {
+        let mut me = Self::new(circuit)?;
+        me.run_to_end()?;
+        Ok(me)
+    }
+
+    /// Steps to `run.t_end_s`.
+    pub fn run_to_end(&mut self) -> Result<(), CircuitError> {
+        self.step_to(self.circuit.preset.run_value("t_end_s"))
+    }
+
+    pub fn circuit(&self) -> &Circuit {
+        &self.circuit
+    }
+    pub fn trace(&self) -> &CircuitTrace {
+        &self.trace
+    }
+    /// Every element's mode changes so far, in time order.
+    pub fn mode_changes(&self) -> &[ModeChange] {
+        &self.changes
+    }
+    /// Each node's highest pressure since t = 0 and when: `(t s, p Pa)`, in node order.
+    pub fn peaks(&self) -> &[(f64, f64)] {
+        &self.peaks
+    }
+
+    /// Simulated time reached [s].
+    pub fn t_s(&self) -> f64 {
+        with_sized!(&self.integ, i => i.t())
+    }
+
+    /// Solver work so far.
+    pub fn stats(&self) -> Stats {
+        with_sized!(&self.integ, i => i.stats())
+    }
+
+    /// The current modes and states (the circuit's own, without padding).
+    pub fn now(&self) -> (CircuitMode, Vec<f64>) {
+        let n = self.circuit.states;
+        with_sized!(&self.integ, i => (i.mode(), i.y().as_slice()[..n].to_vec()))
+    }
+
+    /// Integrates to `t_s`, sampling on the way; on a solver error the trace holds every
+    /// sample up to the time reached.
+    pub fn step_to(&mut self, t_s: f64) -> Result<(), CircuitError> {
+        let tol = self.interval_s * 1e-6;
+        while self.t_s() < t_s - tol {
+            with_sized!(&mut self.integ, i => {
+                let before = i.mode();
+                let seg = i.step(&self.circuit, t_s)?;
+                let after = i.mode();
+                let t_now = i.t();
+                Self::book(
+                    &self.circuit,
+                    &mut self.trace,
+                    &mut self.peaks,
+                    &mut self.row,
+                    &mut self.samples,
+                    self.interval_s,
+                    &seg,
+                );
+                for (k, e) in self.circuit.elements.iter().enumerate() {
+                    if before.0[k] != after.0[k] {
+                        self.changes.push(ModeChange {
+                            t_s: t_now,
+                            element: k,
+                            what: e.model.mode_name(after.0[k]),
+                        });
+                    }
+                }
+            });
+        }
+        Ok(())
+    }
+
+    fn sample(&mut self, mode: CircuitMode, t: f64, y: &[f64]) {
+        self.circuit.outputs_into(&mode, t, y, &mut self.row);
+        self.trace.push(t, &self.row);
+    }
+
+    /// Notes a step's peaks and samples the grid on it.
+    fn book<const N: usize>(
+        circuit: &Circuit,
+        trace: &mut CircuitTrace,
+        peaks: &mut [(f64, f64)],
+        row: &mut Vec<f64>,
+        samples: &mut u64,
+        interval_s: f64,
+        seg: &Segment<N, CircuitMode>,
+    ) {
+        for (k, peak) in peaks.iter_mut().enumerate() {
+            let (t, p) = seg.max_of(k);
+            if p > peak.1 {
+                *peak = (t, p);
+            }
+        }
+        let tol = interval_s * 1e-6;
+        let mut y = [0.0; MAX_STATES];
+        loop {
+            let k = *samples + 1;
+            #[allow(clippy::cast_precision_loss)]
+            let tk = k as f64 * interval_s;
+            if tk > seg.t1 + tol {
+                break;
+            }
+            let state = seg.state_at(tk);
+            y[..circuit.states].copy_from_slice(&state.as_slice()[..circuit.states]);
+            circuit.outputs_into(&seg.mode, tk, &y[..circuit.states], row);
+            trace.push(tk, row);
+            *samples = k;
+        }
+    }
+}
+
+/// One node's pressure figures, in engineering units.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct NodeFigures {
+    pub node: String,
+    /// Highest pressure [MPa], located on the solver's steps, and when [s].
+    pub peak_mpa: f64,
+    pub peak_t_s: f64,
+    /// Pressure at the end of the run [MPa].
+    pub end_mpa: f64,
+}
+
+/// A signal's value at the end of a run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SignalEnd {
+    /// The CSV column (`n_motor_rpm`): the unit is its suffix.
+    pub column: String,
+    pub value: f64,
+}
+
+/// One mode change, for the summary: when, which element, what it became.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EventFigure {
+    pub t_s: f64,
+    pub element: String,
+    pub what: String,
+}
+
+/// A circuit run's key figures, in engineering units.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CircuitSummary {
+    pub preset: String,
+    pub t_end_s: f64,
+    /// Wall time of the solve [s] (set by the caller that timed it; 0 otherwise).
+    pub wall_time_s: f64,
+    pub stats: Stats,
+    pub nodes: Vec<NodeFigures>,
+    /// Every element signal's value at the end of the run, in its column's unit.
+    pub end: Vec<SignalEnd>,
+    /// Every element's mode changes.
+    pub events: Vec<EventFigure>,
+}
+
+impl CircuitSummary {
+    /// The figures of a run so far.
+    pub fn of(sim: &CircuitSimulation) -> Self {
+        let c = sim.circuit();
+        let tr = sim.trace();
+        let last = tr.t_s.len().saturating_sub(1);
+        let at_end = |i: usize| tr.values[i].get(last).copied().unwrap_or(f64::NAN);
+        Self {
+            preset: c.preset.name.clone(),
+            t_end_s: sim.t_s(),
+            wall_time_s: 0.0,
+            stats: sim.stats(),
+            nodes: c
+                .nodes
+                .iter()
+                .zip(sim.peaks())
+                .enumerate()
+                .map(|(k, (n, (t, p)))| NodeFigures {
+                    node: n.name.clone(),
+                    peak_mpa: p * 1e-6,
+                    peak_t_s: *t,
+                    end_mpa: at_end(k) * 1e-6,
+                })
+                .collect(),
+            end: tr
+                .columns
+                .iter()
+                .enumerate()
+                .skip(c.nodes.len())
+                .map(|(i, col)| SignalEnd {
+                    column: col.name.clone(),
+                    value: col.quantity.from_si(at_end(i)),
+                })
+                .collect(),
+            events: sim
+                .mode_changes()
+                .iter()
+                .map(|m| EventFigure {
+                    t_s: m.t_s,
+                    element: c.elements[m.element].id.clone(),
+                    what: m.what.to_owned(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The figures as a few lines of text: the nodes' peaks, the signals at the end, the
+    /// first mode changes.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        let s = &self.stats;
+        let _ = writeln!(
+            out,
+            "{}: {:.3} s simulated in {:.1} ms, {} steps ({} rejected), {} mode changes",
+            self.preset,
+            self.t_end_s,
+            self.wall_time_s * 1e3,
+            s.steps,
+            s.rejected,
+            s.events
+        );
+        let _ = writeln!(out, "  node        peak [MPa]   at [s]   end [MPa]");
+        for n in &self.nodes {
+            let _ = writeln!(
+                out,
+                "  {:<10} {:>11.3} {:>8.4} {:>11.3}",
+                n.node, n.peak_mpa, n.peak_t_s, n.end_mpa
+            );
+        }
+        let _ = writeln!(out, "  at the end:");
+        for e in &self.end {
+            let _ = writeln!(out, "    {:<24} {:>12.4}", e.column, e.value);
+        }
+        const SHOWN: usize = 12;
+        if !self.events.is_empty() {
+            let _ = writeln!(out, "  mode changes:");
+            for e in self.events.iter().take(SHOWN) {
+                let _ = writeln!(out, "    {:>8.4} s  {} {}", e.t_s, e.element, e.what);
+            }
+            if self.events.len() > SHOWN {
+                let _ = writeln!(out, "    … and {} more", self.events.len() - SHOWN);
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,249 @@
+//! A hydraulic line (pipe or hose) from a to b as a chain of lumped segments, so that pressure
+//! waves travel along it at c = √(E/ρ): the wave processes of a long line.
+//!
+//! ```text
+//! n segments of length Δl = L/n, area A = π·d²/4, volume Vs = A·Δl
+//! flow in segment i (from point i−1 to point i), i = 1 … n:
+//!     ρ·Δl/A · dq_i/dt = p_{i−1} − p_i − Δp_f(q_i)                      inertance ρ·Δl/A
+//! pressure at inner point i = 1 … n−1:
+//!     Vs/E(p_i) · dp_i/dt = q_i − q_{i+1}                               capacitance Vs/E
+//! p_0 = p_a, p_n = p_b; each end adds Vs/2 to its node's volume
+//! Δp_f = max(laminar 32·μ·Δl·v/d², Blasius 0.316·Re^(−¼)·(Δl/d)·ρ·v·|v|/2),  v = q/A, Re = |v|·d/ν
+//! ```
+//!
+//! The chain is the lumped-parameter line of the textbooks (Merritt, *Hydraulic Control
+//! Systems*, on lumped line models; Manring, *Hydraulic Control Systems*, on line dynamics):
+//! inertance and friction on the flows, capacitance on the points between them, half a
+//! segment's volume at each end. Its lowest mode
+//! rings at the line's own period, 4L/c between a constant-pressure end and a closed one, 2L/c
+//! between two closed (or two constant-pressure) ends, and a fast closure at one end raises the
+//! pressure there by Joukowsky's ρ·c·Δv.
+//!
+//! The number of segments: the user's `segments`, or (0) from the highest frequency to resolve:
+//! n = ⌈8·L·f_max / c⌉ (8 segments a wavelength of f_max, which keeps the chain's first
+//! modes within a few per cent of the line's), c at 10 MPa, between 1 and 30.
+//!
+//! Assumptions: a rigid wall (no hose expansion: c is the fluid's), steady-flow friction
+//! (no frequency-dependent friction: the ringing decays slower than in a real line), the
+//! friction law switching from laminar to turbulent where the two meet (Re ≈ 1190; continuous,
+//! with a kink). Switches: none.
+
+use super::element::{
+    Ctx, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed, positive,
+};
+use crate::params::units::{HERTZ, METRE, MM, NUMBER};
+
+/// The most segments a line may have.
+pub const MAX_SEGMENTS: usize = 30;
+
+/// The pressure at which the segment rule takes the wave speed [Pa].
+pub const RULE_PRESSURE_PA: f64 = 10e6;
+
+/// The kind `line`.
+pub static KIND: Kind = Kind {
+    name: "line",
+    summary: "a pipe or hose as lumped segments: pressure waves at c = √(E/ρ), friction",
+    ports: &["a", "b"],
+    rows: &[
+        ElementRow::new(
+            "length_m",
+            METRE,
+            10.0,
+            positive(10_000.0),
+            "L",
+            "length",
+            "Length of the line: its waves take L/c to run from end to end.",
+        )
+        .knob(0.5, 100.0),
+        ElementRow::new(
+            "diameter_mm",
+            MM,
+            20.0,
+            positive(1000.0),
+            "d",
+            "bore",
+            "Inner diameter of the line.",
+        )
+        .knob(4.0, 50.0),
+        ElementRow::new(
+            "segments",
+            NUMBER,
+            0.0,
+            closed(0.0, MAX_SEGMENTS as f64),
+            "n",
+            "segments",
+            "Lumped segments of the line; 0 picks them from the highest frequency to resolve.",
+        ),
+        ElementRow::new(
+            "max_frequency_hz",
+            HERTZ,
+            200.0,
+            positive(1e5),
+            "fmax",
+            "resolve",
+            "With segments = 0: the highest frequency the chain resolves (8 segments a wavelength).",
+        ),
+    ],
+    choices: &[],
+    source: false,
+    build: |v| {
+        let length_m = v.si("length_m");
+        let diameter_m = v.si("diameter_mm");
+        let given = v.si("segments");
+        if given.fract() != 0.0 {
+            return Err((
+                "segments",
+                format!("segments must be a whole number, not {given}"),
+            ));
+        }
+        let fluid = v.ctx.fluid;
+        let c = (fluid.bulk_modulus_pa(RULE_PRESSURE_PA) / fluid.density_kg_m3).sqrt();
+        let segments = if given >= 1.0 {
+            given as usize
+        } else {
+            segments_for(length_m, v.si("max_frequency_hz"), c)
+        };
+        Ok(Box::new(Line {
+            length_m,
+            diameter_m,
+            segments,
+        }))
+    },
+};
+
+/// The rule for the number of segments: 8 a wavelength of `f_max_hz` at wave speed `c_m_s`.
+pub fn segments_for(length_m: f64, f_max_hz: f64, c_m_s: f64) -> usize {
+    let n = (8.0 * length_m * f_max_hz / c_m_s).ceil();
+    if n.is_finite() {
+        (n as usize).clamp(1, MAX_SEGMENTS)
+    } else {
+        MAX_SEGMENTS
+    }
+}
+
+/// A line, in SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line {
+    /// Length L [m].
+    pub length_m: f64,
+    /// Inner diameter d [m].
+    pub diameter_m: f64,
+    /// Segments n.
+    pub segments: usize,
+}
+
+impl Line {
+    fn area_m2(&self) -> f64 {
+        circle_area(self.diameter_m)
+    }
+
+    fn segment_m(&self) -> f64 {
+        self.length_m / self.segments as f64
+    }
+
+    /// The friction drop over one segment at flow `q` [Pa], signed with the flow.
+    pub fn friction_pa(&self, ctx: &Ctx, q_m3_s: f64) -> f64 {
+        let d = self.diameter_m;
+        let dl = self.segment_m();
+        let v = q_m3_s / self.area_m2();
+        let laminar = 32.0 * ctx.dynamic_viscosity_pa_s() * dl * v / (d * d);
+        let re = v.abs() * d / ctx.viscosity_m2_s;
+        if re <= 1.0 {
+            return laminar;
+        }
+        let turbulent =
+            0.316 / re.sqrt().sqrt() * (dl / d) * ctx.fluid.density_kg_m3 * v * v.abs() / 2.0;
+        if turbulent.abs() > laminar.abs() {
+            turbulent
+        } else {
+            laminar
+        }
+    }
+
+    /// The pressure at point `i` (0 = a … n = b).
+    fn point(&self, p: &[f64], s: &[f64], i: usize) -> f64 {
+        let n = self.segments;
+        if i == 0 {
+            p[0]
+        } else if i == n {
+            p[1]
+        } else {
+            s[n + i - 1]
+        }
+    }
+}
+
+impl Element for Line {
+    fn states(&self) -> usize {
+        2 * self.segments - 1
+    }
+
+    fn initial(&self, p: &[f64], s: &mut [f64]) -> u8 {
+        let n = self.segments;
+        s[..n].fill(0.0);
+        for i in 1..n {
+            s[n + i - 1] = p[0] + (p[1] - p[0]) * i as f64 / n as f64;
+        }
+        0
+    }
+
+    fn scale(&self, s: &mut [f64]) {
+        let n = self.segments;
+        s[..n].fill(self.area_m2() * 0.1);
+        s[n..].fill(1e6);
+    }
+
+    fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
+        let half = 0.5 * self.area_m2() * self.segment_m();
+        c[0] = half / ctx.fluid.bulk_modulus_pa(p[0]);
+        c[1] = half / ctx.fluid.bulk_modulus_pa(p[1]);
+    }
+
+    fn eval(&self, ctx: &Ctx, _: u8, _: f64, p: &[f64], s: &[f64], q: &mut [f64], ds: &mut [f64]) {
+        let n = self.segments;
+        let a = self.area_m2();
+        let dl = self.segment_m();
+        let per_inertance = a / (ctx.fluid.density_kg_m3 * dl);
+        let vs = a * dl;
+        for i in 1..=n {
+            let qi = s[i - 1];
+            let drive = self.point(p, s, i - 1) - self.point(p, s, i) - self.friction_pa(ctx, qi);
+            ds[i - 1] = per_inertance * drive;
+        }
+        for i in 1..n {
+            let pi = s[n + i - 1];
+            ds[n + i - 1] = ctx.fluid.bulk_modulus_pa(pi) / vs * (s[i - 1] - s[i]);
+        }
+        q[0] = s[0];
+        q[1] = -s[n - 1];
+    }
+
+    fn signals(&self) -> &'static [Signal] {
+        const SIGNALS: &[Signal] = &[
+            Signal::part(Quantity::Flow, "a"),
+            Signal::part(Quantity::Flow, "b"),
+            Signal::part(Quantity::Pressure, "mid"),
+        ];
+        SIGNALS
+    }
+
+    fn signal_values(
+        &self,
+        _: &Ctx,
+        _: u8,
+        _: f64,
+        p: &[f64],
+        s: &[f64],
+        q: &[f64],
+        out: &mut [f64],
+    ) {
+        let n = self.segments;
+        out[0] = q[0];
+        out[1] = -q[1];
+        out[2] = if n.is_multiple_of(2) {
+            self.point(p, s, n / 2)
+        } else {
+            0.5 * (self.point(p, s, n / 2) + self.point(p, s, n / 2 + 1))
+        };
+    }
+}
