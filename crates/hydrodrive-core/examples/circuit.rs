@@ -46,8 +46,9 @@ fn main() {
         return;
     };
     println!(
-        "{name}: {} states, best of {repeats}: {:.2} ms, {:?}",
+        "{name}: {} states ({} differences a Jacobian), best of {repeats}: {:.2} ms, {:?}",
         sim.circuit().states,
+        sim.circuit().jacobian_groups(),
         best * 1e3,
         sim.stats()
     );

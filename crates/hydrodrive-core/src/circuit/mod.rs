@@ -93,6 +93,10 @@ pub struct Circuit {
     /// All states: the nodes' pressures, then the elements' own.
     pub states: usize,
     scale: Vec<f64>,
+    /// The Jacobian's columns in groups that share no row (perturbed together), and for each
+    /// column the rows it reaches.
+    groups: Vec<Vec<usize>>,
+    rows_of: Vec<Vec<usize>>,
 }
 
 /// One output column of a circuit's trace.
@@ -210,6 +214,8 @@ impl Circuit {
         for p in &placed {
             p.model.scale(&mut scale[p.offset..p.offset + p.states]);
         }
+        let rows_of = pattern(&nodes, &placed, offset);
+        let groups = groups(&rows_of, offset);
         let me = Self {
             preset: preset.clone(),
             fluid,
@@ -218,6 +224,8 @@ impl Circuit {
             elements: placed,
             states: offset,
             scale,
+            groups,
+            rows_of,
         };
         let (mode, y) = me.initial();
         for (k, n) in me.nodes.iter().enumerate() {
@@ -374,6 +382,11 @@ impl Circuit {
         }
     }
 
+    /// How many right-hand sides a Jacobian by differences takes (the column groups).
+    pub fn jacobian_groups(&self) -> usize {
+        self.groups.len()
+    }
+
     /// The index of a node by name.
     pub fn node(&self, name: &str) -> Option<usize> {
         self.nodes.iter().position(|n| n.name == name)
@@ -425,6 +438,63 @@ impl Circuit {
     }
 }
 
+/// For each state (column), the states whose rates depend on it (rows): a node's pressure and
+/// an element's states reach what the element's [`Element::coupled`] says, through its ports.
+fn pattern(nodes: &[Node], elements: &[Placed], states: usize) -> Vec<Vec<usize>> {
+    let mut reach = vec![vec![false; states]; states];
+    for (i, row) in reach.iter_mut().enumerate() {
+        row[i] = true;
+    }
+    for e in elements {
+        let np = e.kind.ports.len();
+        let global = |local: usize| -> Option<usize> {
+            if local < np {
+                e.ports[local]
+            } else {
+                Some(e.offset + local - np)
+            }
+        };
+        for r in 0..np + e.states {
+            let Some(row) = global(r) else { continue };
+            for c in 0..np + e.states {
+                if let Some(col) = global(c)
+                    && e.model.coupled(r, c)
+                {
+                    reach[col][row] = true;
+                }
+            }
+        }
+    }
+    let _ = nodes;
+    reach
+        .into_iter()
+        .map(|rows| (0..states).filter(|&r| rows[r]).collect())
+        .collect()
+}
+
+/// Columns grouped greedily so that no two in a group reach the same row (Curtis, Powell and
+/// Reid): one difference per group gives all of its columns.
+fn groups(rows_of: &[Vec<usize>], states: usize) -> Vec<Vec<usize>> {
+    let mut groups: Vec<(Vec<usize>, Vec<bool>)> = Vec::new();
+    for (col, rows) in rows_of.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|(_, used)| rows.iter().all(|&r| !used[r]))
+        {
+            Some((cols, used)) => {
+                cols.push(col);
+                rows.iter().for_each(|&r| used[r] = true);
+            }
+            None => {
+                let mut used = vec![false; states];
+                rows.iter().for_each(|&r| used[r] = true);
+                groups.push((vec![col], used));
+            }
+        }
+    }
+    groups.into_iter().map(|(cols, _)| cols).collect()
+}
+
 fn circuit_error(label: &str, message: String) -> ParamsError {
     ParamsError::Parse {
         source_name: label.to_owned(),
@@ -458,16 +528,26 @@ impl<const N: usize> OdeSystem<N> for Circuit {
         let sqrt_eps = f64::EPSILON.sqrt();
         let f0 = OdeSystem::<N>::rhs(self, mode, t, y);
         let mut jac = SMatrix::<f64, N, N>::zeros();
-        for j in 0..self.states {
+        for group in &self.groups {
             let mut yp = *y;
-            let delta = sqrt_eps * y[j].abs().max(self.scale[j]);
-            yp[j] += delta;
+            for &j in group {
+                yp[j] += sqrt_eps * y[j].abs().max(self.scale[j]);
+            }
             let fp = OdeSystem::<N>::rhs(self, mode, t, &yp);
-            jac.set_column(j, &((fp - f0) / (yp[j] - y[j])));
+            for &j in group {
+                let dj = yp[j] - y[j];
+                for &i in &self.rows_of[j] {
+                    jac[(i, j)] = (fp[i] - f0[i]) / dj;
+                }
+            }
         }
         let dt = sqrt_eps * t.abs().max(1e-3);
         let f_t = (OdeSystem::<N>::rhs(self, mode, &(t + dt), y) - f0) / dt;
         Some((jac, f_t))
+    }
+
+    fn dimension(&self) -> usize {
+        self.states
     }
 
     fn scale(&self) -> SVector<f64, N> {

@@ -14,7 +14,10 @@ macro_rules! with_sized {
         match $integ {
             Sized::S8($i) => $e,
             Sized::S16($i) => $e,
+            Sized::S24($i) => $e,
             Sized::S32($i) => $e,
+            Sized::S40($i) => $e,
+            Sized::S48($i) => $e,
             Sized::S64($i) => $e,
         }
     };
@@ -69,7 +72,10 @@ pub struct ModeChange {
 enum Sized {
     S8(Box<Integrator<8, CircuitMode, f64>>),
     S16(Box<Integrator<16, CircuitMode, f64>>),
+    S24(Box<Integrator<24, CircuitMode, f64>>),
     S32(Box<Integrator<32, CircuitMode, f64>>),
+    S40(Box<Integrator<40, CircuitMode, f64>>),
+    S48(Box<Integrator<48, CircuitMode, f64>>),
     S64(Box<Integrator<64, CircuitMode, f64>>),
 }
 
@@ -90,7 +96,10 @@ impl Sized {
         Ok(match c.states {
             0..=8 => Self::S8(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
             9..=16 => Self::S16(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
-            17..=32 => Self::S32(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            17..=24 => Self::S24(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            25..=32 => Self::S32(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            33..=40 => Self::S40(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
+            41..=48 => Self::S48(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
             _ => Self::S64(Box::new(Integrator::new(c, mode, t, padded(y), o)?)),
         })
     }

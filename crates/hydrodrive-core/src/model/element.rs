@@ -241,6 +241,14 @@ pub trait Element: Send + Sync + std::fmt::Debug {
         out[0] = q[0];
     }
 
+    /// Whether its local quantity `row` depends on its local quantity `col`, counting its ports
+    /// first (their flows and compliance as rows, their pressures as columns), then its own
+    /// states: the Jacobian's pattern, so that differences can perturb many states at once.
+    /// The default, everything on everything, is always right.
+    fn coupled(&self, _row: usize, _col: usize) -> bool {
+        true
+    }
+
     /// What its mode is called, for the event log ("open", "at its stop").
     fn mode_name(&self, _mode: u8) -> &'static str {
         ""

@@ -160,6 +160,16 @@ impl Line {
         }
     }
 
+    /// The local index (ports a, b, then the states) of point `i`'s pressure, 0 = a … n = b.
+    fn point_index(&self, i: usize) -> usize {
+        let n = self.segments;
+        match i {
+            0 => 0,
+            _ if i == n => 1,
+            _ => 1 + n + i,
+        }
+    }
+
     /// The pressure at point `i` (0 = a … n = b).
     fn point(&self, p: &[f64], s: &[f64], i: usize) -> f64 {
         let n = self.segments;
@@ -216,6 +226,27 @@ impl Element for Line {
         }
         q[0] = s[0];
         q[1] = -s[n - 1];
+    }
+
+    /// A segment's flow depends on the pressures at its ends and on itself; an inner point's
+    /// pressure on itself and the flows on either side; a port on its own pressure and its end
+    /// segment's flow. Local indices: ports a = 0, b = 1, then q_1 … q_n, then p_1 … p_(n−1).
+    fn coupled(&self, row: usize, col: usize) -> bool {
+        let n = self.segments;
+        let flow = |k: usize| 1 + k;
+        let deps: [usize; 3] = match row {
+            0 => [0, flow(1), flow(1)],
+            1 => [1, flow(n), flow(n)],
+            r if r <= 1 + n => {
+                let k = r - 1;
+                [self.point_index(k - 1), self.point_index(k), r]
+            }
+            r => {
+                let i = r - 1 - n;
+                [r, flow(i), flow(i + 1)]
+            }
+        };
+        deps.contains(&col)
     }
 
     fn signals(&self) -> &'static [Signal] {

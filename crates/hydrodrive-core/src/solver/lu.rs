@@ -11,11 +11,16 @@ use nalgebra::{SMatrix, SVector};
 pub struct Lu<const N: usize> {
     lu: [[f64; N]; N],
     perm: [usize; N],
+    /// The leading block factorised; past it the matrix is diagonal.
+    n: usize,
 }
 
 impl<const N: usize> Lu<N> {
-    /// Factorises `a`; `None` if it is singular to working precision.
-    pub fn new(m: SMatrix<f64, N, N>) -> Option<Self> {
+    /// Factorises the leading `n × n` block of `m`, whose other rows and columns are zero but
+    /// for the diagonal (a system padded to a fixed size); `None` if it is singular.
+    #[inline(always)]
+    pub fn leading(m: SMatrix<f64, N, N>, n: usize) -> Option<Self> {
+        let n = n.min(N);
         let mut a = [[0.0; N]; N];
         for (i, row) in a.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
@@ -26,9 +31,9 @@ impl<const N: usize> Lu<N> {
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        for k in 0..N {
+        for k in 0..n {
             let mut piv = k;
-            for i in k + 1..N {
+            for i in k + 1..n {
                 if a[i][k].abs() > a[piv][k].abs() {
                     piv = i;
                 }
@@ -42,33 +47,52 @@ impl<const N: usize> Lu<N> {
             }
             let pivot_row = a[k];
             let inv = 1.0 / pivot_row[k];
-            for row in a.iter_mut().skip(k + 1) {
+            for row in a[k + 1..n].iter_mut() {
                 let l = row[k] * inv;
                 row[k] = l;
-                for (x, p) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                for (x, p) in row[k + 1..n].iter_mut().zip(&pivot_row[k + 1..n]) {
                     *x -= l * p;
                 }
             }
         }
-        Some(Self { lu: a, perm })
+        for (i, row) in a.iter().enumerate().skip(n) {
+            if row[i] == 0.0 || !row[i].is_finite() {
+                return None;
+            }
+        }
+        Some(Self { lu: a, perm, n })
     }
 
     /// Solves `A x = b`.
+    #[inline(always)]
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        // The full size with its bound known at compile time (unrolled for the drive's 4 × 4).
+        if self.n == N {
+            self.solve_leading(b, N)
+        } else {
+            self.solve_leading(b, self.n)
+        }
+    }
+
+    #[inline(always)]
+    fn solve_leading(&self, b: &SVector<f64, N>, n: usize) -> SVector<f64, N> {
         let mut x = [0.0; N];
-        for i in 0..N {
+        for i in 0..n {
             let mut s = b[self.perm[i]];
             for (l, xj) in self.lu[i][..i].iter().zip(&x[..i]) {
                 s -= l * xj;
             }
             x[i] = s;
         }
-        for i in (0..N).rev() {
+        for i in (0..n).rev() {
             let mut s = x[i];
-            for (u, xj) in self.lu[i][i + 1..].iter().zip(&x[i + 1..]) {
+            for (u, xj) in self.lu[i][i + 1..n].iter().zip(&x[i + 1..n]) {
                 s -= u * xj;
             }
             x[i] = s / self.lu[i][i];
+        }
+        for i in n..N {
+            x[i] = b[i] / self.lu[i][i];
         }
         SVector::from(x)
     }
@@ -83,9 +107,29 @@ mod tests {
     fn solves_a_pivoting_system() {
         let a = Matrix3::new(0.0, 2.0, 1.0, 1.0, 1.0, 1.0, 4.0, -1.0, 3.0);
         let x = Vector3::new(1.0, -2.0, 0.5);
-        let lu = Lu::new(a).expect("regular");
+        let lu = Lu::leading(a, 3).expect("regular");
         let got = lu.solve(&(a * x));
         assert!((got - x).norm() < 1e-12, "{got}");
-        assert!(Lu::new(Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 1.0)).is_none());
+        assert!(
+            Lu::leading(Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 1.0), 3).is_none()
+        );
+    }
+
+    /// A system padded to a fixed size: the leading block is solved as itself, the padding by
+    /// its diagonal, and the answer is the unpadded system's.
+    #[test]
+    fn solves_the_leading_block_of_a_padded_system() {
+        let small = Matrix3::new(0.0, 2.0, 1.0, 1.0, 1.0, 1.0, 4.0, -1.0, 3.0);
+        let mut padded = nalgebra::Matrix4::<f64>::zeros();
+        padded.fixed_view_mut::<3, 3>(0, 0).copy_from(&small);
+        padded[(3, 3)] = 4.0;
+        let x = nalgebra::Vector4::new(1.0, -2.0, 0.5, 0.0);
+        let b = padded * x;
+        let got = Lu::leading(padded, 3).expect("regular").solve(&b);
+        assert!((got - x).norm() < 1e-12, "{got}");
+        let direct = Lu::leading(small, 3)
+            .expect("regular")
+            .solve(&b.fixed_rows::<3>(0).into());
+        assert!((got.fixed_rows::<3>(0) - direct).norm() < 1e-15);
     }
 }

@@ -72,6 +72,14 @@ pub trait OdeSystem<const N: usize> {
     /// Absolute size of each component, so that the absolute tolerance is `rtol * scale`.
     fn scale(&self) -> SVector<f64, N>;
 
+    /// How many of the `N` components are the system's own (the first ones); the rest are
+    /// padding, held at 0 with zero rates and Jacobian rows, which the integrator leaves out of
+    /// its linear algebra and its error norm. A circuit of any size runs on the next fixed size
+    /// up this way.
+    fn dimension(&self) -> usize {
+        N
+    }
+
     /// Writes the mode's event functions into `g` and returns how many there are. An event
     /// fires when its function goes from `>= 0` to `< 0`. They take the time, not a forcing:
     /// they are checked at times of their own inside each step (probes and root finding), so

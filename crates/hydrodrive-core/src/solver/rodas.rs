@@ -206,7 +206,8 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         let sqrt_eps = f64::EPSILON.sqrt();
         let mut jac = SMatrix::<f64, N, N>::zeros();
         let scale = sys.scale();
-        for j in 0..N {
+        let n = sys.dimension();
+        for j in 0..n {
             let delta = sqrt_eps * self.y[j].abs().max(scale[j]);
             let mut yp = self.y;
             yp[j] += delta;
@@ -216,7 +217,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         }
         let dt = sqrt_eps * self.t.abs().max(1e-3);
         let f_t = (sys.rhs(self.mode, &sys.forcing(self.t + dt), &self.y) - self.f) / dt;
-        self.stats.rhs_evals += N as u64 + 1;
+        self.stats.rhs_evals += n as u64 + 1;
         Linearisation { jac, f_t }
     }
 
@@ -232,7 +233,14 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         let w = SMatrix::<f64, N, N>::identity() / (GAMMA * h) - lin.jac;
-        let lu = Lu::new(w)?;
+        let n = sys.dimension();
+        // A system of full size takes the factorisation with its bound known at compile time
+        // (unrolled for the drive's 4 × 4); a padded one works on its leading block only.
+        let lu = if n == N {
+            Lu::leading(w, N)?
+        } else {
+            Lu::leading(w, n)?
+        };
         let (t, y, m) = (self.t, self.y, self.mode);
         let ft = lin.f_t * h;
         let k1 = lu.solve(&(self.f + ft * D1));
@@ -255,12 +263,29 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         let k6 = lu.solve(&(f6 + (k1 * C61 + k2 * C62 + k3 * C63 + k4 * C64 + k5 * C65) / h));
         self.stats.rhs_evals += 5;
         let y_new = y + dy6 + k6;
+        let err = if n == N {
+            self.error_norm(&y, &y_new, &k6, N)
+        } else {
+            self.error_norm(&y, &y_new, &k6, n)
+        };
+        Some((y_new, err, at_end))
+    }
+
+    /// The weighted RMS of the error estimate `k6` over the first `n` components.
+    #[inline(always)]
+    fn error_norm(
+        &self,
+        y: &SVector<f64, N>,
+        y_new: &SVector<f64, N>,
+        k6: &SVector<f64, N>,
+        n: usize,
+    ) -> f64 {
         let mut sum = 0.0;
-        for i in 0..N {
+        for i in 0..n {
             let sc = self.atol[i] + self.opts.rtol * y[i].abs().max(y_new[i].abs());
             sum += (k6[i] / sc).powi(2);
         }
-        Some((y_new, (sum / N as f64).sqrt(), at_end))
+        (sum / n as f64).sqrt()
     }
 
     /// Takes one accepted step that ends no later than `t_limit`, at the next breakpoint, or at
