@@ -45,14 +45,21 @@ fn main() {
     let Some(sim) = last else {
         return;
     };
-    println!(
-        "{name}: {} states ({} differences a Jacobian), best of {repeats}: {:.2} ms, {:?}",
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    // A reader that goes away early (`| head -1`) ends the output quietly.
+    let _ = writeln!(
+        out,
+        "{name}: {} states ({} differences a Jacobian, band {:?}), best of {repeats}: {:.2} ms, {:?}",
         sim.circuit().states,
         sim.circuit().jacobian_groups(),
+        sim.circuit().jacobian_band(),
         best * 1e3,
         sim.stats()
     );
     for (c, v) in sim.trace().columns.iter().zip(&sim.trace().values) {
-        println!("{:<24} {:.17e}", c.name, v.iter().sum::<f64>());
+        if writeln!(out, "{:<24} {:.17e}", c.name, v.iter().sum::<f64>()).is_err() {
+            return;
+        }
     }
 }

@@ -67,6 +67,8 @@ pub struct Node {
     pub volume_m3: f64,
     /// Its pressure at t = 0 [Pa].
     pub initial_pa: f64,
+    /// Where its pressure is in the state vector.
+    pub state: usize,
 }
 
 /// One element of a built circuit.
@@ -76,6 +78,8 @@ pub struct Placed {
     pub kind: &'static Kind,
     /// The node index on each port (`None`: the tank).
     pub ports: [Option<usize>; MAX_PORTS],
+    /// Where each port's node pressure is in the state vector (`None`: the tank).
+    pub port_states: [Option<usize>; MAX_PORTS],
     /// Where its states start in the state vector.
     pub offset: usize,
     pub states: usize,
@@ -97,6 +101,8 @@ pub struct Circuit {
     /// column the rows it reaches.
     groups: Vec<Vec<usize>>,
     rows_of: Vec<Vec<usize>>,
+    /// The Jacobian's lower and upper bandwidths in this layout.
+    bandwidth: (usize, usize),
 }
 
 /// One output column of a circuit's trace.
@@ -139,6 +145,7 @@ impl Circuit {
                 name: name.to_owned(),
                 volume_m3: LITRE.to_si(values[0]),
                 initial_pa: MPA.to_si(values[1]),
+                state: 0,
             });
             Some(nodes.len() - 1)
         };
@@ -183,16 +190,13 @@ impl Circuit {
                 id: e.id.clone(),
                 kind: e.kind,
                 ports,
+                port_states: [None; MAX_PORTS],
                 offset: 0,
                 states: model.states(),
                 model,
             });
         }
-        let mut offset = nodes.len();
-        for p in &mut placed {
-            p.offset = offset;
-            offset += p.states;
-        }
+        let offset = lay_out(&mut nodes, &mut placed);
         if offset > MAX_STATES {
             return Err(circuit_error(
                 label,
@@ -214,8 +218,18 @@ impl Circuit {
         for p in &placed {
             p.model.scale(&mut scale[p.offset..p.offset + p.states]);
         }
-        let rows_of = pattern(&nodes, &placed, offset);
+        let rows_of = pattern(&placed, offset);
         let groups = groups(&rows_of, offset);
+        let bandwidth = rows_of
+            .iter()
+            .enumerate()
+            .flat_map(|(col, rows)| rows.iter().map(move |&row| (row, col)))
+            .fold((0, 0), |(lower, upper), (row, col)| {
+                (
+                    lower.max(row.saturating_sub(col)),
+                    upper.max(col.saturating_sub(row)),
+                )
+            });
         let me = Self {
             preset: preset.clone(),
             fluid,
@@ -226,6 +240,7 @@ impl Circuit {
             scale,
             groups,
             rows_of,
+            bandwidth,
         };
         let (mode, y) = me.initial();
         for (k, n) in me.nodes.iter().enumerate() {
@@ -275,8 +290,8 @@ impl Circuit {
     /// The state and modes at t = 0: the nodes at their initial pressures, each element's own.
     pub fn initial(&self) -> (CircuitMode, Vec<f64>) {
         let mut y = vec![0.0; self.states];
-        for (k, n) in self.nodes.iter().enumerate() {
-            y[k] = n.initial_pa;
+        for n in &self.nodes {
+            y[n.state] = n.initial_pa;
         }
         let mut mode = CircuitMode([0; MAX_ELEMENTS]);
         for (i, e) in self.elements.iter().enumerate() {
@@ -291,7 +306,7 @@ impl Circuit {
 
     fn port_pressures(&self, e: &Placed, y: &[f64]) -> [f64; MAX_PORTS] {
         let mut p = [0.0; MAX_PORTS];
-        for (slot, port) in p.iter_mut().zip(&e.ports) {
+        for (slot, port) in p.iter_mut().zip(&e.port_states) {
             if let Some(k) = port {
                 *slot = y[*k];
             }
@@ -302,11 +317,10 @@ impl Circuit {
     /// dy/dt at `(t, y)` in `mode` into `dy` (both of at least [`Self::states`] values).
     pub fn rhs_into(&self, mode: &CircuitMode, t: f64, y: &[f64], dy: &mut [f64]) {
         let ctx = self.ctx();
-        let nodes = self.nodes.len();
         let mut inflow = [0.0; MAX_STATES];
         let mut compliance = [0.0; MAX_STATES];
-        for (k, n) in self.nodes.iter().enumerate() {
-            compliance[k] = n.volume_m3 / self.fluid.bulk_modulus_pa(y[k]);
+        for n in &self.nodes {
+            compliance[n.state] = n.volume_m3 / self.fluid.bulk_modulus_pa(y[n.state]);
         }
         for (i, e) in self.elements.iter().enumerate() {
             let np = e.kind.ports.len();
@@ -320,14 +334,14 @@ impl Circuit {
             e.model
                 .compliance(&ctx, mode.0[i], &p[..np], s, &mut c[..np]);
             for j in 0..np {
-                if let Some(k) = e.ports[j] {
+                if let Some(k) = e.port_states[j] {
                     inflow[k] -= q[j];
                     compliance[k] += c[j];
                 }
             }
         }
-        for k in 0..nodes {
-            dy[k] = inflow[k] / compliance[k];
+        for n in &self.nodes {
+            dy[n.state] = inflow[n.state] / compliance[n.state];
         }
     }
 
@@ -358,7 +372,7 @@ impl Circuit {
     /// The outputs at `(t, y)` in `mode`, in SI, in the order of [`Self::columns`].
     pub fn outputs_into(&self, mode: &CircuitMode, t: f64, y: &[f64], out: &mut Vec<f64>) {
         out.clear();
-        out.extend_from_slice(&y[..self.nodes.len()]);
+        out.extend(self.nodes.iter().map(|n| y[n.state]));
         let ctx = self.ctx();
         let mut scratch = [0.0; MAX_STATES];
         for (i, e) in self.elements.iter().enumerate() {
@@ -385,6 +399,11 @@ impl Circuit {
     /// How many right-hand sides a Jacobian by differences takes (the column groups).
     pub fn jacobian_groups(&self) -> usize {
         self.groups.len()
+    }
+
+    /// The Jacobian's lower and upper bandwidths in the circuit's layout of states.
+    pub fn jacobian_band(&self) -> (usize, usize) {
+        self.bandwidth
     }
 
     /// The index of a node by name.
@@ -440,7 +459,7 @@ impl Circuit {
 
 /// For each state (column), the states whose rates depend on it (rows): a node's pressure and
 /// an element's states reach what the element's [`Element::coupled`] says, through its ports.
-fn pattern(nodes: &[Node], elements: &[Placed], states: usize) -> Vec<Vec<usize>> {
+fn pattern(elements: &[Placed], states: usize) -> Vec<Vec<usize>> {
     let mut reach = vec![vec![false; states]; states];
     for (i, row) in reach.iter_mut().enumerate() {
         row[i] = true;
@@ -449,7 +468,7 @@ fn pattern(nodes: &[Node], elements: &[Placed], states: usize) -> Vec<Vec<usize>
         let np = e.kind.ports.len();
         let global = |local: usize| -> Option<usize> {
             if local < np {
-                e.ports[local]
+                e.port_states[local]
             } else {
                 Some(e.offset + local - np)
             }
@@ -465,11 +484,91 @@ fn pattern(nodes: &[Node], elements: &[Placed], states: usize) -> Vec<Vec<usize>
             }
         }
     }
-    let _ = nodes;
     reach
         .into_iter()
         .map(|rows| (0..states).filter(|&r| rows[r]).collect())
         .collect()
+}
+
+/// Places the nodes' pressures and the elements' states in the state vector so that what
+/// couples sits close (Cuthill and McKee's ordering, on nodes and on elements' blocks of
+/// states): a chain of elements gives a Jacobian of a narrow band. Returns the number of states.
+fn lay_out(nodes: &mut [Node], elements: &mut [Placed]) -> usize {
+    #[derive(Clone, Copy, PartialEq)]
+    enum Block {
+        Node(usize),
+        Element(usize),
+    }
+    let mut blocks: Vec<Block> = (0..nodes.len()).map(Block::Node).collect();
+    blocks.extend(
+        elements
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.states > 0)
+            .map(|(i, _)| Block::Element(i)),
+    );
+    let index = |b: Block| blocks.iter().position(|x| *x == b).unwrap_or(0);
+    let mut adjacent = vec![Vec::new(); blocks.len()];
+    let mut link = |a: usize, b: usize| {
+        if a != b && !adjacent[a].contains(&b) {
+            adjacent[a].push(b);
+            adjacent[b].push(a);
+        }
+    };
+    for (i, e) in elements.iter().enumerate() {
+        let on: Vec<usize> = e
+            .ports
+            .iter()
+            .flatten()
+            .map(|&k| index(Block::Node(k)))
+            .collect();
+        if e.states > 0 {
+            let me = index(Block::Element(i));
+            on.iter().for_each(|&n| link(me, n));
+        } else {
+            for (j, &a) in on.iter().enumerate() {
+                on[j + 1..].iter().for_each(|&b| link(a, b));
+            }
+        }
+    }
+    let mut order = Vec::with_capacity(blocks.len());
+    let mut seen = vec![false; blocks.len()];
+    while order.len() < blocks.len() {
+        let start = (0..blocks.len())
+            .filter(|&b| !seen[b])
+            .min_by_key(|&b| adjacent[b].len())
+            .unwrap_or(0);
+        seen[start] = true;
+        let mut queue = std::collections::VecDeque::from([start]);
+        while let Some(b) = queue.pop_front() {
+            order.push(b);
+            let mut next: Vec<usize> = adjacent[b].iter().copied().filter(|&n| !seen[n]).collect();
+            next.sort_by_key(|&n| adjacent[n].len());
+            for n in next {
+                seen[n] = true;
+                queue.push_back(n);
+            }
+        }
+    }
+    let mut offset = 0;
+    for b in order {
+        match blocks[b] {
+            Block::Node(k) => {
+                nodes[k].state = offset;
+                offset += 1;
+            }
+            Block::Element(i) => {
+                elements[i].offset = offset;
+                offset += elements[i].states;
+            }
+        }
+    }
+    for e in elements.iter_mut() {
+        for (slot, port) in e.port_states.iter_mut().zip(&e.ports) {
+            *slot = port.map(|k| nodes[k].state);
+        }
+    }
+    offset
 }
 
 /// Columns grouped greedily so that no two in a group reach the same row (Curtis, Powell and
@@ -548,6 +647,10 @@ impl<const N: usize> OdeSystem<N> for Circuit {
 
     fn dimension(&self) -> usize {
         self.states
+    }
+
+    fn bandwidth(&self) -> (usize, usize) {
+        self.bandwidth
     }
 
     fn scale(&self) -> SVector<f64, N> {

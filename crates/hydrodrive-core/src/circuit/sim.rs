@@ -239,8 +239,8 @@ impl CircuitSimulation {
         interval_s: f64,
         seg: &Segment<N, CircuitMode>,
     ) {
-        for (k, peak) in peaks.iter_mut().enumerate() {
-            let (t, p) = seg.max_of(k);
+        for (node, peak) in circuit.nodes.iter().zip(peaks.iter_mut()) {
+            let (t, p) = seg.max_of(node.state);
             if p > peak.1 {
                 *peak = (t, p);
             }

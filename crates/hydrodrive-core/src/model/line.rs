@@ -160,25 +160,32 @@ impl Line {
         }
     }
 
+    /// Where segment `k`'s flow (k = 1 … n) is among the line's states: the states alternate
+    /// q_1, p_1, q_2, p_2, …, q_n, so that each couples only to its neighbours (a narrow band).
+    fn flow_at(k: usize) -> usize {
+        2 * k - 2
+    }
+
+    /// Where inner point `i`'s pressure (i = 1 … n−1) is among the line's states.
+    fn pressure_at(i: usize) -> usize {
+        2 * i - 1
+    }
+
     /// The local index (ports a, b, then the states) of point `i`'s pressure, 0 = a … n = b.
     fn point_index(&self, i: usize) -> usize {
-        let n = self.segments;
         match i {
             0 => 0,
-            _ if i == n => 1,
-            _ => 1 + n + i,
+            _ if i == self.segments => 1,
+            _ => 2 + Self::pressure_at(i),
         }
     }
 
     /// The pressure at point `i` (0 = a … n = b).
     fn point(&self, p: &[f64], s: &[f64], i: usize) -> f64 {
-        let n = self.segments;
-        if i == 0 {
-            p[0]
-        } else if i == n {
-            p[1]
-        } else {
-            s[n + i - 1]
+        match i {
+            0 => p[0],
+            _ if i == self.segments => p[1],
+            _ => s[Self::pressure_at(i)],
         }
     }
 }
@@ -190,17 +197,23 @@ impl Element for Line {
 
     fn initial(&self, p: &[f64], s: &mut [f64]) -> u8 {
         let n = self.segments;
-        s[..n].fill(0.0);
+        for k in 1..=n {
+            s[Self::flow_at(k)] = 0.0;
+        }
         for i in 1..n {
-            s[n + i - 1] = p[0] + (p[1] - p[0]) * i as f64 / n as f64;
+            s[Self::pressure_at(i)] = p[0] + (p[1] - p[0]) * i as f64 / n as f64;
         }
         0
     }
 
     fn scale(&self, s: &mut [f64]) {
         let n = self.segments;
-        s[..n].fill(self.area_m2() * 0.1);
-        s[n..].fill(1e6);
+        for k in 1..=n {
+            s[Self::flow_at(k)] = self.area_m2() * 0.1;
+        }
+        for i in 1..n {
+            s[Self::pressure_at(i)] = 1e6;
+        }
     }
 
     fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
@@ -215,34 +228,35 @@ impl Element for Line {
         let dl = self.segment_m();
         let per_inertance = a / (ctx.fluid.density_kg_m3 * dl);
         let vs = a * dl;
-        for i in 1..=n {
-            let qi = s[i - 1];
-            let drive = self.point(p, s, i - 1) - self.point(p, s, i) - self.friction_pa(ctx, qi);
-            ds[i - 1] = per_inertance * drive;
+        for k in 1..=n {
+            let qk = s[Self::flow_at(k)];
+            let drive = self.point(p, s, k - 1) - self.point(p, s, k) - self.friction_pa(ctx, qk);
+            ds[Self::flow_at(k)] = per_inertance * drive;
         }
         for i in 1..n {
-            let pi = s[n + i - 1];
-            ds[n + i - 1] = ctx.fluid.bulk_modulus_pa(pi) / vs * (s[i - 1] - s[i]);
+            let pi = s[Self::pressure_at(i)];
+            let net = s[Self::flow_at(i)] - s[Self::flow_at(i + 1)];
+            ds[Self::pressure_at(i)] = ctx.fluid.bulk_modulus_pa(pi) / vs * net;
         }
-        q[0] = s[0];
-        q[1] = -s[n - 1];
+        q[0] = s[Self::flow_at(1)];
+        q[1] = -s[Self::flow_at(n)];
     }
 
     /// A segment's flow depends on the pressures at its ends and on itself; an inner point's
     /// pressure on itself and the flows on either side; a port on its own pressure and its end
-    /// segment's flow. Local indices: ports a = 0, b = 1, then q_1 … q_n, then p_1 … p_(n−1).
+    /// segment's flow. Local indices: ports a = 0, b = 1, then the states.
     fn coupled(&self, row: usize, col: usize) -> bool {
         let n = self.segments;
-        let flow = |k: usize| 1 + k;
+        let flow = |k: usize| 2 + Self::flow_at(k);
         let deps: [usize; 3] = match row {
             0 => [0, flow(1), flow(1)],
             1 => [1, flow(n), flow(n)],
-            r if r <= 1 + n => {
-                let k = r - 1;
+            r if (r - 2).is_multiple_of(2) => {
+                let k = (r - 2) / 2 + 1;
                 [self.point_index(k - 1), self.point_index(k), r]
             }
             r => {
-                let i = r - 1 - n;
+                let i = (r - 2).div_ceil(2);
                 [r, flow(i), flow(i + 1)]
             }
         };

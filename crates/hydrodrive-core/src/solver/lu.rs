@@ -13,6 +13,9 @@ pub struct Lu<const N: usize> {
     perm: [usize; N],
     /// The leading block factorised; past it the matrix is diagonal.
     n: usize,
+    /// For a band factorisation, its lower bandwidth and the upper one of U (with the fill
+    /// that pivoting makes); `perm[k]` is then the row swapped with row k at step k.
+    band: Option<(usize, usize)>,
 }
 
 impl<const N: usize> Lu<N> {
@@ -60,18 +63,106 @@ impl<const N: usize> Lu<N> {
                 return None;
             }
         }
-        Some(Self { lu: a, perm, n })
+        Some(Self {
+            lu: a,
+            perm,
+            n,
+            band: None,
+        })
+    }
+
+    /// Factorises the leading `n × n` block of `m` as a band matrix of `lower` and `upper`
+    /// bandwidths, with partial pivoting within the band (LAPACK's `dgbtf2`: the multipliers
+    /// stay where they were computed, the row swaps are replayed on the right-hand side). The
+    /// other rows and columns are zero but for the diagonal; `None` if it is singular.
+    pub fn banded(m: SMatrix<f64, N, N>, n: usize, lower: usize, upper: usize) -> Option<Self> {
+        let n = n.min(N);
+        let mut a = [[0.0; N]; N];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = m[(i, j)];
+            }
+        }
+        let width = lower + upper + 1;
+        let mut perm = [0; N];
+        for k in 0..n {
+            let last = (k + lower).min(n - 1);
+            let mut piv = k;
+            for i in k + 1..=last {
+                if a[i][k].abs() > a[piv][k].abs() {
+                    piv = i;
+                }
+            }
+            if a[piv][k] == 0.0 || !a[piv][k].is_finite() {
+                return None;
+            }
+            perm[k] = piv;
+            let end = (k + width).min(n);
+            if piv != k {
+                let (upper_rows, lower_rows) = a.split_at_mut(piv);
+                upper_rows[k][k..end].swap_with_slice(&mut lower_rows[0][k..end]);
+            }
+            let pivot_row = a[k];
+            let inv = 1.0 / pivot_row[k];
+            for row in a[k + 1..=last].iter_mut() {
+                let l = row[k] * inv;
+                row[k] = l;
+                for (x, p) in row[k + 1..end].iter_mut().zip(&pivot_row[k + 1..end]) {
+                    *x -= l * p;
+                }
+            }
+        }
+        for (i, row) in a.iter().enumerate().skip(n) {
+            if row[i] == 0.0 || !row[i].is_finite() {
+                return None;
+            }
+        }
+        Some(Self {
+            lu: a,
+            perm,
+            n,
+            band: Some((lower, width)),
+        })
     }
 
     /// Solves `A x = b`.
     #[inline(always)]
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        if let Some((lower, width)) = self.band {
+            return self.solve_banded(b, lower, width);
+        }
         // The full size with its bound known at compile time (unrolled for the drive's 4 × 4).
         if self.n == N {
             self.solve_leading(b, N)
         } else {
             self.solve_leading(b, self.n)
         }
+    }
+
+    fn solve_banded(&self, b: &SVector<f64, N>, lower: usize, width: usize) -> SVector<f64, N> {
+        let n = self.n;
+        let mut x = [0.0; N];
+        x[..n].copy_from_slice(&b.as_slice()[..n]);
+        for k in 0..n {
+            x.swap(k, self.perm[k]);
+            let xk = x[k];
+            let last = (k + lower).min(n - 1);
+            for (xi, row) in x[k + 1..=last].iter_mut().zip(&self.lu[k + 1..=last]) {
+                *xi -= row[k] * xk;
+            }
+        }
+        for i in (0..n).rev() {
+            let end = (i + width).min(n);
+            let mut s = x[i];
+            for (u, xj) in self.lu[i][i + 1..end].iter().zip(&x[i + 1..end]) {
+                s -= u * xj;
+            }
+            x[i] = s / self.lu[i][i];
+        }
+        for i in n..N {
+            x[i] = b[i] / self.lu[i][i];
+        }
+        SVector::from(x)
     }
 
     #[inline(always)]
@@ -131,5 +222,31 @@ mod tests {
             .expect("regular")
             .solve(&b.fixed_rows::<3>(0).into());
         assert!((got.fixed_rows::<3>(0) - direct).norm() < 1e-15);
+    }
+
+    /// A tridiagonal system that needs pivoting, padded: the band factorisation gives what the
+    /// full one gives.
+    #[test]
+    fn a_band_factorisation_solves_what_the_full_one_does() {
+        let mut m = nalgebra::SMatrix::<f64, 8, 8>::zeros();
+        let n = 6;
+        for i in 0..n {
+            m[(i, i)] = if i % 2 == 0 { 1e-3 } else { 3.0 };
+            if i + 1 < n {
+                m[(i, i + 1)] = 2.0 + i as f64;
+                m[(i + 1, i)] = -1.5 + 0.1 * i as f64;
+            }
+        }
+        m[(6, 6)] = 2.0;
+        m[(7, 7)] = 5.0;
+        let b =
+            nalgebra::SVector::<f64, 8>::from_fn(|i, _| if i < n { 1.0 + i as f64 } else { 0.0 });
+        let band = Lu::banded(m, n, 1, 1).expect("regular").solve(&b);
+        let full = Lu::leading(m, n).expect("regular").solve(&b);
+        assert!(
+            (band - full).norm() < 1e-12 * full.norm(),
+            "{band} against {full}"
+        );
+        assert!((m * band - b).norm() < 1e-12 * b.norm());
     }
 }

@@ -80,6 +80,13 @@ pub trait OdeSystem<const N: usize> {
         N
     }
 
+    /// The Jacobian's lower and upper bandwidths over the system's own states: `∂f_i/∂y_j` is
+    /// zero unless `j − lower ≤ i ≤ j + upper`. A padded system with a narrow band is
+    /// factorised as a band (partial pivoting within it); the default is a full matrix.
+    fn bandwidth(&self) -> (usize, usize) {
+        (N, N)
+    }
+
     /// Writes the mode's event functions into `g` and returns how many there are. An event
     /// fires when its function goes from `>= 0` to `< 0`. They take the time, not a forcing:
     /// they are checked at times of their own inside each step (probes and root finding), so

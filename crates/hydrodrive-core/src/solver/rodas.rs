@@ -236,8 +236,11 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         let n = sys.dimension();
         // A system of full size takes the factorisation with its bound known at compile time
         // (unrolled for the drive's 4 × 4); a padded one works on its leading block only.
+        let (lower, upper) = sys.bandwidth();
         let lu = if n == N {
             Lu::leading(w, N)?
+        } else if lower + upper + 1 < n {
+            Lu::banded(w, n, lower, upper)?
         } else {
             Lu::leading(w, n)?
         };
