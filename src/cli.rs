@@ -363,12 +363,12 @@ fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failur
             "--change is not taken by a circuit of elements yet: run it with --set".to_owned(),
         ));
     }
-    if args.rrd.is_some() || args.connect.is_some() {
+    if args.connect.is_some() {
         return Err(Failure::Input(
-            "a circuit of elements is not recorded for Rerun yet: write --csv or --json".to_owned(),
+            "a circuit of elements is not streamed to a viewer yet: write it with --rrd".to_owned(),
         ));
     }
-    if let Some(path) = &args.csv {
+    for path in [&args.csv, &args.rrd].into_iter().flatten() {
         record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
     }
     let preset = source.resolve_circuit(&sets)?;
@@ -391,6 +391,9 @@ fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failur
     if let Some(path) = &args.csv {
         record::write_atomically(path, |w| csv::write_circuit_trace(w, sim.trace()))
             .map_err(|e| Failure::Run(e.to_string()))?;
+    }
+    if let Some(path) = &args.rrd {
+        rerun_io::write_circuit_rrd(path, &sim).map_err(|e| Failure::Run(e.to_string()))?;
     }
     if args.json {
         let mut value = serde_json::to_value(&summary).map_err(|e| Failure::Run(e.to_string()))?;

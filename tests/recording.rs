@@ -144,6 +144,78 @@ fn a_written_recording_holds_every_output_on_sim_time() {
     let _ = std::fs::remove_file(&path);
 }
 
+/// A circuit's recording: every column under its node or element on `sim_time`, the same
+/// values as its CSV, the mode changes as a log, the whole circuit as a document.
+#[test]
+fn a_circuit_is_recorded_by_node_and_element() {
+    let (rrd, csv) = (temp("circuit.rrd"), temp("circuit.csv"));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
+        .args(["run", "--preset", "circuit-cylinder", "--rrd"])
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let d = decode(&rrd);
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().expect("a number")).collect())
+        .collect();
+    for (entity, column) in [
+        ("circuit/node/p1/p", "p_p1_mpa"),
+        ("circuit/node/pa/p", "p_pa_mpa"),
+        ("circuit/lift/x", "x_lift_mm"),
+        ("circuit/lift/q_a", "q_lift_a_lpm"),
+        ("circuit/relief/q", "q_relief_lpm"),
+    ] {
+        let key = rerun::EntityPath::from(entity).to_string();
+        let series = d
+            .series
+            .get(&key)
+            .unwrap_or_else(|| panic!("{entity}: {:?}", d.series.keys()));
+        let j = header.iter().position(|h| *h == column).expect("a column");
+        assert_eq!(series.len(), rows.len(), "{entity}");
+        for ((t, v), row) in series.iter().zip(&rows) {
+            assert!(
+                (t - row[0]).abs() < 1e-9,
+                "{entity}: t {t} against {}",
+                row[0]
+            );
+            assert!(
+                (v - row[j]).abs() <= 1e-12 * row[j].abs().max(1.0),
+                "{entity}: {v} against {}",
+                row[j]
+            );
+        }
+    }
+    let events = rerun::EntityPath::from("circuit/events").to_string();
+    assert!(
+        d.series.contains_key(&events),
+        "the mode changes on sim_time: {:?}",
+        d.series.keys()
+    );
+    let preset = d
+        .documents
+        .iter()
+        .find(|(e, _)| e.ends_with("circuit/preset"))
+        .map(|(_, t)| t.clone())
+        .expect("the preset document");
+    assert!(
+        preset.contains("[[element]]") && preset.contains("kind = \"cylinder\""),
+        "{preset}"
+    );
+    let _ = std::fs::remove_file(&rrd);
+    let _ = std::fs::remove_file(&csv);
+}
+
 #[test]
 fn a_sweep_puts_each_run_under_its_own_subtree() {
     let path = temp("sweep.rrd");

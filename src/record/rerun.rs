@@ -9,12 +9,17 @@
 //! {prefix}preset               the fully resolved preset (TOML), static
 //! ```
 //!
-//! where `prefix` is empty for one run and `runs/<label>/` for each run of a sweep. Every
+//! where `prefix` is empty for one run and `runs/<label>/` for each run of a sweep. A circuit of
+//! elements is logged by node and element instead (`circuit/node/<name>/p`,
+//! `circuit/<id>/<quantity>`, `circuit/events`, `circuit/preset`), laid out by quantity family. Every
 //! series is named with its unit and coloured as in the GUI (logged static), and whole columns
 //! go out at once (`send_columns`), so writing costs little next to solving. A blueprint lays
 //! the viewer out: one time-series view per quantity in a two-column grid, the flows together,
 //! the stage log and the preset in tabs beside it.
 
+use hydrodrive_core::circuit::sim::CircuitSimulation;
+use hydrodrive_core::circuit::{Circuit, Column};
+use hydrodrive_core::model::element::Quantity;
 use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::{Params, ROWS};
 use hydrodrive_core::signals::Signal;
@@ -253,6 +258,19 @@ pub fn log_runs(rec: &RecordingStream, runs: &[RunRecord]) -> Result<(), RerunEr
 /// Writes `runs` as an `.rrd` with the default layout: whole or not at all (into a temporary
 /// file beside it, renamed when the recording is complete).
 pub fn write_rrd(path: &Path, recording_name: &str, runs: &[RunRecord]) -> Result<(), RerunError> {
+    let prefixes: Vec<String> = runs.iter().map(|r| r.prefix.clone()).collect();
+    save_rrd(path, recording_name, blueprint(&prefixes), |rec| {
+        log_runs(rec, runs)
+    })
+}
+
+/// Writes what `log` logs as an `.rrd` laid out by `layout`: whole or not at all.
+fn save_rrd(
+    path: &Path,
+    recording_name: &str,
+    layout: Blueprint,
+    log: impl FnOnce(&RecordingStream) -> Result<(), RerunError>,
+) -> Result<(), RerunError> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -262,13 +280,12 @@ pub fn write_rrd(path: &Path, recording_name: &str, runs: &[RunRecord]) -> Resul
         path: path.display().to_string(),
         reason,
     };
-    let prefixes: Vec<String> = runs.iter().map(|r| r.prefix.clone()).collect();
     let result = (|| {
         let rec = RecordingStreamBuilder::new(APP_ID)
             .recording_name(recording_name)
-            .with_blueprint(blueprint(&prefixes))
+            .with_blueprint(layout)
             .save(&tmp)?;
-        log_runs(&rec, runs)?;
+        log(&rec)?;
         rec.flush_blocking().map_err(|e| fail(e.to_string()))?;
         // Dropping the last handle closes the file sink, which writes the footer.
         drop(rec);
@@ -282,6 +299,138 @@ pub fn write_rrd(path: &Path, recording_name: &str, runs: &[RunRecord]) -> Resul
         let _ = std::fs::remove_file(&tmp);
         fail(e.to_string())
     })
+}
+
+/// The entity of a circuit's column: `/circuit/node/<name>/p` for a node's pressure,
+/// `/circuit/<id>/<quantity>[_<part>]` for an element's signal (`/circuit/pipe/q_a`).
+pub fn circuit_entity(circuit: &Circuit, column: &Column) -> String {
+    let q = column.quantity;
+    let unit = format!("_{}", q.unit_suffix());
+    let stem = column.name.strip_suffix(&unit).unwrap_or(&column.name);
+    match column.element {
+        None => {
+            let node = stem.strip_prefix("p_").unwrap_or(stem);
+            format!("circuit/node/{node}/p")
+        }
+        Some(i) => {
+            let id = &circuit.elements[i].id;
+            let rest = stem
+                .strip_prefix(&format!("{}_{id}", q.prefix()))
+                .unwrap_or("");
+            format!("circuit/{id}/{}{rest}", q.prefix())
+        }
+    }
+}
+
+/// The quantity families of a circuit's signals, as the blueprint groups them.
+const FAMILIES: [(Quantity, &str); 8] = [
+    (Quantity::Pressure, "pressures [MPa]"),
+    (Quantity::Flow, "flows [l/min]"),
+    (Quantity::Position, "travel [mm]"),
+    (Quantity::Velocity, "velocities [m/s]"),
+    (Quantity::Speed, "shaft speeds [rpm]"),
+    (Quantity::Torque, "torques [N·m]"),
+    (Quantity::Force, "forces [kN]"),
+    (Quantity::Volume, "volumes held [l]"),
+];
+
+/// A circuit's layout: a time-series view per quantity family it has, in a grid of two
+/// columns, and beside it the elements' mode changes and the circuit's preset in tabs.
+pub fn circuit_blueprint(circuit: &Circuit) -> Blueprint {
+    let columns = circuit.columns();
+    let views: Vec<_> = FAMILIES
+        .iter()
+        .filter(|(q, _)| columns.iter().any(|c| c.quantity == *q))
+        .map(|(q, title)| {
+            TimeSeriesView::new(*title)
+                .with_contents(
+                    columns
+                        .iter()
+                        .filter(|c| c.quantity == *q)
+                        .map(|c| format!("+ /{}", circuit_entity(circuit, c))),
+                )
+                .into()
+        })
+        .collect();
+    let series = Grid::new(views)
+        .with_grid_columns(2)
+        .with_name("time series");
+    let notes = Tabs::new([
+        TextLogView::new("mode changes")
+            .with_contents(["+ /circuit/events"])
+            .into(),
+        TextDocumentView::new("preset")
+            .with_origin("/circuit/preset")
+            .into(),
+    ])
+    .with_name("events and preset");
+    Blueprint::new(Horizontal::new([series.into(), notes.into()]).with_column_shares([3.0, 1.2]))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(TimePanel::new().with_state(PanelState::Collapsed))
+}
+
+/// Logs a circuit's run: each column as a named series under its node or element, the
+/// elements' mode changes as a text log, the circuit's whole preset as a document.
+pub fn log_circuit(rec: &RecordingStream, sim: &CircuitSimulation) -> Result<(), RerunError> {
+    let circuit = sim.circuit();
+    let trace = sim.trace();
+    let times = || TimeColumn::new_duration_secs(TIMELINE, trace.t_s.iter().copied());
+    for (column, values) in trace.columns.iter().zip(&trace.values) {
+        let entity = circuit_entity(circuit, column);
+        rec.log_static(
+            entity.as_str(),
+            &rerun::SeriesLines::new()
+                .with_names([format!("{} [{}]", column.name, column.quantity.unit())])
+                .with_widths([1.6f32]),
+        )?;
+        let scaled: Vec<f64> = values.iter().map(|v| column.quantity.from_si(*v)).collect();
+        rec.send_columns(
+            entity.as_str(),
+            [times()],
+            rerun::Scalars::new(scaled).columns_of_unit_batches()?,
+        )?;
+    }
+    let changes = sim.mode_changes();
+    if !changes.is_empty() {
+        rec.send_columns(
+            "circuit/events",
+            [TimeColumn::new_duration_secs(
+                TIMELINE,
+                changes.iter().map(|c| c.t_s),
+            )],
+            rerun::TextLog::update_fields()
+                .with_many_text(changes.iter().map(|c| {
+                    format!(
+                        "t = {:.4} s: {} {}",
+                        c.t_s, circuit.elements[c.element].id, c.what
+                    )
+                }))
+                .columns_of_unit_batches()?,
+        )?;
+    }
+    let preset = &circuit.preset;
+    rec.log_static(
+        "circuit/preset",
+        &rerun::TextDocument::from_markdown(format!(
+            "# {}\n\n{}\n\nThe whole circuit this run was made with:\n\n```toml\n{}```\n",
+            preset.name,
+            preset.description,
+            preset.to_toml()
+        )),
+    )?;
+    Ok(())
+}
+
+/// Writes a circuit's run as an `.rrd` laid out by quantity family: whole or not at all.
+pub fn write_circuit_rrd(path: &Path, sim: &CircuitSimulation) -> Result<(), RerunError> {
+    let circuit = sim.circuit();
+    save_rrd(
+        path,
+        &circuit.preset.name,
+        circuit_blueprint(circuit),
+        |rec| log_circuit(rec, sim),
+    )
 }
 
 /// `host:port` of a viewer URL such as `rerun+http://127.0.0.1:9876/proxy`.

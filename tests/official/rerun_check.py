@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Opens hydrodrive's recordings with the official Rerun tools of the SDK's version.
 
-1. `rerun rrd verify` passes on a run and on a sweep, with no warning.
+1. `rerun rrd verify` passes on a run, on a sweep and on a circuit's run, with no warning.
 2. Every scalar column read back through Rerun's Python reader equals the CSV of the same run.
 
 Usage: rerun_check.py HYDRODRIVE_BINARY   (CI: .ci/run; needs pip install "rerun-sdk[datafusion]==0.36.3")
@@ -58,6 +58,9 @@ def main():
         sweep = d / "sweep.rrd"
         run(binary, "sweep", "--vary", "fluid.air_content_pct=0:2:3", "--vary", "preset=prg22-160,prg22-630", "--rrd", sweep)
         verify(sweep)
+        circuit = d / "circuit.rrd"
+        run(binary, "run", "--preset", "circuit-water-hammer", "--rrd", circuit)
+        verify(circuit)
 
         rows = list(csv.DictReader(open(trace_csv)))
         store = RrdReader(str(rrd)).stream().collect()

@@ -240,7 +240,7 @@ pub struct FitOptions {
 pub enum FitError {
     #[error(transparent)]
     Data(#[from] DataError),
-    #[error("--free '{key}': {why}")]
+    #[error("free parameter '{key}': {why}")]
     Free { key: String, why: String },
     #[error("--sigma '{text}': {why}")]
     Sigma { text: String, why: String },

@@ -20,7 +20,7 @@ pub struct Variation {
 
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    #[error("--vary '{text}': {reason}")]
+    #[error("variation '{text}': {reason}")]
     BadVary { text: String, reason: String },
     #[error(transparent)]
     Params(#[from] ParamsError),

@@ -369,8 +369,17 @@ impl Circuit {
         out
     }
 
-    /// The outputs at `(t, y)` in `mode`, in SI, in the order of [`Self::columns`].
-    pub fn outputs_into(&self, mode: &CircuitMode, t: f64, y: &[f64], out: &mut Vec<f64>) {
+    /// The outputs at `(t, y)` in `mode`, in SI, in the order of [`Self::columns`], and each
+    /// element's hydraulic power into `power` [W]: Σ p·q over its ports, what it takes from the
+    /// circuit (a pump's is negative: it delivers).
+    pub fn outputs_into(
+        &self,
+        mode: &CircuitMode,
+        t: f64,
+        y: &[f64],
+        out: &mut Vec<f64>,
+        power: &mut [f64],
+    ) {
         out.clear();
         out.extend(self.nodes.iter().map(|n| y[n.state]));
         let ctx = self.ctx();
@@ -389,6 +398,7 @@ impl Circuit {
                 &mut q[..np],
                 &mut scratch[..e.states],
             );
+            power[i] = p[..np].iter().zip(&q[..np]).map(|(p, q)| p * q).sum();
             let start = out.len();
             out.resize(start + e.model.signals().len(), 0.0);
             e.model

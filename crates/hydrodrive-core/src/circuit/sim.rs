@@ -116,6 +116,10 @@ pub struct CircuitSimulation {
     peaks: Vec<(f64, f64)>,
     changes: Vec<ModeChange>,
     row: Vec<f64>,
+    /// Each element's energy taken from the circuit since t = 0 [J] (trapezoids on the samples),
+    /// and the last sample's time and powers.
+    energy_j: Vec<f64>,
+    last_power: (f64, Vec<f64>),
 }
 
 impl CircuitSimulation {
@@ -142,7 +146,11 @@ impl CircuitSimulation {
             samples: 0,
             changes: Vec::new(),
             row: Vec::new(),
+            energy_j: Vec::new(),
+            last_power: (0.0, Vec::new()),
         };
+        me.energy_j = vec![0.0; me.circuit.elements.len()];
+        me.last_power = (0.0, vec![0.0; me.circuit.elements.len()]);
         let (mode, y) = me.now();
         me.sample(mode, 0.0, &y);
         Ok(me)
@@ -170,6 +178,12 @@ impl CircuitSimulation {
     pub fn mode_changes(&self) -> &[ModeChange] {
         &self.changes
     }
+    /// Each element's energy taken from the circuit since t = 0 [J], in element order: Σ p·q over
+    /// its ports, integrated by trapezoids on the samples (a pump's is negative: it delivers).
+    pub fn energy_j(&self) -> &[f64] {
+        &self.energy_j
+    }
+
     /// Each node's highest pressure since t = 0 and when: `(t s, p Pa)`, in node order.
     pub fn peaks(&self) -> &[(f64, f64)] {
         &self.peaks
@@ -203,10 +217,14 @@ impl CircuitSimulation {
                 let t_now = i.t();
                 Self::book(
                     &self.circuit,
-                    &mut self.trace,
-                    &mut self.peaks,
-                    &mut self.row,
-                    &mut self.samples,
+                    &mut Books {
+                        trace: &mut self.trace,
+                        peaks: &mut self.peaks,
+                        row: &mut self.row,
+                        samples: &mut self.samples,
+                        energy_j: &mut self.energy_j,
+                        last_power: &mut self.last_power,
+                    },
                     self.interval_s,
                     &seg,
                 );
@@ -225,20 +243,28 @@ impl CircuitSimulation {
     }
 
     fn sample(&mut self, mode: CircuitMode, t: f64, y: &[f64]) {
-        self.circuit.outputs_into(&mode, t, y, &mut self.row);
+        let (t0, power) = &mut self.last_power;
+        self.circuit.outputs_into(&mode, t, y, &mut self.row, power);
+        *t0 = t;
         self.trace.push(t, &self.row);
     }
 
     /// Notes a step's peaks and samples the grid on it.
     fn book<const N: usize>(
         circuit: &Circuit,
-        trace: &mut CircuitTrace,
-        peaks: &mut [(f64, f64)],
-        row: &mut Vec<f64>,
-        samples: &mut u64,
+        books: &mut Books,
         interval_s: f64,
         seg: &Segment<N, CircuitMode>,
     ) {
+        let Books {
+            trace,
+            peaks,
+            row,
+            samples,
+            energy_j,
+            last_power,
+        } = books;
+        let mut power = [0.0; super::MAX_ELEMENTS];
         for (node, peak) in circuit.nodes.iter().zip(peaks.iter_mut()) {
             let (t, p) = seg.max_of(node.state);
             if p > peak.1 {
@@ -248,7 +274,7 @@ impl CircuitSimulation {
         let tol = interval_s * 1e-6;
         let mut y = [0.0; MAX_STATES];
         loop {
-            let k = *samples + 1;
+            let k = **samples + 1;
             #[allow(clippy::cast_precision_loss)]
             let tk = k as f64 * interval_s;
             if tk > seg.t1 + tol {
@@ -256,11 +282,28 @@ impl CircuitSimulation {
             }
             let state = seg.state_at(tk);
             y[..circuit.states].copy_from_slice(&state.as_slice()[..circuit.states]);
-            circuit.outputs_into(&seg.mode, tk, &y[..circuit.states], row);
+            let power = &mut power[..circuit.elements.len()];
+            circuit.outputs_into(&seg.mode, tk, &y[..circuit.states], row, power);
+            let (t_last, p_last) = &mut **last_power;
+            for ((e, p0), p1) in energy_j.iter_mut().zip(p_last.iter_mut()).zip(power.iter()) {
+                *e += 0.5 * (*p0 + *p1) * (tk - *t_last);
+                *p0 = *p1;
+            }
+            *t_last = tk;
             trace.push(tk, row);
-            *samples = k;
+            **samples = k;
         }
     }
+}
+
+/// What booking a step writes to.
+struct Books<'a> {
+    trace: &'a mut CircuitTrace,
+    peaks: &'a mut [(f64, f64)],
+    row: &'a mut Vec<f64>,
+    samples: &'a mut u64,
+    energy_j: &'a mut [f64],
+    last_power: &'a mut (f64, Vec<f64>),
 }
 
 /// One node's pressure figures, in engineering units.
@@ -303,6 +346,15 @@ pub struct CircuitSummary {
     pub end: Vec<SignalEnd>,
     /// Every element's mode changes.
     pub events: Vec<EventFigure>,
+    /// Each element's energy taken from the circuit [kJ] (a pump's negative: it delivers).
+    pub energy: Vec<ElementEnergy>,
+}
+
+/// An element's energy taken from the circuit over the run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ElementEnergy {
+    pub element: String,
+    pub kj: f64,
 }
 
 impl CircuitSummary {
@@ -348,6 +400,15 @@ impl CircuitSummary {
                     what: m.what.to_owned(),
                 })
                 .collect(),
+            energy: c
+                .elements
+                .iter()
+                .zip(sim.energy_j())
+                .map(|(e, j)| ElementEnergy {
+                    element: e.id.clone(),
+                    kj: j * 1e-3,
+                })
+                .collect(),
         }
     }
 
@@ -375,6 +436,16 @@ impl CircuitSummary {
                 n.node, n.peak_mpa, n.peak_t_s, n.end_mpa
             );
         }
+        let energies: Vec<String> = self
+            .energy
+            .iter()
+            .map(|e| format!("{} {:.3}", e.element, e.kj))
+            .collect();
+        let _ = writeln!(
+            out,
+            "  energy taken from the circuit [kJ] (a source's negative): {}",
+            energies.join(", ")
+        );
         let _ = writeln!(out, "  at the end:");
         for e in &self.end {
             let _ = writeln!(out, "    {:<24} {:>12.4}", e.column, e.value);

@@ -47,14 +47,15 @@ pub static KIND: Kind = Kind {
         )
         .knob(0.0, 2.0),
         ElementRow::new(
-            "full_open_mpa",
+            "opening_rise_mpa",
             MPA,
-            0.3,
+            0.2,
             positive(200.0),
-            "Δpo",
-            "full open",
-            "Pressure drop at which the poppet reaches its stop (above the cracking pressure).",
-        ),
+            "Δpo − Δpc",
+            "to full open",
+            "How far the pressure drop rises past the cracking pressure before the poppet reaches its stop.",
+        )
+        .knob(0.05, 2.0),
         ElementRow::new(
             "discharge_coeff",
             NUMBER,
@@ -68,21 +69,11 @@ pub static KIND: Kind = Kind {
     choices: &[],
     source: false,
     build: |v| {
-        let (crack, full) = (v.si("cracking_mpa"), v.si("full_open_mpa"));
-        if full <= crack {
-            return Err((
-                "full_open_mpa",
-                format!(
-                    "the full-open pressure ({} MPa) must be above the cracking pressure ({} MPa)",
-                    full * 1e-6,
-                    crack * 1e-6
-                ),
-            ));
-        }
+        let crack = v.si("cracking_mpa");
         Ok(Box::new(CheckValve {
             diameter_m: v.si("diameter_mm"),
             cracking_pa: crack,
-            full_open_pa: full,
+            full_open_pa: crack + v.si("opening_rise_mpa"),
             discharge_coeff: v.si("discharge_coeff"),
         }))
     },

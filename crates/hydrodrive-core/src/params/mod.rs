@@ -672,7 +672,7 @@ pub enum ParamsError {
         "unknown preset '{name}'; the shipped presets are: {known}. A path to a .toml file also works"
     )]
     UnknownPreset { name: String, known: String },
-    #[error("--set '{text}': {reason}")]
+    #[error("override '{text}': {reason}")]
     BadOverride {
         text: String,
         /// The key named, when it could be read.
@@ -828,7 +828,7 @@ impl PresetSource {
         let (label, text) = if overrides.is_empty() {
             (self.label.clone(), Some(self.text.as_str()))
         } else {
-            (format!("{} with --set", self.label), None)
+            (format!("{} with overrides", self.label), None)
         };
         let params = Params::from_table(&table, &label, text)?;
         params.validate(&label)?;

@@ -91,7 +91,7 @@ a = "p1"
 b = "tank"
 diameter_mm = 4.0
 cracking_mpa = 1.0
-full_open_mpa = 3.0
+opening_rise_mpa = 2.0
 "#);
     let first = sim.mode_changes().first().expect("the valve opens").clone();
     assert_eq!(first.what, "opening");
@@ -412,4 +412,52 @@ opening_pct = 0.0
     let want = 1740e6 * 1e-3 / 10e-3 * 0.2;
     assert!(rel(p, want) < 1e-6, "{p} against {want}");
     assert!(circuit(text).is_ok());
+}
+
+/// The energy books: a pump into a node drained by a throttle. What the pump delivers is what
+/// the throttle turns to heat plus what the node's fluid stores, V·p²/(2E) at constant E
+/// (within 0.1 % of the delivered energy); and the throttle's is about its steady Δp·Q·t.
+#[test]
+fn the_energy_books_balance_what_the_pump_delivers() {
+    let sim = run(r#"
+[run]
+t_end_s = 1.0
+sample_interval_s = 1e-4
+[fluid]
+air_content_pct = 0.0
+modulus_slope = 0.0
+[[node]]
+name = "p1"
+volume_l = 0.05
+[[element]]
+id = "pump"
+kind = "pump"
+in = "tank"
+out = "p1"
+feed_lpm = 10.0
+leakage_lpm_per_mpa = 0.0
+[[element]]
+id = "orifice"
+kind = "throttle"
+a = "p1"
+b = "tank"
+diameter_mm = 1.0
+"#);
+    let [pump, orifice] = sim.energy_j() else {
+        panic!("two elements")
+    };
+    let p = *col(&sim, "p_p1_mpa").last().expect("samples");
+    let stored = 0.05e-3 * p * p / (2.0 * 1740e6);
+    assert!(*pump < 0.0, "the pump delivers: {pump} J");
+    assert!(
+        (-pump - orifice - stored).abs() < 1e-3 * -pump,
+        "delivered {} J, heat {orifice} J, stored {stored} J",
+        -pump
+    );
+    let q = 10e-3 / 60.0;
+    assert!(
+        rel(*orifice, p * q * 1.0) < 0.05,
+        "{orifice} J against {} J",
+        p * q
+    );
 }

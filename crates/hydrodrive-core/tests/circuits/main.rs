@@ -4,6 +4,7 @@
 mod elements;
 mod lines;
 mod presets;
+mod properties;
 
 use hydrodrive_core::circuit::sim::CircuitSimulation;
 use hydrodrive_core::circuit::{Circuit, CircuitPreset};

@@ -115,6 +115,14 @@ fn meter_in_lesson_quotes_its_run() {
     assert!(rel(relieved, 8.0) < 0.05, "{relieved}");
     let setting = mean(&sim, "p_p1_mpa", 1.0, 2.0);
     assert!(rel(setting, 16.2e6) < 0.01, "{setting}");
+    let energy = |id: &str| {
+        let i = sim.circuit().element(id).expect("an element");
+        sim.energy_j()[i] * 1e-3
+    };
+    assert!(rel(-energy("pump"), 18.6) < 0.01, "{}", energy("pump"));
+    assert!(rel(energy("relief"), 10.9) < 0.01, "{}", energy("relief"));
+    assert!(rel(energy("meter"), 6.0) < 0.01, "{}", energy("meter"));
+    assert!(energy("ram") < 1.0, "{}", energy("ram"));
     let pb = col(&sim, "p_pb_mpa")[at(&sim, 3.1)];
     assert!(pb < -0.05e6, "{pb}");
     assert!(sim.mode_changes().iter().any(|m| m.what == "fully open"));
@@ -186,10 +194,10 @@ fn bad_circuits_are_refused_naming_the_element_and_the_problem() {
     );
     assert!(msg.contains("no pressure source"), "{msg}");
     let msg = refusal(&format!(
-        "{PUMP}\n[[element]]\nid = \"cv\"\nkind = \"check_valve\"\na = \"p1\"\nb = \"tank\"\ncracking_mpa = 2\nfull_open_mpa = 1\n"
+        "{PUMP}\n[[element]]\nid = \"v\"\nkind = \"distributor\"\np = \"p1\"\nt = \"tank\"\na = \"tank\"\nb = \"tank\"\nstroke_mm = 1\noverlap_mm = 2\n"
     ));
     assert!(
-        msg.contains("element 'cv'") && msg.contains("full-open pressure"),
+        msg.contains("element 'v'") && msg.contains("overlap must be less than the stroke"),
         "{msg}"
     );
     // A declared node with a volume is a legal dead end.

@@ -300,8 +300,8 @@ fn set_overrides_on_a_valid_preset() {
             // A bad override is named by its own text; one that parses but leaves the preset
             // invalid is named by the preset it was applied to.
             let origin = match &outcome {
-                Err(ParamsError::BadOverride { .. }) => "--set '",
-                _ => "preset 'paper-160-ideal' with --set",
+                Err(ParamsError::BadOverride { .. }) => "override '",
+                _ => "preset 'paper-160-ideal' with overrides",
             };
             check(outcome, origin)
         },
