@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Regenerates screenshots/rerun_viewer.png: a recording of paper-160-operating opened in the
-# official Rerun viewer. Needs Xvfb (apt install xvfb) and the viewer of the SDK's version
+# official Rerun viewer (or of PRESET into OUT: `screenshots/rerun_viewer.sh circuit-water-hammer
+# screenshots/rerun_circuit.png`). Needs Xvfb (apt install xvfb) and the viewer of the SDK's version
 # (pip install "rerun-sdk==0.36.3"), and imagemagick.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-"${CARGO_TARGET_DIR:-target}/release/hydrodrive" run --preset paper-160-operating --rrd "$tmp/run.rrd" >/dev/null
+preset="${1:-paper-160-operating}"
+"${CARGO_TARGET_DIR:-target}/release/hydrodrive" run --preset "$preset" --rrd "$tmp/run.rrd" >/dev/null
 rerun rrd verify "$tmp/run.rrd"
-out=screenshots/rerun_viewer.png
+out="${2:-screenshots/rerun_viewer.png}"
 rm -f "$out"
 # RUST_LOG=error keeps the viewer's start-up notices (running in Docker, a software rasteriser,
 # the gRPC port) out of its notification toasts. The 0.36.3 viewer may panic while exiting after it has saved the screenshot; the file
