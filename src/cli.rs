@@ -214,7 +214,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
         }) => {
             let source = PresetSource::find(&name)?;
             if source.is_circuit() {
-                let circuit = source.resolve_circuit(&key_values(&sets)?)?;
+                let circuit = source.resolve_circuit(&key_values(&sets, "--set")?)?;
                 out!("{}", circuit.to_toml());
             } else {
                 out!("{}", source.resolve(&sets)?.to_toml());
@@ -333,7 +333,7 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
 }
 
 /// `KEY=VALUE` texts as `(key, value)` pairs; a text without `=` is refused.
-fn key_values(texts: &[String]) -> Result<Vec<(String, String)>, Failure> {
+fn key_values(texts: &[String], flag: &str) -> Result<Vec<(String, String)>, Failure> {
     texts
         .iter()
         .map(|text| {
@@ -342,7 +342,7 @@ fn key_values(texts: &[String]) -> Result<Vec<(String, String)>, Failure> {
                 .map(|(k, v)| (k.trim().to_owned(), v.trim().to_owned()))
                 .ok_or_else(|| {
                     Failure::Input(format!(
-                        "--set '{text}': expected KEY=VALUE, e.g. pipe.length_m=20"
+                        "{flag} '{text}': expected KEY=VALUE, e.g. pipe.length_m=20"
                     ))
                 })
         })
@@ -354,14 +354,9 @@ fn key_values(texts: &[String]) -> Result<Vec<(String, String)>, Failure> {
 fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failure> {
     use hydrodrive_core::circuit::Circuit;
     use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation, CircuitSummary};
-    let mut sets = key_values(&args.sets)?;
+    let mut sets = key_values(&args.sets, "--set")?;
     if let Some(t) = args.t_end {
         sets.push(("run.t_end_s".to_owned(), t.to_string()));
-    }
-    if !args.changes.is_empty() {
-        return Err(Failure::Input(
-            "--change is not taken by a circuit of elements yet: run it with --set".to_owned(),
-        ));
     }
     if args.connect.is_some() {
         return Err(Failure::Input(
@@ -373,13 +368,43 @@ fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failur
     }
     let preset = source.resolve_circuit(&sets)?;
     let label = &source.label;
+    let first = Circuit::build(&preset, label)?;
+    // The circuit from each change on, every earlier change applied too; refused before
+    // anything runs if it is not the same circuit with other values.
+    let changes = parse_changes(&args.changes)?;
+    let t_end = preset.run_value("t_end_s");
+    let mut staged = Vec::new();
+    for (i, (t, kv)) in changes.iter().enumerate() {
+        let what = format!("--change at {t} s: {kv}");
+        if *t >= t_end {
+            return Err(Failure::Input(format!("{what}: the run ends at {t_end} s")));
+        }
+        let mut upto = sets.clone();
+        let texts: Vec<String> = changes[..=i].iter().map(|(_, kv)| kv.clone()).collect();
+        upto.extend(key_values(&texts, "--change")?);
+        let circuit = Circuit::build(&source.resolve_circuit(&upto)?, label)?;
+        if !first.same_states(&circuit) {
+            return Err(Failure::Input(CircuitError::Structure(what).to_string()));
+        }
+        staged.push((*t, circuit, what));
+    }
     let mut best = f64::INFINITY;
     let mut last = None;
     for _ in 0..args.repeat {
         let started = std::time::Instant::now();
-        let circuit = Circuit::build(&preset, label)?;
-        let mut sim = CircuitSimulation::new(circuit).map_err(|e| Failure::Input(e.to_string()))?;
-        let failure = sim.run_to_end().err();
+        let mut sim =
+            CircuitSimulation::new(first.clone()).map_err(|e| Failure::Input(e.to_string()))?;
+        let mut failure = None;
+        for (t, circuit, what) in &staged {
+            if let Err(e) = sim
+                .step_to(*t)
+                .and_then(|()| sim.set_circuit(circuit.clone(), what))
+            {
+                failure = Some(e);
+                break;
+            }
+        }
+        let failure = failure.or_else(|| sim.run_to_end().err());
         best = best.min(started.elapsed().as_secs_f64());
         last = Some((sim, failure));
     }

@@ -549,6 +549,56 @@ fn presets_show_of_a_circuit_reads_back_to_the_same_run() {
     }
 }
 
+/// A knob turned in the middle of a circuit's run: the CSV is the unchanged run's up to the
+/// change and goes on to the changed circuit's speed (half the throttle, half the speed).
+#[test]
+fn a_circuit_takes_a_change_in_the_middle_of_its_run() {
+    let (a, b) = (temp("whole.csv"), temp("changed.csv"));
+    let o = hydrodrive(&[
+        "run",
+        "--preset",
+        "circuit-meter-in",
+        "--csv",
+        a.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = hydrodrive(&[
+        "run",
+        "--preset",
+        "circuit-meter-in",
+        "--change",
+        "1.0:meter.opening_pct=50",
+        "--csv",
+        b.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |f: &std::path::Path| -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(f).expect("written");
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+            .collect()
+    };
+    let head = std::fs::read_to_string(&a).expect("written");
+    let v = head
+        .lines()
+        .next()
+        .expect("a header")
+        .split(',')
+        .position(|c| c == "v_ram_m_s")
+        .expect("v_ram_m_s");
+    let (whole, changed) = (read(&a), read(&b));
+    assert_eq!(whole.len(), changed.len());
+    // 1 ms samples: up to 0.9 s the same; from 1.5 s to 2 s half the speed.
+    assert_eq!(whole[..900], changed[..900]);
+    let speed = |rows: &[Vec<f64>]| rows.iter().map(|r| r[v]).sum::<f64>() / rows.len() as f64;
+    let ratio = speed(&changed[1500..2000]) / speed(&whole[500..900]);
+    assert!((ratio - 0.5).abs() < 0.01, "{ratio}");
+    for f in [a, b] {
+        let _ = std::fs::remove_file(f);
+    }
+}
+
 #[test]
 fn bad_circuits_and_what_takes_no_circuit_exit_2_with_one_line() {
     let file = temp("bad.toml");
@@ -559,8 +609,38 @@ fn bad_circuits_and_what_takes_no_circuit_exit_2_with_one_line() {
     )
     .expect("written");
     let path = file.to_str().expect("utf-8");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["run", "--preset", path], "element 'hose'"),
+        (
+            &[
+                "run",
+                "--preset",
+                "circuit-water-hammer",
+                "--change",
+                "0.5:pipe.segments=8",
+            ],
+            "--change at 0.5 s: pipe.segments=8: it changes the circuit's states",
+        ),
+        (
+            &[
+                "run",
+                "--preset",
+                "circuit-water-hammer",
+                "--change",
+                "0.5:pipe.length_m=-3",
+            ],
+            "pipe.length_m = -3 m is out of range",
+        ),
+        (
+            &[
+                "run",
+                "--preset",
+                "circuit-water-hammer",
+                "--change",
+                "9:pipe.length_m=30",
+            ],
+            "the run ends at",
+        ),
         (
             &[
                 "run",

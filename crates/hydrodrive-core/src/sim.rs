@@ -8,7 +8,7 @@
 
 use crate::model::balance::Ledger;
 use crate::model::load::ShaftMode;
-use crate::model::relief_valve::SpoolMode;
+use crate::model::relief_valve::{SpoolMode, project_spool};
 use crate::model::stages::Stages;
 use crate::model::{
     Drive, Forcing, Inputs, Mode, NSTATE, OMEGA2, Outputs, P1, PC, State, V, VP, X, XP, pad, shrink,
@@ -396,32 +396,4 @@ fn reconcile(drive: &Drive, mode: Mode, mut y: State) -> (Mode, State) {
         },
         y,
     )
-}
-
-/// The mode of a spool at travel `x` within `[0, stroke]` with port overlap `overlap`,
-/// projecting `x` (and stopping it) onto a stop it is past.
-fn project_spool(
-    mode: SpoolMode,
-    x: &mut f64,
-    v: &mut f64,
-    overlap_m: f64,
-    stroke_m: f64,
-) -> SpoolMode {
-    if *x <= 0.0 {
-        *x = 0.0;
-        if mode == SpoolMode::Seated || *v <= 0.0 {
-            *v = 0.0;
-            SpoolMode::Seated
-        } else {
-            SpoolMode::Covered
-        }
-    } else if *x >= stroke_m {
-        *x = stroke_m;
-        *v = 0.0;
-        SpoolMode::AtStop
-    } else if *x < overlap_m {
-        SpoolMode::Covered
-    } else {
-        SpoolMode::Open
-    }
 }

@@ -53,6 +53,7 @@ pub const SHIPPED_CIRCUITS: &[(&str, &str)] = shipped_circuits!(
     "circuit-water-hammer",
     "circuit-cylinder",
     "circuit-meter-in",
+    "circuit-accumulator",
 );
 
 /// Each element's mode, one byte an element.
@@ -287,6 +288,28 @@ impl Circuit {
         }
     }
 
+    /// Whether `other` is this circuit with other values only: the same nodes, elements, states
+    /// in the same places and run settings, so that a run can go on from one into the other.
+    pub fn same_states(&self, other: &Circuit) -> bool {
+        self.states == other.states
+            && self.nodes.len() == other.nodes.len()
+            && self
+                .nodes
+                .iter()
+                .zip(&other.nodes)
+                .all(|(a, b)| a.name == b.name && a.state == b.state)
+            && self.elements.len() == other.elements.len()
+            && self.elements.iter().zip(&other.elements).all(|(a, b)| {
+                a.id == b.id
+                    && a.kind.name == b.kind.name
+                    && a.ports == b.ports
+                    && a.port_states == b.port_states
+                    && a.offset == b.offset
+                    && a.states == b.states
+            })
+            && self.preset.run == other.preset.run
+    }
+
     /// The state and modes at t = 0: the nodes at their initial pressures, each element's own.
     pub fn initial(&self) -> (CircuitMode, Vec<f64>) {
         let mut y = vec![0.0; self.states];
@@ -380,6 +403,20 @@ impl Circuit {
         out: &mut Vec<f64>,
         power: &mut [f64],
     ) {
+        self.outputs_and_flows_into(mode, t, y, out, power, &mut []);
+    }
+
+    /// [`Self::outputs_into`], and each element's flow at each port, from the node into the
+    /// element [m³/s], into `flows[element]` (left out if `flows` is empty).
+    pub fn outputs_and_flows_into(
+        &self,
+        mode: &CircuitMode,
+        t: f64,
+        y: &[f64],
+        out: &mut Vec<f64>,
+        power: &mut [f64],
+        flows: &mut [[f64; MAX_PORTS]],
+    ) {
         out.clear();
         out.extend(self.nodes.iter().map(|n| y[n.state]));
         let ctx = self.ctx();
@@ -399,10 +436,35 @@ impl Circuit {
                 &mut scratch[..e.states],
             );
             power[i] = p[..np].iter().zip(&q[..np]).map(|(p, q)| p * q).sum();
+            if let Some(f) = flows.get_mut(i) {
+                *f = q;
+            }
             let start = out.len();
             out.resize(start + e.model.signals().len(), 0.0);
             e.model
                 .signal_values(&ctx, mode.0[i], t, &p[..np], s, &q[..np], &mut out[start..]);
+        }
+    }
+
+    /// Each node's compliance at `y` in `mode` [m³/Pa], in node order: its own volume over
+    /// E(p) and what its elements' ports add (the C_k of dp_k/dt = Σq/C_k).
+    pub fn compliances_into(&self, mode: &CircuitMode, y: &[f64], c_out: &mut [f64]) {
+        let ctx = self.ctx();
+        for (c, n) in c_out.iter_mut().zip(&self.nodes) {
+            *c = n.volume_m3 / self.fluid.bulk_modulus_pa(y[n.state]);
+        }
+        for (i, e) in self.elements.iter().enumerate() {
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let mut c = [0.0; MAX_PORTS];
+            let s = &y[e.offset..e.offset + e.states];
+            e.model
+                .compliance(&ctx, mode.0[i], &p[..np], s, &mut c[..np]);
+            for (port, c) in e.ports[..np].iter().zip(&c[..np]) {
+                if let Some(k) = port {
+                    c_out[*k] += c;
+                }
+            }
         }
     }
 

@@ -2,7 +2,10 @@
 //! step's interpolant, with each node's peak located on the steps and each element's mode
 //! changes logged. No wall clock inside: two runs give the same numbers, bit for bit.
 
-use super::{Circuit, CircuitMode, Column, MAX_STATES};
+use super::{Circuit, CircuitMode, Column, MAX_ELEMENTS, MAX_STATES};
+use crate::model::balance::fluid_compliance_integral;
+use crate::model::element::MAX_PORTS;
+use crate::model::fluid::Fluid;
 use crate::params::ParamsError;
 use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
 use nalgebra::SVector;
@@ -30,6 +33,9 @@ pub enum CircuitError {
     Params(#[from] ParamsError),
     #[error("the solver stopped: {0} (the trace is kept up to there)")]
     Solver(#[from] SolverError),
+    /// A change in the middle of a run that would change the circuit's states, not only values.
+    #[error("{0}: it changes the circuit's states, so it can only be set before the run")]
+    Structure(String),
 }
 
 /// A circuit's sampled outputs, in SI, a column each ([`Circuit::columns`]).
@@ -105,6 +111,92 @@ impl Sized {
     }
 }
 
+/// One node's volume books since t = 0 [m³]: what each element's port on it brought in (by
+/// trapezoids on the samples), what the node's compliance took up, and the difference (the
+/// residual). The compliance C = V/E(p) is booked as its volume V = C·E(p), by trapezoids, times
+/// ∫dp/E between the samples' pressures, integrated finely in p: near vacuum 1/E grows by orders
+/// of magnitude within a sample, which a trapezoid of C itself would miss.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NodeVolumes {
+    /// The element ports on the node: `(element, port)`.
+    pub ports: Vec<(usize, usize)>,
+    /// What each of them brought into the node, ∫−q dt [m³] (q from the node into the element).
+    pub into_m3: Vec<f64>,
+    /// What the node's fluid and its ports' compliances took up, ∫C dp [m³].
+    pub stored_m3: f64,
+}
+
+impl NodeVolumes {
+    /// What came in less what was stored [m³]: zero for an exact solution and quadrature.
+    pub fn residual_m3(&self) -> f64 {
+        self.into_m3.iter().sum::<f64>() - self.stored_m3
+    }
+
+    /// The volumes that crossed the node, Σ|∫q| over its ports [m³]: the scale of the residual.
+    pub fn turnover_m3(&self) -> f64 {
+        self.into_m3.iter().map(|v| v.abs()).sum::<f64>()
+    }
+}
+
+/// The volume books of every node, and the last sample's flows, compliances and pressures.
+#[derive(Clone, Debug, Default)]
+struct VolumeLedger {
+    nodes: Vec<NodeVolumes>,
+    flows: Vec<[f64; MAX_PORTS]>,
+    compliance: Vec<f64>,
+    pressure: Vec<f64>,
+}
+
+impl VolumeLedger {
+    fn new(circuit: &Circuit) -> Self {
+        let mut nodes = vec![NodeVolumes::default(); circuit.nodes.len()];
+        for (i, e) in circuit.elements.iter().enumerate() {
+            for (j, port) in e.ports[..e.kind.ports.len()].iter().enumerate() {
+                if let Some(k) = port {
+                    nodes[*k].ports.push((i, j));
+                    nodes[*k].into_m3.push(0.0);
+                }
+            }
+        }
+        Self {
+            nodes,
+            flows: Vec::new(),
+            compliance: Vec::new(),
+            pressure: Vec::new(),
+        }
+    }
+
+    /// Books the stretch from the last sample to this one (`dt` after it); the first call only
+    /// notes its values.
+    fn add(
+        &mut self,
+        fluid: &Fluid,
+        dt: f64,
+        flows: &[[f64; MAX_PORTS]],
+        compliance: &[f64],
+        pressure: &[f64],
+    ) {
+        if !self.flows.is_empty() {
+            for (k, node) in self.nodes.iter_mut().enumerate() {
+                for ((e, j), v) in node.ports.iter().zip(node.into_m3.iter_mut()) {
+                    *v -= 0.5 * (self.flows[*e][*j] + flows[*e][*j]) * dt;
+                }
+                let volume = |c: f64, p: f64| c * fluid.bulk_modulus_pa(p);
+                node.stored_m3 += 0.5
+                    * (volume(self.compliance[k], self.pressure[k])
+                        + volume(compliance[k], pressure[k]))
+                    * fluid_compliance_integral(fluid, self.pressure[k], pressure[k]);
+            }
+        }
+        self.flows.clear();
+        self.flows.extend_from_slice(flows);
+        self.compliance.clear();
+        self.compliance.extend_from_slice(compliance);
+        self.pressure.clear();
+        self.pressure.extend_from_slice(pressure);
+    }
+}
+
 /// A circuit's run.
 pub struct CircuitSimulation {
     circuit: Circuit,
@@ -112,6 +204,8 @@ pub struct CircuitSimulation {
     trace: CircuitTrace,
     samples: u64,
     interval_s: f64,
+    /// The solver's work before the last [`Self::set_circuit`].
+    stats_before: Stats,
     /// Each node's highest pressure and when, located on the steps: `(t s, p Pa)`.
     peaks: Vec<(f64, f64)>,
     changes: Vec<ModeChange>,
@@ -120,6 +214,7 @@ pub struct CircuitSimulation {
     /// and the last sample's time and powers.
     energy_j: Vec<f64>,
     last_power: (f64, Vec<f64>),
+    volumes: VolumeLedger,
 }
 
 impl CircuitSimulation {
@@ -133,6 +228,7 @@ impl CircuitSimulation {
         };
         let integ = Sized::new(&circuit, mode, 0.0, &y, opts)?;
         let columns = circuit.columns();
+        let volumes = VolumeLedger::new(&circuit);
         let mut me = Self {
             interval_s: circuit.preset.run_value("sample_interval_s"),
             peaks: circuit.nodes.iter().map(|n| (0.0, n.initial_pa)).collect(),
@@ -144,10 +240,12 @@ impl CircuitSimulation {
             circuit,
             integ,
             samples: 0,
+            stats_before: Stats::default(),
             changes: Vec::new(),
             row: Vec::new(),
             energy_j: Vec::new(),
             last_power: (0.0, Vec::new()),
+            volumes,
         };
         me.energy_j = vec![0.0; me.circuit.elements.len()];
         me.last_power = (0.0, vec![0.0; me.circuit.elements.len()]);
@@ -184,6 +282,11 @@ impl CircuitSimulation {
         &self.energy_j
     }
 
+    /// Each node's volume books since t = 0, in node order.
+    pub fn volumes(&self) -> &[NodeVolumes] {
+        &self.volumes.nodes
+    }
+
     /// Each node's highest pressure since t = 0 and when: `(t s, p Pa)`, in node order.
     pub fn peaks(&self) -> &[(f64, f64)] {
         &self.peaks
@@ -196,7 +299,9 @@ impl CircuitSimulation {
 
     /// Solver work so far.
     pub fn stats(&self) -> Stats {
-        with_sized!(&self.integ, i => i.stats())
+        let mut s = self.stats_before;
+        s += with_sized!(&self.integ, i => i.stats());
+        s
     }
 
     /// The current modes and states (the circuit's own, without padding).
@@ -224,6 +329,7 @@ impl CircuitSimulation {
                         samples: &mut self.samples,
                         energy_j: &mut self.energy_j,
                         last_power: &mut self.last_power,
+                        volumes: &mut self.volumes,
                     },
                     self.interval_s,
                     &seg,
@@ -242,9 +348,49 @@ impl CircuitSimulation {
         Ok(())
     }
 
+    /// Goes on from now with `circuit`, the same circuit with other values (a knob turned in
+    /// the middle of the run): each element's states and mode are brought within its new
+    /// parameters, the solver restarts from there, and the trace, peaks, mode changes and energy
+    /// books go on. A circuit with other nodes, elements or states (a line's `segments`), or
+    /// other run settings (`run.*`), is refused ([`Circuit::same_states`]): `what` names the
+    /// change in the error.
+    pub fn set_circuit(&mut self, circuit: Circuit, what: &str) -> Result<(), CircuitError> {
+        if !self.circuit.same_states(&circuit) {
+            return Err(CircuitError::Structure(what.to_owned()));
+        }
+        let (mut mode, mut y) = self.now();
+        for (k, e) in circuit.elements.iter().enumerate() {
+            let before = mode.0[k];
+            e.model
+                .reconcile(&mut mode.0[k], &mut y[e.offset..e.offset + e.states]);
+            if mode.0[k] != before {
+                self.changes.push(ModeChange {
+                    t_s: self.t_s(),
+                    element: k,
+                    what: e.model.mode_name(mode.0[k]),
+                });
+            }
+        }
+        let t = self.t_s();
+        let opts = with_sized!(&self.integ, i => i.options());
+        let integ = Sized::new(&circuit, mode, t, &y, opts)?;
+        self.stats_before += self.stats();
+        self.circuit = circuit;
+        self.integ = integ;
+        Ok(())
+    }
+
     fn sample(&mut self, mode: CircuitMode, t: f64, y: &[f64]) {
         let (t0, power) = &mut self.last_power;
-        self.circuit.outputs_into(&mode, t, y, &mut self.row, power);
+        let mut flows = [[0.0; MAX_PORTS]; MAX_ELEMENTS];
+        let flows = &mut flows[..self.circuit.elements.len()];
+        self.circuit
+            .outputs_and_flows_into(&mode, t, y, &mut self.row, power, flows);
+        let mut c = [0.0; MAX_STATES];
+        let c = &mut c[..self.circuit.nodes.len()];
+        self.circuit.compliances_into(&mode, y, c);
+        let p: Vec<f64> = self.circuit.nodes.iter().map(|n| y[n.state]).collect();
+        self.volumes.add(&self.circuit.fluid, 0.0, flows, c, &p);
         *t0 = t;
         self.trace.push(t, &self.row);
     }
@@ -263,6 +409,7 @@ impl CircuitSimulation {
             samples,
             energy_j,
             last_power,
+            volumes,
         } = books;
         let mut power = [0.0; super::MAX_ELEMENTS];
         for (node, peak) in circuit.nodes.iter().zip(peaks.iter_mut()) {
@@ -273,6 +420,8 @@ impl CircuitSimulation {
         }
         let tol = interval_s * 1e-6;
         let mut y = [0.0; MAX_STATES];
+        let mut flows = [[0.0; MAX_PORTS]; MAX_ELEMENTS];
+        let (mut c, mut p) = ([0.0; MAX_STATES], [0.0; MAX_STATES]);
         loop {
             let k = **samples + 1;
             #[allow(clippy::cast_precision_loss)]
@@ -283,8 +432,16 @@ impl CircuitSimulation {
             let state = seg.state_at(tk);
             y[..circuit.states].copy_from_slice(&state.as_slice()[..circuit.states]);
             let power = &mut power[..circuit.elements.len()];
-            circuit.outputs_into(&seg.mode, tk, &y[..circuit.states], row, power);
+            let y = &y[..circuit.states];
+            let flows = &mut flows[..circuit.elements.len()];
+            circuit.outputs_and_flows_into(&seg.mode, tk, y, row, power, flows);
+            let (c, p) = (&mut c[..circuit.nodes.len()], &mut p[..circuit.nodes.len()]);
+            circuit.compliances_into(&seg.mode, y, c);
+            for (p, n) in p.iter_mut().zip(&circuit.nodes) {
+                *p = y[n.state];
+            }
             let (t_last, p_last) = &mut **last_power;
+            volumes.add(&circuit.fluid, tk - *t_last, flows, c, p);
             for ((e, p0), p1) in energy_j.iter_mut().zip(p_last.iter_mut()).zip(power.iter()) {
                 *e += 0.5 * (*p0 + *p1) * (tk - *t_last);
                 *p0 = *p1;
@@ -304,6 +461,7 @@ struct Books<'a> {
     samples: &'a mut u64,
     energy_j: &'a mut [f64],
     last_power: &'a mut (f64, Vec<f64>),
+    volumes: &'a mut VolumeLedger,
 }
 
 /// One node's pressure figures, in engineering units.
@@ -348,6 +506,26 @@ pub struct CircuitSummary {
     pub events: Vec<EventFigure>,
     /// Each element's energy taken from the circuit [kJ] (a pump's negative: it delivers).
     pub energy: Vec<ElementEnergy>,
+    /// Each node's volume balance.
+    pub volumes: Vec<NodeBalance>,
+}
+
+/// A node's volume balance over the run, in litres: what each element's port brought in, what
+/// the node's compliance took up, and what is left over.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct NodeBalance {
+    pub node: String,
+    pub into: Vec<PortVolume>,
+    pub stored_l: f64,
+    pub residual_l: f64,
+}
+
+/// What one element's port brought into its node [l] (negative: it took out).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PortVolume {
+    pub element: String,
+    pub port: String,
+    pub l: f64,
 }
 
 /// An element's energy taken from the circuit over the run.
@@ -409,6 +587,26 @@ impl CircuitSummary {
                     kj: j * 1e-3,
                 })
                 .collect(),
+            volumes: c
+                .nodes
+                .iter()
+                .zip(sim.volumes())
+                .map(|(n, v)| NodeBalance {
+                    node: n.name.clone(),
+                    into: v
+                        .ports
+                        .iter()
+                        .zip(&v.into_m3)
+                        .map(|((e, j), m3)| PortVolume {
+                            element: c.elements[*e].id.clone(),
+                            port: c.elements[*e].kind.ports[*j].to_owned(),
+                            l: m3 * 1e3,
+                        })
+                        .collect(),
+                    stored_l: v.stored_m3 * 1e3,
+                    residual_l: v.residual_m3() * 1e3,
+                })
+                .collect(),
         }
     }
 
@@ -446,6 +644,25 @@ impl CircuitSummary {
             "  energy taken from the circuit [kJ] (a source's negative): {}",
             energies.join(", ")
         );
+        let _ = writeln!(
+            out,
+            "  volumes into each node [l] (by element and port; stored: its compliance's):"
+        );
+        for n in &self.volumes {
+            let into: Vec<String> = n
+                .into
+                .iter()
+                .map(|v| format!("{}.{} {:.4}", v.element, v.port, v.l))
+                .collect();
+            let _ = writeln!(
+                out,
+                "    {:<10} {}; stored {:.4}, residual {:.1e}",
+                n.node,
+                into.join(", "),
+                n.stored_l,
+                n.residual_l
+            );
+        }
         let _ = writeln!(out, "  at the end:");
         for e in &self.end {
             let _ = writeln!(out, "    {:<24} {:>12.4}", e.column, e.value);

@@ -148,6 +148,14 @@ impl Element for Accumulator {
         s[0] = self.volume_m3 * 0.01;
     }
 
+    fn reconcile(&self, mode: &mut u8, s: &mut [f64]) {
+        // A smaller gas volume than the fluid inside: the gas keeps a thousandth of it.
+        s[0] = s[0].clamp(0.0, self.volume_m3 * (1.0 - 1e-3));
+        if s[0] <= 0.0 {
+            *mode = EMPTY;
+        }
+    }
+
     fn eval(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], q: &mut [f64], ds: &mut [f64]) {
         let flow = self.inflow(mode, p[0], s[0]);
         q[0] = flow;

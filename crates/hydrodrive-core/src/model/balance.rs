@@ -21,7 +21,7 @@
 //! compression term by composite Gauss–Legendre in p1, on panels 5 % of the absolute pressure
 //! wide, once per stretch of the run with one set of parameters.
 
-use super::fluid::{P_ABS_MIN_PA, P_ATM_PA};
+use super::fluid::{Fluid, P_ABS_MIN_PA, P_ATM_PA};
 use super::{Drive, Mode, State};
 use crate::solver::Segment;
 
@@ -194,6 +194,11 @@ impl Ledger {
 /// fraction of the absolute pressure wide: 1/E changes on the scale of the absolute pressure
 /// (the air's volume goes as 1/pabs^(1/K)), so near p1 = 0 the panels are a few kPa.
 pub fn compliance_integral(drive: &Drive, pa: f64, pb: f64) -> f64 {
+    fluid_compliance_integral(&drive.fluid, pa, pb)
+}
+
+/// [`compliance_integral`] of any fluid.
+pub fn fluid_compliance_integral(fluid: &Fluid, pa: f64, pb: f64) -> f64 {
     let (lo, hi, sign) = if pa < pb {
         (pa, pb, 1.0)
     } else {
@@ -205,7 +210,7 @@ pub fn compliance_integral(drive: &Drive, pa: f64, pb: f64) -> f64 {
         let p_abs = (p + P_ATM_PA).max(P_ABS_MIN_PA);
         let dp = (PANEL_FRACTION * p_abs).min(hi - p);
         for (s, w) in GL3 {
-            sum += w * dp / drive.fluid.bulk_modulus_pa(p + s * dp);
+            sum += w * dp / fluid.bulk_modulus_pa(p + s * dp);
         }
         p += dp;
     }

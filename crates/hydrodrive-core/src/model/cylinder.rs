@@ -319,6 +319,22 @@ impl Element for Cylinder {
         }
     }
 
+    fn reconcile(&self, mode: &mut u8, s: &mut [f64]) {
+        let x = s[0].clamp(0.0, self.stroke_m);
+        let at = if x <= 0.0 {
+            AT_BOTTOM
+        } else if x >= self.stroke_m {
+            AT_TOP
+        } else {
+            FREE
+        };
+        if at != FREE || *mode != FREE {
+            s[1] = 0.0;
+        }
+        s[0] = x;
+        *mode = at;
+    }
+
     fn on_event(&self, index: usize, mode: &mut u8, _: f64, s: &mut [f64]) {
         *mode = match (*mode, index) {
             (FREE, 0) => {

@@ -214,6 +214,11 @@ pub trait Element: Send + Sync + std::fmt::Debug {
     /// Handles its event `index`: switches the mode and may project its states.
     fn on_event(&self, _index: usize, _mode: &mut u8, _t: f64, _s: &mut [f64]) {}
 
+    /// After its parameters changed in the middle of a run: brings its states within the new
+    /// parameters (a piston within a shorter stroke) and its mode in line with them. Modes that
+    /// an event function decides are left to the integrator's check at the instant.
+    fn reconcile(&self, _mode: &mut u8, _s: &mut [f64]) {}
+
     /// The first time after `t` at which its time laws have a kink.
     fn next_breakpoint(&self, _t: f64) -> Option<f64> {
         None

@@ -16,15 +16,17 @@
 //! Discontinuities: none here; the shaft at rest is a mode of the load (load.rs).
 //!
 //! As an element of a circuit (`kind = "motor"`, ports `a` and `b`) the motor carries its shaft
-//! and its load: q = V2/(2π)·ω2 + CL·(p_a − p_b), M2 = V2/(2π)·ηm·(p_a − p_b),
-//! J·dω2/dt = M2 − Mc(t), with the load law and the shaft's modes of load.rs.
+//! and its load: q = V2/(2π)·ω2 + CL·(p_a − p_b) + C2·|ω2|/E·(p_a − p_b),
+//! M2 = V2/(2π)·ηm·(p_a − p_b), J·dω2/dt = M2 − Mc(t), with the load law and the shaft's modes of
+//! load.rs, and its own volume (V2 + V20)/2 compressed at port a: with the paper's coefficients
+//! (CL = (C21 + C22)·kL, b on the tank) it is eqs. (2)/(4) and (7) above.
 
 use super::element::{
     Ctx, Element, ElementChoice, ElementRow, Kind, Quantity, Signal, closed, positive,
 };
 use super::load::{Load, ShaftMode};
 use crate::params::LoadKind;
-use crate::params::units::{CM3_PER_REV, HERTZ, KG_M2, LPM_PER_MPA, NM, NUMBER, SECOND};
+use crate::params::units::{CM3, CM3_PER_REV, HERTZ, KG_M2, LPM_PER_MPA, NM, NUMBER, SECOND};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motor {
@@ -152,6 +154,24 @@ pub static KIND: Kind = Kind {
             "ripple frequency",
             "Frequency of the load's ripple.",
         ),
+        ElementRow::new(
+            "compression_cm3",
+            CM3,
+            0.0,
+            closed(0.0, 1e6),
+            "C2",
+            "compression",
+            "Compression and deformation coefficient: a loss C2·|ω2|/E·Δp, as eq. (4)'s Q24.",
+        ),
+        ElementRow::new(
+            "volume_cm3",
+            CM3,
+            0.0,
+            closed(0.0, 1e6),
+            "(V2 + V20)/2",
+            "volume",
+            "The motor's own volume compressed at port a's pressure.",
+        ),
     ],
     choices: &[ElementChoice {
         field: "load",
@@ -164,7 +184,7 @@ pub static KIND: Kind = Kind {
             motor: Motor {
                 displacement_m3_per_rad: v.si("displacement_cm3"),
                 inactive_volume_m3: 0.0,
-                c2_m3: 0.0,
+                c2_m3: v.si("compression_cm3"),
                 leak_m3_per_s_pa: v.si("leakage_lpm_per_mpa"),
                 flow_over_m3_per_s_pa: 0.0,
                 mech_efficiency: v.si("mech_efficiency"),
@@ -181,6 +201,7 @@ pub static KIND: Kind = Kind {
                 ripple_nm: v.si("load_ripple_nm"),
                 ripple_rad_s: std::f64::consts::TAU * v.si("load_ripple_hz"),
             },
+            volume_m3: v.si("volume_cm3"),
         }))
     },
 };
@@ -191,6 +212,8 @@ pub struct MotorElement {
     /// The flows and torque (leakage a → b in `leak_m3_per_s_pa`).
     pub motor: Motor,
     pub load: Load,
+    /// The volume it adds to port a's node [m³].
+    pub volume_m3: f64,
 }
 
 fn shaft_mode(mode: u8) -> ShaftMode {
@@ -226,9 +249,38 @@ impl Element for MotorElement {
         s[0] = 1.0;
     }
 
-    fn eval(&self, _: &Ctx, mode: u8, t: f64, p: &[f64], s: &[f64], q: &mut [f64], ds: &mut [f64]) {
+    fn reconcile(&self, mode: &mut u8, s: &mut [f64]) {
+        *mode = match self.load.kind {
+            LoadKind::Active => shaft_code(ShaftMode::Turning),
+            LoadKind::Reactive if s[0] <= 0.0 => {
+                s[0] = 0.0;
+                shaft_code(ShaftMode::Stuck)
+            }
+            LoadKind::Reactive => shaft_code(ShaftMode::Turning),
+        };
+    }
+
+    fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
+        c[0] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[0]);
+    }
+
+    fn eval(
+        &self,
+        ctx: &Ctx,
+        mode: u8,
+        t: f64,
+        p: &[f64],
+        s: &[f64],
+        q: &mut [f64],
+        ds: &mut [f64],
+    ) {
         let dp = p[0] - p[1];
-        let flow = self.motor.geometric_flow(s[0]) + self.motor.leakage(p[0], p[1]);
+        let mut flow = self.motor.geometric_flow(s[0]) + self.motor.leakage(p[0], p[1]);
+        if self.motor.c2_m3 > 0.0 {
+            flow += self
+                .motor
+                .compression_flow(s[0], dp, ctx.fluid.bulk_modulus_pa(p[0]));
+        }
         q[0] = flow;
         q[1] = -flow;
         ds[0] = self.load.acceleration(

@@ -14,12 +14,14 @@
 //! Discontinuities: none (the feed ripple's kinks are breakpoints of feed.rs).
 //!
 //! As an element of a circuit (`kind = "pump"`, ports `in` and `out`) the pump is a flow
-//! source: q = Q10·r(t) − CL·(p_out − p_in), its geometric feed with the ripple of feed.rs, less
-//! a leakage back to its inlet. The paper's own drive keeps eqs. (2)/(4) above.
+//! source: q = Q10·r(t) − CL·(p_out − p_in) − C1·ω1/E·(p_out − p_in), its geometric feed with
+//! the ripple of feed.rs, less a leakage back to its inlet and the compression loss of Q14, and
+//! its own volume (V1 + V10)/2 compressed at its outlet: with the paper's coefficients
+//! (CL = (C11 + C12)·kL) it is eqs. (2)/(4) above.
 
 use super::element::{Ctx, Element, ElementRow, Kind, closed, positive};
 use super::feed::FeedRipple;
-use crate::params::units::{LITRE_PER_MIN, LPM_PER_MPA, NUMBER, RAD_PER_S, SECOND};
+use crate::params::units::{CM3, LITRE_PER_MIN, LPM_PER_MPA, NUMBER, RAD_PER_S, SECOND};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pump {
@@ -115,6 +117,33 @@ pub static KIND: Kind = Kind {
             "shift",
             "Shift between the ripple's two half-sines.",
         ),
+        ElementRow::new(
+            "compression_cm3",
+            CM3,
+            0.0,
+            closed(0.0, 1e6),
+            "C1",
+            "compression",
+            "Compression and deformation coefficient: a loss C1·ω1/E·Δp, as eq. (4)'s Q14.",
+        ),
+        ElementRow::new(
+            "shaft_speed_rad_s",
+            RAD_PER_S,
+            125.0,
+            positive(1e5),
+            "ω1",
+            "shaft speed",
+            "The pump shaft's speed: it scales the compression loss.",
+        ),
+        ElementRow::new(
+            "volume_cm3",
+            CM3,
+            0.0,
+            closed(0.0, 1e6),
+            "(V1 + V10)/2",
+            "volume",
+            "The pump's own volume compressed at its outlet's pressure.",
+        ),
     ],
     choices: &[],
     source: true,
@@ -122,6 +151,8 @@ pub static KIND: Kind = Kind {
         Ok(Box::new(PumpElement {
             feed_m3_s: v.si("feed_lpm"),
             leak_m3_per_s_pa: v.si("leakage_lpm_per_mpa"),
+            compression_m3_per_rad: v.si("compression_cm3") * v.si("shaft_speed_rad_s"),
+            volume_m3: v.si("volume_cm3"),
             ripple: FeedRipple::new(
                 v.si("ripple_depth"),
                 v.si("ripple_rad_s"),
@@ -138,13 +169,24 @@ pub struct PumpElement {
     pub feed_m3_s: f64,
     /// Leakage CL [m³/(s·Pa)].
     pub leak_m3_per_s_pa: f64,
+    /// C1·ω1 [m³/s]: the compression loss is this over E, times Δp.
+    pub compression_m3_per_rad: f64,
+    /// The volume it adds to its outlet's node [m³].
+    pub volume_m3: f64,
     pub ripple: FeedRipple,
 }
 
 impl Element for PumpElement {
-    fn eval(&self, _: &Ctx, _: u8, t: f64, p: &[f64], _: &[f64], q: &mut [f64], _: &mut [f64]) {
-        let delivery =
-            self.feed_m3_s * self.ripple.factor(t) - self.leak_m3_per_s_pa * (p[1] - p[0]);
+    fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
+        c[1] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[1]);
+    }
+
+    fn eval(&self, ctx: &Ctx, _: u8, t: f64, p: &[f64], _: &[f64], q: &mut [f64], _: &mut [f64]) {
+        let dp = p[1] - p[0];
+        let mut delivery = self.feed_m3_s * self.ripple.factor(t) - self.leak_m3_per_s_pa * dp;
+        if self.compression_m3_per_rad > 0.0 {
+            delivery -= self.compression_m3_per_rad / ctx.fluid.bulk_modulus_pa(p[1]) * dp;
+        }
         q[0] = delivery;
         q[1] = -delivery;
     }

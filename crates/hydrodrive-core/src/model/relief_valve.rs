@@ -324,6 +324,34 @@ pub static KIND: Kind = Kind {
     },
 };
 
+/// The mode of a spool at travel `x` within `[0, stroke]` with port overlap `overlap`,
+/// projecting `x` (and stopping it) onto a stop it is past.
+pub(crate) fn project_spool(
+    mode: SpoolMode,
+    x: &mut f64,
+    v: &mut f64,
+    overlap_m: f64,
+    stroke_m: f64,
+) -> SpoolMode {
+    if *x <= 0.0 {
+        *x = 0.0;
+        if mode == SpoolMode::Seated || *v <= 0.0 {
+            *v = 0.0;
+            SpoolMode::Seated
+        } else {
+            SpoolMode::Covered
+        }
+    } else if *x >= stroke_m {
+        *x = stroke_m;
+        *v = 0.0;
+        SpoolMode::AtStop
+    } else if *x < overlap_m {
+        SpoolMode::Covered
+    } else {
+        SpoolMode::Open
+    }
+}
+
 fn spool_mode(mode: u8) -> SpoolMode {
     match mode {
         0 => SpoolMode::Seated,
@@ -383,6 +411,19 @@ impl Element for ReliefValve {
 
     fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {
         ReliefValve::events(self, spool_mode(mode), s[0], p[0] - p[1], g)
+    }
+
+    fn reconcile(&self, mode: &mut u8, s: &mut [f64]) {
+        let (mut x, mut v) = (s[0], s[1]);
+        let m = project_spool(
+            spool_mode(*mode),
+            &mut x,
+            &mut v,
+            self.overlap_m,
+            self.stroke_m,
+        );
+        (s[0], s[1]) = (x, v);
+        *mode = spool_code(m);
     }
 
     fn on_event(&self, index: usize, mode: &mut u8, _: f64, s: &mut [f64]) {

@@ -1,8 +1,11 @@
 //! The element library against theory, one test (or a few) per element kind, the shipped
 //! circuits' lessons against what they quote, and the circuit presets' parsing and refusals.
 
+mod books;
+mod changes;
 mod elements;
 mod lines;
+mod paper;
 mod presets;
 mod properties;
 

@@ -4,7 +4,8 @@
 use super::{at, circuit, col, mean, rel};
 use hydrodrive_core::circuit::sim::CircuitSimulation;
 use hydrodrive_core::circuit::{Circuit, CircuitPreset, SHIPPED_CIRCUITS};
-use hydrodrive_core::params::{ParamsError, PresetSource};
+use hydrodrive_core::params::{Params, ParamsError, PresetSource};
+use hydrodrive_core::sim::Simulation;
 
 fn shipped(name: &str) -> CircuitSimulation {
     let preset = PresetSource::find(name)
@@ -228,4 +229,145 @@ fn overrides_reach_every_element_key_and_are_checked() {
     assert!(set("node.p1.volume_l", "2").is_ok());
     let e = set("node.p9.volume_l", "2").expect_err("no such node");
     assert!(e.to_string().contains("p9"), "{e}");
+}
+
+/// One ripple period of the paper's pump (125 rad/s).
+const RIPPLE_S: f64 = std::f64::consts::TAU / 125.0;
+
+/// The mean over ripple periods in `[t0, t1]` of each period's peak-to-peak of `p`.
+fn ripple(t: &[f64], p: &[f64], t0: f64, t1: f64) -> f64 {
+    let periods = ((t1 - t0) / RIPPLE_S).floor() as usize;
+    let swing = |a: f64| {
+        let (lo, hi) = t
+            .iter()
+            .zip(p)
+            .filter(|(t, _)| **t >= a && **t < a + RIPPLE_S)
+            .fold((f64::MAX, f64::MIN), |(lo, hi), (_, p)| {
+                (lo.min(*p), hi.max(*p))
+            });
+        hi - lo
+    };
+    (0..periods)
+        .map(|k| swing(t0 + k as f64 * RIPPLE_S))
+        .sum::<f64>()
+        / periods as f64
+}
+
+/// The first time `w` reaches `level`.
+fn reaches(t: &[f64], w: &[f64], level: f64) -> f64 {
+    t[w.iter().position(|w| *w >= level).expect("reaches")]
+}
+
+/// The time and value of the extreme of `w` in `[t0, t1]`, the largest if `max`.
+fn extreme(t: &[f64], w: &[f64], t0: f64, t1: f64, max: bool) -> (f64, f64) {
+    let sign = if max { 1.0 } else { -1.0 };
+    let (t, w) = t
+        .iter()
+        .zip(w)
+        .filter(|(t, _)| **t >= t0 && **t <= t1)
+        .fold((0.0, f64::MIN), |best, (t, w)| {
+            if sign * w > best.1 {
+                (*t, sign * w)
+            } else {
+                best
+            }
+        });
+    (t, sign * w)
+}
+
+fn accumulator(overrides: &[(&str, &str)]) -> CircuitSimulation {
+    let overrides: Vec<(String, String)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let preset = PresetSource::find("circuit-accumulator")
+        .and_then(|s| s.resolve_circuit(&overrides))
+        .expect("ships");
+    CircuitSimulation::run(Circuit::build(&preset, "circuit-accumulator").expect("builds"))
+        .expect("runs")
+}
+
+/// The accumulator lesson: the ripple from about 25 MPa to under 1, the start-up's peak from 92
+/// to about 31 MPa, half speed at 0.44 s against 0.37 s, the overshoot to about 68 rad/s at
+/// 1.2 s, the swing at D/(2π·√(J·C)) (about 0.7 Hz, the oil's own about 6 Hz, the gas's
+/// compliance about 9 cm³/MPa and nearly seventy times the oil's), the accumulator empty at 1.53 s; and
+/// what its Try list says.
+#[test]
+fn accumulator_lesson_quotes_its_run() {
+    let sim = shipped("circuit-accumulator");
+    let mut params = Params::shipped("paper-160-operating")
+        .expect("ships")
+        .expect("valid");
+    params.run.t_end_s = 3.0;
+    let drive = Simulation::run(params).expect("runs");
+    let d = drive.trace();
+    let t = &sim.trace().t_s;
+    let (p, w) = (col(&sim, "p_p1_mpa"), col(&sim, "n_motor_rpm"));
+
+    let theirs = ripple(&d.t_s, &d.p1_pa, 2.0, 3.0);
+    let ours = ripple(t, p, 2.0, 3.0);
+    assert!(rel(theirs, 25e6) < 0.05, "drive's ripple {theirs}");
+    assert!(ours < 1e6, "ripple {ours}");
+    let peak = sim.peaks()[0].1;
+    assert!(rel(peak, 31e6) < 0.02, "peak {peak}");
+    let relieving = mean(&sim, "p_p1_mpa", 0.3, 0.9);
+    assert!(
+        peak > relieving && peak < 1.2 * relieving,
+        "{peak} {relieving}"
+    );
+    assert!(rel(drive.peak_p1().1, 92e6) < 0.01, "{:?}", drive.peak_p1());
+    let half = reaches(t, w, 30.0);
+    let theirs_half = reaches(&d.t_s, &d.omega2_rad_s, 30.0);
+    assert!((half - 0.44).abs() < 0.01 && (theirs_half - 0.37).abs() < 0.01);
+    let (t_max, w_max) = extreme(t, w, 0.5, 2.0, true);
+    assert!(
+        rel(w_max, 68.0) < 0.01 && (t_max - 1.2).abs() < 0.05,
+        "{w_max} at {t_max}"
+    );
+    let (t_min, _) = extreme(t, w, t_max, 3.0, false);
+    let swing_hz = 0.5 / (t_min - t_max);
+
+    // The swing against the oscillator of the gas's (and the oil's) compliance and the motor's
+    // inertia seen from the line.
+    let c = sim.circuit();
+    let p_mean = mean(&sim, "p_p1_mpa", 1.0, 3.0);
+    let (p0, v0, n) = (12e6, 0.25e-3, 1.4);
+    let gas = v0 * (p0 / p_mean).powf(1.0 / n) / (n * p_mean);
+    let oil_volume = 0.11e-3 + 51.9e-6 + 104e-6;
+    let oil = oil_volume / c.fluid.bulk_modulus_pa(p_mean);
+    let (d_rad, j) = (160e-6 / std::f64::consts::TAU, 3.6);
+    let f = |compliance: f64| d_rad / (std::f64::consts::TAU * (j * compliance).sqrt());
+    assert!(rel(gas * 1e12, 9.0) < 0.05, "{} cm³/MPa", gas * 1e12);
+    assert!(rel(gas / oil, 67.0) < 0.05, "{}", gas / oil);
+    assert!(rel(f(gas + oil), 0.7) < 0.05, "{} Hz", f(gas + oil));
+    assert!(rel(f(oil), 5.7) < 0.05, "{} Hz", f(oil));
+    assert!(rel(swing_hz, f(gas + oil)) < 0.15, "swing {swing_hz} Hz");
+
+    let empties: Vec<f64> = sim
+        .mode_changes()
+        .iter()
+        .filter(|m| c.elements[m.element].id == "acc" && m.what == "empty")
+        .map(|m| m.t_s)
+        .collect();
+    assert!((empties[0] - 1.53).abs() < 0.005, "{empties:?}");
+    assert!(empties.iter().all(|t| *t < 1.65), "{empties:?}");
+
+    // Try: a litre of gas swings slower and deeper; 8 MPa never empties; a 2 mm inlet lets
+    // some of the ripple through.
+    let big = accumulator(&[("acc.volume_l", "1")]);
+    let (bt, bw) = (&big.trace().t_s, col(&big, "n_motor_rpm"));
+    let (bt_max, bw_max) = extreme(bt, bw, 0.5, 2.5, true);
+    let (bt_min, bw_min) = extreme(bt, bw, bt_max, 3.0, false);
+    let (_, w_min) = extreme(t, w, t_max, 3.0, false);
+    assert!(bt_min - bt_max > t_min - t_max, "{bt_max} {bt_min}");
+    assert!(bw_max - bw_min > w_max - w_min, "{bw_max} {bw_min}");
+    let low = accumulator(&[("acc.precharge_mpa", "8")]);
+    assert!(
+        !low.mode_changes().iter().any(|m| m.what == "empty"),
+        "{:?}",
+        low.mode_changes()
+    );
+    let narrow = accumulator(&[("acc.inlet_diameter_mm", "2")]);
+    let through = ripple(&narrow.trace().t_s, col(&narrow, "p_p1_mpa"), 2.0, 3.0);
+    assert!(through > 2.0 * ours && through < theirs, "{through}");
 }

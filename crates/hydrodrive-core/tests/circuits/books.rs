@@ -1,0 +1,92 @@
+//! A circuit's volume books: every node's balance of what its elements' ports brought in
+//! against what its compliance took up, within what the solver and the samples' quadrature
+//! leave; and one port's volume against the geometry that moved it.
+
+use super::{col, rel};
+use hydrodrive_core::circuit::sim::CircuitSimulation;
+use hydrodrive_core::circuit::{Circuit, SHIPPED_CIRCUITS};
+use hydrodrive_core::params::PresetSource;
+
+fn run(name: &str, sets: &[(&str, &str)]) -> CircuitSimulation {
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let preset = PresetSource::find(name)
+        .and_then(|s| s.resolve_circuit(&sets))
+        .expect("ships");
+    CircuitSimulation::run(Circuit::build(&preset, name).expect("builds")).expect("runs")
+}
+
+/// The books' accuracy as shipped: every node of every shipped circuit balances within 2e-3 of
+/// the volume that crossed it (measured at most 1.4e-3, at meter-in's pb, which empties to
+/// vacuum where the air makes the fluid soft; 1.2e-4 elsewhere).
+#[test]
+fn every_node_of_every_shipped_circuit_balances() {
+    for (name, _) in SHIPPED_CIRCUITS {
+        let sim = run(name, &[]);
+        for (node, v) in sim.circuit().nodes.iter().zip(sim.volumes()) {
+            assert!(v.turnover_m3() > 0.0, "{name} {}", node.name);
+            assert!(
+                v.residual_m3().abs() < 2e-3 * v.turnover_m3(),
+                "{name} {}: {} of {}",
+                node.name,
+                v.residual_m3(),
+                v.turnover_m3()
+            );
+        }
+    }
+}
+
+/// What the residual is made of: the samples' trapezoids (a quarter of the interval, at least a
+/// quarter of the residual: second order) and the solver's error (a hundredth of the tolerance,
+/// at least a twentieth of the residual, where the quadrature's part is small).
+#[test]
+fn the_residual_falls_with_the_sampling_and_with_the_tolerance() {
+    let residual = |sim: &CircuitSimulation, node: &str| {
+        let k = sim.circuit().node(node).expect("a node");
+        (sim.volumes()[k].residual_m3() / sim.volumes()[k].turnover_m3()).abs()
+    };
+    let coarse = run("circuit-water-hammer", &[("run.sample_interval_s", "1e-3")]);
+    let fine = run(
+        "circuit-water-hammer",
+        &[("run.sample_interval_s", "2.5e-4")],
+    );
+    assert!(
+        residual(&fine, "p2") < 0.25 * residual(&coarse, "p2"),
+        "{} {}",
+        residual(&fine, "p2"),
+        residual(&coarse, "p2")
+    );
+    let fine = [("run.sample_interval_s", "6.25e-5")];
+    let loose = run("circuit-meter-in", &[fine[0], ("run.rel_tol", "1e-5")]);
+    let tight = run("circuit-meter-in", &[fine[0], ("run.rel_tol", "1e-7")]);
+    assert!(
+        residual(&tight, "pb") < 0.05 * residual(&loose, "pb"),
+        "{} {}",
+        residual(&tight, "pb"),
+        residual(&loose, "pb")
+    );
+}
+
+/// The lift's cap side took in what the piston swept, A·Δx: its port's volume in the books
+/// against the piston's travel (no leakage across the piston in this circuit).
+#[test]
+fn a_cylinders_port_took_what_its_piston_swept() {
+    let sim = run("circuit-cylinder", &[]);
+    let c = sim.circuit();
+    let pa = c.node("pa").expect("a node");
+    let lift = c.element("lift").expect("an element");
+    let books = &sim.volumes()[pa];
+    let taken = -books
+        .ports
+        .iter()
+        .zip(&books.into_m3)
+        .find(|((e, j), _)| *e == lift && *j == 0)
+        .map(|(_, v)| *v)
+        .expect("the lift's port a on pa");
+    let x = col(&sim, "x_lift_mm");
+    let area = std::f64::consts::PI / 4.0 * 0.063_f64.powi(2);
+    let swept = area * (x[x.len() - 1] - x[0]);
+    assert!(rel(taken, swept) < 1e-3, "{taken} against {swept}");
+}

@@ -1,0 +1,120 @@
+//! A circuit's values changed in the middle of a run (`CircuitSimulation::set_circuit`, the
+//! CLI's `--change`): the run goes on from where it was, reaches what the changed circuit
+//! reaches, brings states within the new parameters, and refuses a change of the states.
+
+use super::{at, col, mean, rel};
+use hydrodrive_core::circuit::Circuit;
+use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation};
+use hydrodrive_core::params::PresetSource;
+
+fn build(name: &str, sets: &[(&str, &str)]) -> Circuit {
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let preset = PresetSource::find(name)
+        .and_then(|s| s.resolve_circuit(&sets))
+        .expect("ships");
+    Circuit::build(&preset, name).expect("builds")
+}
+
+/// The meter-in throttle half shut at 1 s: before, the run is the unchanged one's; after, the
+/// piston settles at the speed of a run with the throttle half shut from the start, half the
+/// speed of the open one.
+#[test]
+fn a_throttle_turned_mid_run_reaches_the_speed_of_that_throttle() {
+    let whole = CircuitSimulation::run(build("circuit-meter-in", &[])).expect("runs");
+    let half = CircuitSimulation::run(build("circuit-meter-in", &[("meter.opening_pct", "50")]))
+        .expect("runs");
+    let mut turned = CircuitSimulation::new(build("circuit-meter-in", &[])).expect("starts");
+    turned.step_to(1.0).expect("runs");
+    turned
+        .set_circuit(
+            build("circuit-meter-in", &[("meter.opening_pct", "50")]),
+            "meter.opening_pct",
+        )
+        .expect("same circuit");
+    turned.run_to_end().expect("runs");
+    assert_eq!(turned.trace().t_s.len(), whole.trace().t_s.len());
+
+    let before = at(&whole, 0.9);
+    assert_eq!(
+        col(&turned, "v_ram_m_s")[..before],
+        col(&whole, "v_ram_m_s")[..before]
+    );
+    let (v_half, v_turned, v_whole) = (
+        mean(&half, "v_ram_m_s", 2.0, 2.8),
+        mean(&turned, "v_ram_m_s", 2.0, 2.8),
+        mean(&whole, "v_ram_m_s", 0.5, 0.9),
+    );
+    assert!(rel(v_turned, v_half) < 0.01, "{v_turned} against {v_half}");
+    // The relief valve holds p1 and the load holds the cap side: the same drop over half the
+    // area passes half the flow.
+    assert!(
+        rel(v_half / v_whole, 0.5) < 0.02,
+        "{v_half} against {v_whole}"
+    );
+    assert!(turned.stats().steps > 0);
+}
+
+/// The lift's stroke cut to 100 mm while the piston is past it: the piston is put at its new
+/// top and held there, and stays within the stroke to the end.
+#[test]
+fn a_shorter_stroke_mid_run_puts_the_piston_at_its_new_stop() {
+    let mut sim = CircuitSimulation::new(build("circuit-cylinder", &[])).expect("starts");
+    let mut t = 0.5;
+    loop {
+        sim.step_to(t).expect("runs");
+        if col(&sim, "x_lift_mm").last().copied().unwrap_or(0.0) > 0.12 || t > 5.0 {
+            break;
+        }
+        t += 0.1;
+    }
+    let (_, y) = sim.now();
+    let lift = sim.circuit().element("lift").expect("an element");
+    let offset = sim.circuit().elements[lift].offset;
+    assert!(y[offset] > 0.12, "the piston at {} m", y[offset]);
+    sim.set_circuit(
+        build("circuit-cylinder", &[("lift.stroke_mm", "100")]),
+        "lift.stroke_mm",
+    )
+    .expect("same circuit");
+    let (mode, y) = sim.now();
+    assert!((y[offset] - 0.1).abs() < 1e-12, "{}", y[offset]);
+    assert_eq!(
+        sim.circuit().elements[lift].model.mode_name(mode.0[lift]),
+        "at the top stop"
+    );
+    sim.run_to_end().expect("runs");
+    let x = col(&sim, "x_lift_mm");
+    assert!(
+        x[at(&sim, t) + 1..].iter().all(|x| *x <= 0.1 + 1e-9),
+        "past the stop"
+    );
+}
+
+/// A line's segments are states: changing them mid-run is refused, naming the change.
+#[test]
+fn a_change_of_the_states_is_refused() {
+    let mut sim = CircuitSimulation::new(build("circuit-water-hammer", &[])).expect("starts");
+    sim.step_to(0.1).expect("runs");
+    let e = sim
+        .set_circuit(
+            build("circuit-water-hammer", &[("pipe.segments", "8")]),
+            "pipe.segments",
+        )
+        .expect_err("other states");
+    assert!(matches!(e, CircuitError::Structure(_)));
+    assert!(
+        e.to_string().starts_with("pipe.segments: it changes"),
+        "{e}"
+    );
+    let e = sim
+        .set_circuit(
+            build("circuit-water-hammer", &[("run.rel_tol", "1e-6")]),
+            "run.rel_tol",
+        )
+        .expect_err("other run settings");
+    assert!(matches!(e, CircuitError::Structure(_)));
+    sim.run_to_end().expect("the run goes on unchanged");
+}
