@@ -86,8 +86,10 @@ where
     pub fn jacobian(&self, t: f64, y: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         self.jac_evals.set(self.jac_evals.get() + 1);
         let mode = self.mode.get();
-        if let Some((jac, _f_t)) = OdeSystem::<N>::jacobian(&self.drive, mode, &self.forcing(t), y)
-        {
+        // The drive's analytic Jacobian does not read the right-hand side it is given.
+        let (mut jac, mut f_t) = (SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros());
+        let (at, unread) = (self.forcing(t), SVector::<f64, N>::zeros());
+        if OdeSystem::<N>::jacobian(&self.drive, mode, &at, y, &unread, &mut jac, &mut f_t) {
             return jac;
         }
         let f0 = self.rhs(t, y);

@@ -325,7 +325,10 @@ impl Simulation {
 }
 
 /// The integrator, sized to the drive's valve: four states for the direct valve (with its
-/// analytic Jacobian), seven for the pilot-operated one. Its segments keep that size.
+/// analytic Jacobian), seven for the pilot-operated one. Its segments keep that size. One per
+/// simulation, held in place: the pilot's larger variant costs a kilobyte once, where a box
+/// would cost an indirection on every step.
+#[allow(clippy::large_enum_variant)]
 enum Integ {
     Direct(Integrator<4, Mode, Forcing>),
     Pilot(Integrator<NSTATE, Mode, Forcing>),

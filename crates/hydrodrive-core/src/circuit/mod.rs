@@ -104,6 +104,8 @@ pub struct Circuit {
     rows_of: Vec<Vec<usize>>,
     /// The Jacobian's lower and upper bandwidths in this layout.
     bandwidth: (usize, usize),
+    /// The elements whose laws depend on time itself, in element order.
+    timed: Vec<usize>,
 }
 
 /// One output column of a circuit's trace.
@@ -231,6 +233,12 @@ impl Circuit {
                     upper.max(col.saturating_sub(row)),
                 )
             });
+        let placed_timed = placed
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.model.time_dependent())
+            .map(|(i, _)| i)
+            .collect();
         let me = Self {
             preset: preset.clone(),
             fluid,
@@ -242,6 +250,7 @@ impl Circuit {
             groups,
             rows_of,
             bandwidth,
+            timed: placed_timed,
         };
         let (mode, y) = me.initial();
         for (k, n) in me.nodes.iter().enumerate() {
@@ -464,6 +473,55 @@ impl Circuit {
                 if let Some(k) = port {
                     c_out[*k] += c;
                 }
+            }
+        }
+    }
+
+    /// ∂f/∂t at `(t, y)` in `mode` into `out`, by a forward difference of the elements whose
+    /// laws depend on time ([`Element::time_dependent`]) alone; zero if none does.
+    fn time_slope_into(&self, mode: &CircuitMode, t: f64, y: &[f64], out: &mut [f64]) {
+        if self.timed.is_empty() {
+            return;
+        }
+        let dt = f64::EPSILON.sqrt() * t.abs().max(1e-3);
+        let ctx = self.ctx();
+        let mut inflow = [0.0; MAX_STATES];
+        let mut touched = false;
+        for &i in &self.timed {
+            let e = &self.elements[i];
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let s = &y[e.offset..e.offset + e.states];
+            let (mut q0, mut q1) = ([0.0; MAX_PORTS], [0.0; MAX_PORTS]);
+            let (mut d0, mut d1) = ([0.0; MAX_STATES], [0.0; MAX_STATES]);
+            let m = mode.0[i];
+            e.model
+                .eval(&ctx, m, t, &p[..np], s, &mut q0[..np], &mut d0[..e.states]);
+            e.model.eval(
+                &ctx,
+                m,
+                t + dt,
+                &p[..np],
+                s,
+                &mut q1[..np],
+                &mut d1[..e.states],
+            );
+            for j in 0..e.states {
+                out[e.offset + j] = (d1[j] - d0[j]) / dt;
+            }
+            for (port, (a, b)) in e.ports[..np].iter().zip(q0.iter().zip(&q1)) {
+                if let Some(k) = port {
+                    inflow[*k] -= b - a;
+                    touched = true;
+                }
+            }
+        }
+        if touched {
+            let mut c = [0.0; MAX_STATES];
+            let c = &mut c[..self.nodes.len()];
+            self.compliances_into(mode, y, c);
+            for (k, n) in self.nodes.iter().enumerate() {
+                out[n.state] = inflow[k] / c[k] / dt;
             }
         }
     }
@@ -695,10 +753,13 @@ impl<const N: usize> OdeSystem<N> for Circuit {
         mode: CircuitMode,
         t: &f64,
         y: &SVector<f64, N>,
-    ) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
+        f0: &SVector<f64, N>,
+        jac: &mut SMatrix<f64, N, N>,
+        f_t: &mut SVector<f64, N>,
+    ) -> bool {
+        // Only the entries of `rows_of` are written: the others are structurally zero, and
+        // zero in `jac` from its start.
         let sqrt_eps = f64::EPSILON.sqrt();
-        let f0 = OdeSystem::<N>::rhs(self, mode, t, y);
-        let mut jac = SMatrix::<f64, N, N>::zeros();
         for group in &self.groups {
             let mut yp = *y;
             for &j in group {
@@ -712,9 +773,9 @@ impl<const N: usize> OdeSystem<N> for Circuit {
                 }
             }
         }
-        let dt = sqrt_eps * t.abs().max(1e-3);
-        let f_t = (OdeSystem::<N>::rhs(self, mode, &(t + dt), y) - f0) / dt;
-        Some((jac, f_t))
+        f_t.fill(0.0);
+        self.time_slope_into(&mode, *t, y.as_slice(), f_t.as_mut_slice());
+        true
     }
 
     fn dimension(&self) -> usize {

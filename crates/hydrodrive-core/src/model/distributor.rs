@@ -243,6 +243,10 @@ impl Distributor {
 }
 
 impl Element for Distributor {
+    fn time_dependent(&self) -> bool {
+        (self.from - self.to).abs() > 0.0
+    }
+
     fn eval(&self, _: &Ctx, _: u8, t: f64, p: &[f64], _: &[f64], q: &mut [f64], _: &mut [f64]) {
         let (pp, pt, pa, pb) = (p[0], p[1], p[2], p[3]);
         let (plus, minus, centre) = self.openings(t);

@@ -219,6 +219,12 @@ pub trait Element: Send + Sync + std::fmt::Debug {
     /// an event function decides are left to the integrator's check at the instant.
     fn reconcile(&self, _mode: &mut u8, _s: &mut [f64]) {}
 
+    /// Whether its flows or rates depend on time itself (a time law: a feed ripple, a spool
+    /// moved on a schedule, a load law), so that ∂f/∂t takes its differences only.
+    fn time_dependent(&self) -> bool {
+        false
+    }
+
     /// The first time after `t` at which its time laws have a kink.
     fn next_breakpoint(&self, _t: f64) -> Option<f64> {
         None

@@ -708,9 +708,13 @@ impl OdeSystem<4> for Drive {
         mode: Mode,
         at: &Forcing,
         y: &Vector4<f64>,
-    ) -> Option<(Matrix4<f64>, Vector4<f64>)> {
+        _f: &Vector4<f64>,
+        jac: &mut Matrix4<f64>,
+        f_t: &mut Vector4<f64>,
+    ) -> bool {
         debug_assert!(self.pilot.is_none(), "a pilot valve needs all seven states");
-        Some(self.jacobian_direct(mode, at, &pad(y)))
+        (*jac, *f_t) = self.jacobian_direct(mode, at, &pad(y));
+        true
     }
 
     fn scale(&self) -> Vector4<f64> {
@@ -798,8 +802,12 @@ mod tests {
                     shaft,
                 };
                 let t = 0.0123;
-                let (jac, f_t) =
-                    OdeSystem::<4>::jacobian(&drive, mode, &drive.forcing(t), y).expect("analytic");
+                let at = drive.forcing(t);
+                let f = OdeSystem::<4>::rhs(&drive, mode, &at, y);
+                let (mut jac, mut f_t) = (Matrix4::zeros(), Vector4::zeros());
+                assert!(OdeSystem::<4>::jacobian(
+                    &drive, mode, &at, y, &f, &mut jac, &mut f_t
+                ));
                 let scale = [1e3, 1e-4, 1e-8, 1e-6];
                 for j in 0..4 {
                     let mut yp = *y;

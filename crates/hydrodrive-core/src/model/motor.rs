@@ -249,6 +249,10 @@ impl Element for MotorElement {
         s[0] = 1.0;
     }
 
+    fn time_dependent(&self) -> bool {
+        self.load.rise_time_s > 0.0 || self.load.ripple_nm > 0.0
+    }
+
     fn reconcile(&self, mode: &mut u8, s: &mut [f64]) {
         *mode = match self.load.kind {
             LoadKind::Active => shaft_code(ShaftMode::Turning),

@@ -153,6 +153,7 @@ pub static KIND: Kind = Kind {
             leak_m3_per_s_pa: v.si("leakage_lpm_per_mpa"),
             compression_m3_per_rad: v.si("compression_cm3") * v.si("shaft_speed_rad_s"),
             volume_m3: v.si("volume_cm3"),
+            rippled: v.si("ripple_depth") > 0.0,
             ripple: FeedRipple::new(
                 v.si("ripple_depth"),
                 v.si("ripple_rad_s"),
@@ -173,10 +174,16 @@ pub struct PumpElement {
     pub compression_m3_per_rad: f64,
     /// The volume it adds to its outlet's node [m³].
     pub volume_m3: f64,
+    /// Whether the feed ripples (its depth above zero): the feed is then a law of time.
+    pub rippled: bool,
     pub ripple: FeedRipple,
 }
 
 impl Element for PumpElement {
+    fn time_dependent(&self) -> bool {
+        self.rippled
+    }
+
     fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
         c[1] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[1]);
     }

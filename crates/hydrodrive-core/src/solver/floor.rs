@@ -32,8 +32,18 @@ impl OdeSystem<4> for Free {
         self.slope
     }
 
-    fn jacobian(&self, _: (), _: &(), _: &Vector4<f64>) -> Option<(Matrix4<f64>, Vector4<f64>)> {
-        Some((Matrix4::zeros(), Vector4::zeros()))
+    fn jacobian(
+        &self,
+        _: (),
+        _: &(),
+        _: &Vector4<f64>,
+        _: &Vector4<f64>,
+        jac: &mut Matrix4<f64>,
+        f_t: &mut Vector4<f64>,
+    ) -> bool {
+        *jac = Matrix4::zeros();
+        *f_t = Vector4::zeros();
+        true
     }
 
     fn scale(&self) -> Vector4<f64> {

@@ -19,6 +19,98 @@ pub struct Lu<const N: usize> {
 }
 
 impl<const N: usize> Lu<N> {
+    /// The factors of the identity: a workspace for [`Self::refactor_banded`].
+    pub fn identity() -> Self {
+        let mut lu = [[0.0; N]; N];
+        for (i, row) in lu.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        let mut perm = [0; N];
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        Self {
+            lu,
+            perm,
+            n: N,
+            band: None,
+        }
+    }
+
+    /// Factorises `shift·I − jac` in place as a band matrix of `lower` and `upper` bandwidths
+    /// in its leading `n × n` block, with partial pivoting within the band (LAPACK's `dgbtf2`:
+    /// the multipliers stay where they were computed, the row swaps are replayed on the
+    /// right-hand side); past the block the matrix is its diagonal. Only the band, with the
+    /// room pivoting fills, and the padding's diagonal are read and written: nothing of size
+    /// N × N is built, copied or cleared, and a workspace from an earlier factorisation gives
+    /// the same factors as a fresh one. `false` if it is singular.
+    pub fn refactor_banded(
+        &mut self,
+        jac: &SMatrix<f64, N, N>,
+        shift: f64,
+        n: usize,
+        lower: usize,
+        upper: usize,
+    ) -> bool {
+        let n = n.min(N);
+        let width = lower + upper + 1;
+        let a = &mut self.lu;
+        for (i, row) in a.iter_mut().enumerate().take(n) {
+            let first = i.saturating_sub(lower);
+            let band_end = (i + upper + 1).min(n);
+            for (j, x) in row.iter_mut().enumerate().take(band_end).skip(first) {
+                let d = if i == j { shift } else { 0.0 };
+                *x = d - jac[(i, j)];
+            }
+            // The fill that row swaps can bring: zero, as in the full matrix.
+            for x in row
+                .iter_mut()
+                .take((i + lower + upper + 1).min(n))
+                .skip(band_end)
+            {
+                *x = 0.0;
+            }
+        }
+        for (i, row) in a.iter_mut().enumerate().skip(n) {
+            row[i] = shift - jac[(i, i)];
+        }
+        for k in 0..n {
+            let last = (k + lower).min(n - 1);
+            let mut piv = k;
+            for i in k + 1..=last {
+                if a[i][k].abs() > a[piv][k].abs() {
+                    piv = i;
+                }
+            }
+            if a[piv][k] == 0.0 || !a[piv][k].is_finite() {
+                return false;
+            }
+            self.perm[k] = piv;
+            let end = (k + width).min(n);
+            if piv != k {
+                let (upper_rows, lower_rows) = a.split_at_mut(piv);
+                upper_rows[k][k..end].swap_with_slice(&mut lower_rows[0][k..end]);
+            }
+            let pivot_row = a[k];
+            let inv = 1.0 / pivot_row[k];
+            for row in a[k + 1..=last].iter_mut() {
+                let l = row[k] * inv;
+                row[k] = l;
+                for (x, p) in row[k + 1..end].iter_mut().zip(&pivot_row[k + 1..end]) {
+                    *x -= l * p;
+                }
+            }
+        }
+        for (i, row) in a.iter().enumerate().skip(n) {
+            if row[i] == 0.0 || !row[i].is_finite() {
+                return false;
+            }
+        }
+        self.n = n;
+        self.band = Some((lower, width));
+        true
+    }
+
     /// Factorises the leading `n × n` block of `m`, whose other rows and columns are zero but
     /// for the diagonal (a system padded to a fixed size); `None` if it is singular.
     #[inline(always)]
@@ -68,60 +160,6 @@ impl<const N: usize> Lu<N> {
             perm,
             n,
             band: None,
-        })
-    }
-
-    /// Factorises the leading `n × n` block of `m` as a band matrix of `lower` and `upper`
-    /// bandwidths, with partial pivoting within the band (LAPACK's `dgbtf2`: the multipliers
-    /// stay where they were computed, the row swaps are replayed on the right-hand side). The
-    /// other rows and columns are zero but for the diagonal; `None` if it is singular.
-    pub fn banded(m: SMatrix<f64, N, N>, n: usize, lower: usize, upper: usize) -> Option<Self> {
-        let n = n.min(N);
-        let mut a = [[0.0; N]; N];
-        for (i, row) in a.iter_mut().enumerate() {
-            for (j, x) in row.iter_mut().enumerate() {
-                *x = m[(i, j)];
-            }
-        }
-        let width = lower + upper + 1;
-        let mut perm = [0; N];
-        for k in 0..n {
-            let last = (k + lower).min(n - 1);
-            let mut piv = k;
-            for i in k + 1..=last {
-                if a[i][k].abs() > a[piv][k].abs() {
-                    piv = i;
-                }
-            }
-            if a[piv][k] == 0.0 || !a[piv][k].is_finite() {
-                return None;
-            }
-            perm[k] = piv;
-            let end = (k + width).min(n);
-            if piv != k {
-                let (upper_rows, lower_rows) = a.split_at_mut(piv);
-                upper_rows[k][k..end].swap_with_slice(&mut lower_rows[0][k..end]);
-            }
-            let pivot_row = a[k];
-            let inv = 1.0 / pivot_row[k];
-            for row in a[k + 1..=last].iter_mut() {
-                let l = row[k] * inv;
-                row[k] = l;
-                for (x, p) in row[k + 1..end].iter_mut().zip(&pivot_row[k + 1..end]) {
-                    *x -= l * p;
-                }
-            }
-        }
-        for (i, row) in a.iter().enumerate().skip(n) {
-            if row[i] == 0.0 || !row[i].is_finite() {
-                return None;
-            }
-        }
-        Some(Self {
-            lu: a,
-            perm,
-            n,
-            band: Some((lower, width)),
         })
     }
 
@@ -241,12 +279,27 @@ mod tests {
         m[(7, 7)] = 5.0;
         let b =
             nalgebra::SVector::<f64, 8>::from_fn(|i, _| if i < n { 1.0 + i as f64 } else { 0.0 });
-        let band = Lu::banded(m, n, 1, 1).expect("regular").solve(&b);
+        let mut fresh = Lu::identity();
+        assert!(fresh.refactor_banded(&(-m), 0.0, n, 1, 1));
+        let band = fresh.solve(&b);
         let full = Lu::leading(m, n).expect("regular").solve(&b);
         assert!(
             (band - full).norm() < 1e-12 * full.norm(),
             "{band} against {full}"
         );
         assert!((m * band - b).norm() < 1e-12 * b.norm());
+        // A workspace that held other factors (a full matrix, other pivots) first: the same
+        // factors to the bit.
+        let mut used = Lu::identity();
+        let other = nalgebra::SMatrix::<f64, 8, 8>::from_fn(|i, j| 1.0 + (i * 8 + j) as f64 % 7.0);
+        assert!(used.refactor_banded(&other, 50.0, n, 1, 1));
+        assert!(used.refactor_banded(&(-m), 0.0, n, 1, 1));
+        assert_eq!(used.solve(&b), band);
+        // The shift is the iteration matrix's: shift·I − J.
+        let mut shifted = Lu::identity();
+        assert!(shifted.refactor_banded(&(nalgebra::SMatrix::identity() * 2.0 - m), 2.0, n, 1, 1));
+        assert!((shifted.solve(&b) - band).norm() < 1e-12 * band.norm());
+        let singular = nalgebra::SMatrix::<f64, 8, 8>::zeros();
+        assert!(!Lu::identity().refactor_banded(&singular, 0.0, n, 1, 1));
     }
 }

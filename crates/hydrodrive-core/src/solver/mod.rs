@@ -57,16 +57,22 @@ pub trait OdeSystem<const N: usize> {
     /// breakpoints and in `y`.
     fn rhs(&self, mode: Self::Mode, at: &Self::Forcing, y: &SVector<f64, N>) -> SVector<f64, N>;
 
-    /// The Jacobian `∂f/∂y` and the time derivative `∂f/∂t` under the forcing `at`, where the
-    /// system can give them exactly; `None` (the default) makes the integrator use forward
+    /// The Jacobian `∂f/∂y` into `jac` and the time derivative `∂f/∂t` into `f_t` under the
+    /// forcing `at`, where the system can give them (exactly, or by differences of its own that
+    /// know its structure; `f` is the right-hand side at `(at, y)`, already evaluated). `jac`
+    /// holds the last step's values, zero at first: a system may write only the entries its
+    /// structure lets be non-zero. `false` (the default) makes the integrator use forward
     /// differences.
     fn jacobian(
         &self,
         _mode: Self::Mode,
         _at: &Self::Forcing,
         _y: &SVector<f64, N>,
-    ) -> Option<(SMatrix<f64, N, N>, SVector<f64, N>)> {
-        None
+        _f: &SVector<f64, N>,
+        _jac: &mut SMatrix<f64, N, N>,
+        _f_t: &mut SVector<f64, N>,
+    ) -> bool {
+        false
     }
 
     /// Absolute size of each component, so that the absolute tolerance is `rtol * scale`.

@@ -78,6 +78,10 @@ pub struct Integrator<const N: usize, M, F> {
     stats: Stats,
     /// The last accepted step and its error, for the predictive controller.
     last_accepted: Option<(f64, f64)>,
+    /// The step's linearisation and, for a band system, the iteration matrix's factors: kept
+    /// here, written in place each step (a padded circuit's are kilobytes).
+    lin: Linearisation<N>,
+    lu: Lu<N>,
 }
 
 /// The iteration matrix's pieces at the step's start.
@@ -111,6 +115,11 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
             opts,
             stats: Stats::default(),
             last_accepted: None,
+            lin: Linearisation {
+                jac: SMatrix::zeros(),
+                f_t: SVector::zeros(),
+            },
+            lu: Lu::identity(),
         };
         me.restart(sys)?;
         Ok(me)
@@ -195,16 +204,16 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         Ok(())
     }
 
-    fn linearise<S>(&mut self, sys: &S) -> Linearisation<N>
+    fn linearise<S>(&mut self, sys: &S)
     where
         S: OdeSystem<N, Mode = M, Forcing = F>,
     {
         self.stats.jacobians += 1;
-        if let Some((jac, f_t)) = sys.jacobian(self.mode, &self.at, &self.y) {
-            return Linearisation { jac, f_t };
+        let Linearisation { jac, f_t } = &mut self.lin;
+        if sys.jacobian(self.mode, &self.at, &self.y, &self.f, jac, f_t) {
+            return;
         }
         let sqrt_eps = f64::EPSILON.sqrt();
-        let mut jac = SMatrix::<f64, N, N>::zeros();
         let scale = sys.scale();
         let n = sys.dimension();
         for j in 0..n {
@@ -213,36 +222,42 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
             yp[j] += delta;
             let fp = sys.rhs(self.mode, &self.at, &yp);
             let dj = (fp - self.f) / (yp[j] - self.y[j]);
-            jac.set_column(j, &dj);
+            self.lin.jac.set_column(j, &dj);
         }
         let dt = sqrt_eps * self.t.abs().max(1e-3);
-        let f_t = (sys.rhs(self.mode, &sys.forcing(self.t + dt), &self.y) - self.f) / dt;
+        self.lin.f_t = (sys.rhs(self.mode, &sys.forcing(self.t + dt), &self.y) - self.f) / dt;
         self.stats.rhs_evals += n as u64 + 1;
-        Linearisation { jac, f_t }
     }
 
     /// One Rosenbrock step of size `h` from the current point: the new state, its weighted
     /// RMS error (≤ 1 passes) and the forcing at `t + h`.
-    fn attempt<S>(
-        &mut self,
-        sys: &S,
-        lin: &Linearisation<N>,
-        h: f64,
-    ) -> Option<(SVector<f64, N>, f64, F)>
+    fn attempt<S>(&mut self, sys: &S, h: f64) -> Option<(SVector<f64, N>, f64, F)>
     where
         S: OdeSystem<N, Mode = M, Forcing = F>,
     {
-        let w = SMatrix::<f64, N, N>::identity() / (GAMMA * h) - lin.jac;
+        let lin = &self.lin;
         let n = sys.dimension();
         // A system of full size takes the factorisation with its bound known at compile time
-        // (unrolled for the drive's 4 × 4); a padded one works on its leading block only.
+        // (unrolled for the drive's 4 × 4); a padded one works on its leading block only, a
+        // band one in place on its band.
         let (lower, upper) = sys.bandwidth();
-        let lu = if n == N {
-            Lu::leading(w, N)?
-        } else if lower + upper + 1 < n {
-            Lu::banded(w, n, lower, upper)?
+        let full;
+        let lu = if lower + upper + 1 < n && n < N {
+            if !self
+                .lu
+                .refactor_banded(&lin.jac, 1.0 / (GAMMA * h), n, lower, upper)
+            {
+                return None;
+            }
+            &self.lu
         } else {
-            Lu::leading(w, n)?
+            let w = SMatrix::<f64, N, N>::identity() / (GAMMA * h) - lin.jac;
+            full = if n == N {
+                Lu::leading(w, N)?
+            } else {
+                Lu::leading(w, n)?
+            };
+            &full
         };
         let (t, y, m) = (self.t, self.y, self.mode);
         let ft = lin.f_t * h;
@@ -303,7 +318,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
             Some(tb) if tb < t_limit => tb,
             _ => t_limit,
         };
-        let lin = self.linearise(sys);
+        self.linearise(sys);
         let h_min = 16.0 * f64::EPSILON * self.t.abs().max(1e-3);
         let mut h = self.h.min(self.opts.h_max);
         for _ in 0..self.opts.max_attempts_per_step {
@@ -316,7 +331,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
                     h_s: h_try,
                 });
             }
-            let result = self.attempt(sys, &lin, h_try);
+            let result = self.attempt(sys, h_try);
             let Some((y_new, err, at_stage_end)) =
                 result.filter(|(y, e, _)| e.is_finite() && all_finite(y))
             else {
