@@ -132,7 +132,9 @@ impl Spectrum {
 /// The spectra of steady-state p1 [MPa] and M2 [N·m], with the ripple frequencies to mark.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SteadySpectra {
+    /// Spectrum of p1 over the steady window [MPa].
     pub p1_mpa: Spectrum,
+    /// Spectrum of M2 over the steady window [N·m].
     pub m2_nm: Spectrum,
     /// The feed ripple's fundamental Ωf/π [Hz], if the feed ripples.
     pub feed_ripple_hz: Option<f64>,
@@ -141,6 +143,7 @@ pub struct SteadySpectra {
 }
 
 impl SteadySpectra {
+    /// The spectra of `sim`'s trace over its steady window.
     pub fn of(sim: &Simulation) -> Self {
         Self::of_trace(sim.trace(), sim.params())
     }

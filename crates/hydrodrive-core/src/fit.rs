@@ -32,49 +32,93 @@ pub const CORRELATION_LIMIT: f64 = 0.95;
 /// A recording: its time column and the columns the model has, in the model's units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Measured {
+    /// Sample times [s], strictly increasing from t ≥ 0 s.
     pub t_s: Vec<f64>,
+    /// Each recorded signal with its values at `t_s`, in the signal's unit ([`Signal::unit`]).
     pub columns: Vec<(Signal, Vec<f64>)>,
 }
 
 /// Why a recording was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DataError {
+    /// The text cannot be read as CSV.
     #[error("{source_name}: cannot read it as CSV: {reason}")]
-    Csv { source_name: String, reason: String },
+    Csv {
+        /// The recording's name, as the message names it.
+        source_name: String,
+        /// What the CSV reader reported.
+        reason: String,
+    },
+    /// The header has no `t_s` column.
     #[error("{source_name}: no t_s column (the time [s]); its columns are {found}")]
-    NoTime { source_name: String, found: String },
+    NoTime {
+        /// The recording's name, as the message names it.
+        source_name: String,
+        /// The header's columns, comma-separated.
+        found: String,
+    },
+    /// A column is neither `t_s`, `stage` nor one of the model's outputs.
     #[error("{source_name}: unknown column '{name}'; the model's columns are t_s, {known}")]
     UnknownColumn {
+        /// The recording's name, as the message names it.
         source_name: String,
+        /// The column's header.
         name: String,
+        /// The model's column names, comma-separated.
         known: String,
     },
+    /// The header has no column but `t_s` (and `stage`): nothing to compare with the model.
     #[error("{source_name}: no column the model has besides t_s (one of {known})")]
-    NoUsableColumn { source_name: String, known: String },
+    NoUsableColumn {
+        /// The recording's name, as the message names it.
+        source_name: String,
+        /// The model's column names, comma-separated.
+        known: String,
+    },
+    /// A cell is not a finite number.
     #[error("{source_name}: row {row}, column {column}: '{text}' is not a finite number")]
     NotANumber {
+        /// The recording's name, as the message names it.
         source_name: String,
+        /// The row's number in the file, the header being row 1.
         row: usize,
+        /// The column's header.
         column: String,
+        /// The cell's text.
         text: String,
     },
+    /// A time is not later than the one before it.
     #[error(
         "{source_name}: row {row}: t_s = {t} s does not come after {previous} s (time must increase)"
     )]
     TimeNotIncreasing {
+        /// The recording's name, as the message names it.
         source_name: String,
+        /// The row's number in the file, the header being row 1.
         row: usize,
+        /// The row's time [s].
         t: f64,
+        /// The time of the row before [s].
         previous: f64,
     },
+    /// The first time lies before the drive's cold start at t = 0 s.
     #[error("{source_name}: t_s starts at {t} s; the drive starts cold at t = 0 s")]
-    NegativeTime { source_name: String, t: f64 },
+    NegativeTime {
+        /// The recording's name, as the message names it.
+        source_name: String,
+        /// The first time [s].
+        t: f64,
+    },
+    /// The recording holds no more values (rows × columns) than there are free parameters.
     #[error(
         "{source_name}: {rows} rows for {free} free parameters; a fit needs more rows than unknowns"
     )]
     TooFewRows {
+        /// The recording's name, as the message names it.
         source_name: String,
+        /// The recording's rows.
         rows: usize,
+        /// The number of free parameters.
         free: usize,
     },
 }
@@ -188,9 +232,13 @@ impl Measured {
 /// One fitted value.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Fitted {
+    /// The free parameter's dotted key.
     pub key: &'static str,
+    /// Its unit symbol (empty for a pure number).
     pub unit: &'static str,
+    /// The preset's value the fit started from, in that unit.
     pub start: f64,
+    /// The fitted value, in that unit.
     pub value: f64,
     /// The 95 % confidence interval.
     pub ci95: [f64; 2],
@@ -199,8 +247,11 @@ pub struct Fitted {
 /// A column's weight and how it came about.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Weight {
+    /// The recording's column (`p1_mpa`, …).
     pub column: &'static str,
+    /// The noise level σ the column's residuals are divided by, in the column's unit.
     pub sigma: f64,
+    /// Whether σ was estimated from the data rather than given.
     pub estimated: bool,
 }
 
@@ -209,6 +260,7 @@ pub struct Weight {
 pub struct FitResult {
     /// The preset with the fitted values.
     pub params: Params,
+    /// Each free parameter's start, fitted value and interval, in the order asked.
     pub fitted: Vec<Fitted>,
     /// The correlation of the free parameters (row and column in `fitted`'s order).
     pub correlation: Vec<Vec<f64>>,
@@ -216,8 +268,11 @@ pub struct FitResult {
     pub confounded: Vec<(usize, usize, f64)>,
     /// The RMS of (model − measured) per column, in the column's unit.
     pub rms: Vec<(&'static str, f64)>,
+    /// Each column's weight, in the recording's order.
     pub weights: Vec<Weight>,
+    /// Runs of the model the fit made.
     pub solves: usize,
+    /// Whether the optimiser reported success and the residuals at its optimum could be computed.
     pub converged: bool,
     /// Why the optimiser stopped, in its words.
     pub termination: String,
@@ -238,18 +293,37 @@ pub struct FitOptions {
 /// Why a fit could not start or run.
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {
+    /// The recording was refused.
     #[error(transparent)]
     Data(#[from] DataError),
+    /// A free parameter is not a numeric key of the table, or is named twice, or none is named.
     #[error("free parameter '{key}': {why}")]
-    Free { key: String, why: String },
+    Free {
+        /// The key as named (empty when none is).
+        key: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// A given noise level names no column of the recording, or is not positive.
     #[error("--sigma '{text}': {why}")]
-    Sigma { text: String, why: String },
+    Sigma {
+        /// The `column=value` pair as read.
+        text: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// The preset, at the fit's tolerance, fails validation.
     #[error(transparent)]
     Params(#[from] ParamsError),
+    /// The model does not solve at the preset's own values.
     #[error("the model cannot be solved at the preset's own values: {0}")]
     Start(String),
+    /// The fit was cancelled.
     #[error("cancelled after {solves} runs")]
-    Cancelled { solves: usize },
+    Cancelled {
+        /// Runs made before it stopped.
+        solves: usize,
+    },
 }
 
 /// The model's columns at the recording's instants, solved for `p`; `None` if it fails.

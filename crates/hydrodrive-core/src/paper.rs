@@ -37,20 +37,29 @@ impl Tolerance {
 /// One row of the table for one motor.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Row {
+    /// `ideal` (Figs. 7–11) or `operating` (Figs. 14–18).
     pub conditions: &'static str,
+    /// What is compared, in words (`peak p1`, `t_close`, …).
     pub quantity: &'static str,
+    /// The motor's working volume V2 [cm³].
     pub motor_cm3: u32,
+    /// The unit of `paper` and `model`.
     pub unit: &'static str,
+    /// The value the paper gives, in `unit`.
     pub paper: f64,
+    /// The tolerance in words (`±10 %`, `≤ 0.02 s`, …).
     pub tolerance: String,
     /// `None` when the run never reached the quantity (a stage boundary not crossed).
     pub model: Option<f64>,
+    /// Whether the model's value is within the tolerance.
     pub pass: bool,
 }
 
 /// The four paper cases, each run to its end.
 pub struct Cases {
+    /// The ideal start-ups (Figs. 7–11), each as (V2 [cm³], the finished run), 160 cm³ first.
     pub ideal: [(u32, Simulation); 2],
+    /// The start-ups under operating conditions (Figs. 14–18), likewise.
     pub operating: [(u32, Simulation); 2],
 }
 
@@ -65,6 +74,7 @@ fn run_shipped(name: &str) -> Result<Simulation, SimError> {
 }
 
 impl Cases {
+    /// Runs the four shipped paper presets to their end.
     pub fn run() -> Result<Self, SimError> {
         Ok(Self {
             ideal: [
@@ -242,17 +252,25 @@ impl Cases {
 /// direct valve and by the pilot-operated one of the same setting.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ValveRow {
+    /// The motor's working volume V2 [cm³].
     pub motor_cm3: u32,
+    /// `direct` or `pilot`.
     pub valve: &'static str,
+    /// The shipped preset run.
     pub preset: &'static str,
+    /// The valve's setting: p_crack, or where the pilot valve's main port starts to open [MPa].
     pub setting_mpa: f64,
+    /// Peak line pressure p1 [MPa].
     pub peak_p1_mpa: f64,
+    /// When p1 peaked [s].
     pub peak_time_s: f64,
     /// Peak p1 above the setting, as a share of the setting [%].
     pub overshoot_pct: f64,
     /// p1 at 0.4 s [MPa] (the 160 cm³ drive is still relieving there).
     pub p1_at_0_4_s_mpa: f64,
+    /// End of stage 2, t_close [s]; `None` if the run never reached it.
     pub t_close_s: Option<f64>,
+    /// End of stage 3, t_steady [s]; `None` if the run never reached it.
     pub t_steady_s: Option<f64>,
     /// Energy the valve burnt over the run [kJ].
     pub valve_heat_kj: f64,

@@ -25,17 +25,26 @@ pub const RELATIVE_STEP: f64 = 1e-3;
 /// A key figure of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Figure {
+    /// Peak line pressure p1 [MPa].
     PeakP1,
+    /// Time of the p1 peak [s].
     PeakP1Time,
+    /// End of stage 2, t_close: the valve shut for good [s].
     TClose,
+    /// End of stage 3, t_steady: n2 within ±2 % of its final level [s].
     TSteady,
+    /// Mean p1 over the steady window [MPa].
     SteadyP1,
+    /// Mean n2 over the steady window [rpm].
     SteadyN2,
+    /// Natural frequency f_n of the drive linearised where the run ends [Hz].
     NaturalFrequency,
+    /// Amplitude of p1 (half of max − min) over the steady window [MPa].
     SteadyP1Amplitude,
 }
 
 impl Figure {
+    /// Every figure, in the order the table lists them.
     pub const ALL: [Self; 8] = [
         Self::PeakP1,
         Self::PeakP1Time,
@@ -75,6 +84,7 @@ impl Figure {
         }
     }
 
+    /// The figure's unit (`MPa`, `s`, `rpm` or `Hz`).
     pub fn unit(self) -> &'static str {
         match self {
             Self::PeakP1 | Self::SteadyP1 | Self::SteadyP1Amplitude => "MPa",
@@ -122,6 +132,7 @@ pub fn parameters(p: &Params) -> Vec<&'static Row> {
 /// One parameter's effect on one figure.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Entry {
+    /// The parameter's dotted key.
     pub key: &'static str,
     /// S = (θ/F)·∂F/∂θ, or ∂F/∂θ [figure's unit per parameter's unit] when `per_unit`;
     /// `None` where a perturbed run lacks the figure.
@@ -135,6 +146,7 @@ pub struct Entry {
 /// One figure's sensitivities, ranked by magnitude.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct FigureSensitivity {
+    /// The figure the entries are of.
     pub figure: Figure,
     /// The figure of the base run; `None`: the run does not have it, and nothing is ranked.
     pub value: Option<f64>,
@@ -154,9 +166,13 @@ impl serde::Serialize for Figure {
 /// The whole table for one set of parameters.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Sensitivity {
+    /// The preset's name.
     pub preset: String,
+    /// The solver's relative tolerance of every run.
     pub rel_tol: f64,
+    /// The step, as a fraction of each parameter's value ([`RELATIVE_STEP`]).
     pub relative_step: f64,
+    /// One ranking per figure that applies to the preset, in [`Figure::ALL`]'s order.
     pub figures: Vec<FigureSensitivity>,
     /// Runs solved, the base included.
     pub solves: usize,
@@ -172,8 +188,10 @@ impl Sensitivity {
 /// Why a sensitivity table was not made.
 #[derive(Debug, thiserror::Error)]
 pub enum SensitivityError {
+    /// The run at the preset's own values failed.
     #[error("the base run failed: {0}")]
     Base(#[from] SimError),
+    /// Stopped by `cancel` before every run was made.
     #[error("cancelled")]
     Cancelled,
 }

@@ -5,20 +5,31 @@
 use crate::model::Outputs;
 use crate::trace::{M3_S_TO_LPM, RAD_S_TO_RPM, Trace};
 
+/// One output of the model, as plotted, written to CSV and recorded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Signal {
+    /// Line pressure p1 [MPa].
     P1,
+    /// Motor torque M2 [N·m].
     M2,
+    /// Motor speed n2 = 60·ω2/(2π) [rpm].
     N2,
+    /// Pump delivery q1 [l/min].
     Q1,
+    /// Flow into the motor q2 [l/min].
     Q2,
+    /// Valve flow to the tank Q3 [l/min].
     Q3,
+    /// Spool travel x [mm] (the main spool's, with a pilot valve).
     ValveX,
+    /// Bulk modulus E(p1) [MPa].
     E,
+    /// Resistance moment Mc [N·m].
     Mc,
 }
 
 impl Signal {
+    /// Every signal, in the order of the CSV's columns after `t_s`.
     pub const ALL: [Self; 9] = [
         Self::P1,
         Self::M2,
@@ -46,6 +57,7 @@ impl Signal {
         }
     }
 
+    /// The engineering unit of its values (`MPa`, `rpm`, …).
     pub fn unit(self) -> &'static str {
         match self {
             Self::P1 | Self::E => "MPa",

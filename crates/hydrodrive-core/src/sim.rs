@@ -31,14 +31,24 @@ macro_rules! with_integrator {
 /// Why a simulation could not go on.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
+    /// The parameters failed validation.
     #[error(transparent)]
     Params(#[from] ParamsError),
+    /// The integrator stopped (its step collapsed, the state went non-finite, …).
     #[error("the solver stopped: {0} (the trace is kept up to there)")]
     Solver(#[from] SolverError),
+    /// A time before the last step, which the simulation no longer holds.
     #[error("t = {t_s} s is no longer held: the simulation is at {now_s} s")]
-    NotHeld { t_s: f64, now_s: f64 },
+    NotHeld {
+        /// The time asked for [s].
+        t_s: f64,
+        /// The time the simulation has reached [s].
+        now_s: f64,
+    },
 }
 
+/// One run of the drive: its parameters, the drive built from them, the integrator with its state
+/// and mode, the trace and the books.
 pub struct Simulation {
     params: Params,
     drive: Drive,
@@ -129,18 +139,24 @@ impl Simulation {
     pub fn t_s(&self) -> f64 {
         self.integ.t()
     }
+    /// The parameters in force.
     pub fn params(&self) -> &Params {
         &self.params
     }
+    /// The drive built from them, in SI.
     pub fn drive(&self) -> &Drive {
         &self.drive
     }
+    /// The samples so far.
     pub fn trace(&self) -> &Trace {
         &self.trace
     }
+    /// The state now, `[p1, ω2, x, v, pc, xp, vp]` in SI (the pilot's three are 0 with a direct
+    /// valve).
     pub fn state(&self) -> State {
         self.integ.y()
     }
+    /// The modes of the spool, the pilot poppet and the shaft now.
     pub fn mode(&self) -> Mode {
         self.integ.mode()
     }

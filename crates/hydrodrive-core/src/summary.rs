@@ -10,26 +10,41 @@ use std::ops::Range;
 /// Mean and amplitude (half of max − min) of one signal over the steady window.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Steady {
+    /// Mean over the steady window, in the signal's unit.
     pub mean: f64,
+    /// Half of max − min over the steady window, in the signal's unit.
     pub amplitude: f64,
 }
 
+/// The key figures of one run, in engineering units.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Summary {
+    /// The preset's name.
     pub preset: String,
     /// Simulated time reached [s].
     pub t_end_s: f64,
+    /// Highest line pressure p1 since t = 0, located on the solver's steps [MPa].
     pub peak_p1_mpa: f64,
+    /// When p1 peaked [s].
     pub peak_p1_time_s: f64,
+    /// The ends of the start's first three stages.
     pub stages: Stages,
     /// Start of the steady window [s].
     pub steady_from_s: f64,
+    /// Line pressure p1 over the steady window [MPa].
     pub steady_p1_mpa: Steady,
+    /// Motor torque M2 over the steady window [N·m].
     pub steady_m2_nm: Steady,
+    /// Motor speed n2 over the steady window [rpm].
     pub steady_n2_rpm: Steady,
+    /// Flow into the motor Q2 over the steady window [l/min].
     pub steady_q2_lpm: Steady,
+    /// Valve flow to the tank Q3 over the steady window [l/min].
     pub steady_q3_lpm: Steady,
+    /// Highest sampled valve flow to the tank Q3 [l/min].
     pub peak_q3_lpm: f64,
+    /// The valve's setting: the direct valve's p_crack, or where a pilot valve's main port starts
+    /// to open [MPa gauge].
     pub cracking_pressure_mpa: f64,
     /// Energy each element has taken since t = 0 [kJ].
     pub energy_kj: EnergyKj,
@@ -39,7 +54,9 @@ pub struct Summary {
     pub linearised: crate::analysis::Linearisation,
     /// Where the steady spectra of p1 and M2 peak, and the ripples that may cause it.
     pub spectrum: SpectrumPeaks,
+    /// Rows in the trace.
     pub samples: usize,
+    /// The solver's work since the last restart.
     pub solver: Stats,
     /// Wall time of the solve [s]; filled in by the caller that timed it.
     pub wall_time_s: f64,
@@ -52,7 +69,7 @@ pub struct EnergyKj {
     pub pump: f64,
     /// Given by the motor shaft to the load and its inertia, ∫M2·ω2.
     pub motor_shaft: f64,
-    /// Burnt as heat in the safety valve, ∫p1·Q3.
+    /// Burnt as heat in the safety valve, ∫(p1 − p2)·Q3.
     pub valve_loss: f64,
     /// Burnt as heat in the leakages and flow-overs.
     pub leakage_loss: f64,
@@ -61,12 +78,19 @@ pub struct EnergyKj {
 /// [`crate::model::balance::Volumes`] in litres: what the pump fed and where it went.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct VolumeBalanceL {
+    /// Geometric pump feed ∫Q10 [l].
     pub pump_geometric: f64,
+    /// Pump leakage, flow-over and compression flows ∫(Q11 + Q12 + Q14) [l].
     pub pump_losses: f64,
+    /// Geometric motor flow ∫Q20 [l].
     pub motor_geometric: f64,
+    /// Motor leakage, flow-over and compression flows ∫(Q21 + Q22 + Q24) [l].
     pub motor_losses: f64,
+    /// Through the safety valve ∫Q3 [l].
     pub valve: f64,
+    /// Swept by the spool ∫S·v [l].
     pub spool_swept: f64,
+    /// Taken by compressing the fluid in the node, Vc·∫dp1/E [l].
     pub compression: f64,
     /// Fed minus taken: what the books miss (the solver's error).
     pub residual: f64,
@@ -77,15 +101,19 @@ pub struct VolumeBalanceL {
 /// The peaks of the steady spectra (above the first bin) [Hz].
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SpectrumPeaks {
+    /// Frequency of the p1 spectrum's highest bin [Hz].
     pub p1_peak_hz: Option<f64>,
     /// The p1 peak's amplitude [MPa]: tiny where the run holds steady and only settles.
     pub p1_peak_amplitude_mpa: Option<f64>,
+    /// Frequency of the M2 spectrum's highest bin [Hz].
     pub m2_peak_hz: Option<f64>,
     /// The M2 peak's amplitude [N·m].
     pub m2_peak_amplitude_nm: Option<f64>,
     /// The spectra's resolution [Hz].
     pub resolution_hz: f64,
+    /// The feed ripple's fundamental Ωf/π [Hz], if the feed ripples.
     pub feed_ripple_hz: Option<f64>,
+    /// The load ripple's frequency ΩL/2π [Hz], if the load ripples.
     pub load_ripple_hz: Option<f64>,
 }
 
@@ -109,6 +137,8 @@ fn steady(rows: Range<usize>, value: impl Fn(usize) -> f64) -> Steady {
 }
 
 impl Summary {
+    /// The summary of `sim` where it stands: its trace, books and stages, and the drive linearised
+    /// at its last state; `wall_time_s` is left 0.
     pub fn of(sim: &Simulation) -> Self {
         let tr: &Trace = sim.trace();
         let from = tr.tail_from_s(STEADY_WINDOW_FRACTION);

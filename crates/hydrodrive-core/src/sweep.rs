@@ -14,14 +14,25 @@ use rayon::prelude::*;
 /// One varied key and its values (as text, so presets and numbers are alike).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Variation {
+    /// The dotted key (`fluid.air_content_pct`), or `preset`.
     pub key: String,
+    /// The values it takes, in the key's unit, or preset names.
     pub values: Vec<String>,
 }
 
+/// Why a sweep could not be planned.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
+    /// A variation is neither `KEY=a,b,c` nor `KEY=start:stop:count` over a known key, or the sweep
+    /// has too many runs.
     #[error("variation '{text}': {reason}")]
-    BadVary { text: String, reason: String },
+    BadVary {
+        /// The variation as given (`(all)` for the whole sweep).
+        text: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A planned point's preset or its overrides were refused.
     #[error(transparent)]
     Params(#[from] ParamsError),
 }
@@ -96,12 +107,16 @@ impl Variation {
 pub struct SweepRun {
     /// `key=value` pairs (keys without their section), joined by commas: the run's name.
     pub label: String,
+    /// The `(key, value)` pairs the point sets, in the order of the variations.
     pub settings: Vec<(String, String)>,
+    /// The point's resolved parameters.
     pub params: Params,
+    /// The finished run, or why it failed.
     pub outcome: Result<Simulation, SimError>,
 }
 
 impl SweepRun {
+    /// The run's key figures; `None` if it failed.
     pub fn summary(&self) -> Option<Summary> {
         self.outcome.as_ref().ok().map(Summary::of)
     }

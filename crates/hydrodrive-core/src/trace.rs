@@ -5,15 +5,25 @@ use crate::model::Outputs;
 /// One column per output of the model; `t_s[i]` is the time of row i.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trace {
+    /// Sample time [s].
     pub t_s: Vec<f64>,
+    /// Line pressure p1 [Pa].
     pub p1_pa: Vec<f64>,
+    /// Motor torque M2 [N·m].
     pub m2_nm: Vec<f64>,
+    /// Motor speed ω2 [rad/s].
     pub omega2_rad_s: Vec<f64>,
+    /// Pump delivery q1 [m³/s].
     pub q1_m3_s: Vec<f64>,
+    /// Flow into the motor q2 [m³/s].
     pub q2_m3_s: Vec<f64>,
+    /// Valve flow to the tank q3 [m³/s].
     pub q3_m3_s: Vec<f64>,
+    /// Spool travel x [m] (the main spool's, with a pilot valve).
     pub valve_x_m: Vec<f64>,
+    /// Bulk modulus E(p1) [Pa].
     pub e_pa: Vec<f64>,
+    /// Resistance moment Mc [N·m].
     pub mc_nm: Vec<f64>,
 }
 
@@ -80,20 +90,24 @@ impl Trace {
         self.tail_rows(STEADY_WINDOW_FRACTION)
     }
 
+    /// Number of rows (samples).
     pub fn len(&self) -> usize {
         self.t_s.len()
     }
 
+    /// Whether the trace holds no row.
     pub fn is_empty(&self) -> bool {
         self.t_s.is_empty()
     }
 
+    /// Drops every row, keeping the columns' memory.
     pub fn clear(&mut self) {
         for c in self.columns_mut() {
             c.clear();
         }
     }
 
+    /// Appends one row: the outputs `o` at time `t_s` [s].
     pub fn push(&mut self, t_s: f64, o: &Outputs) {
         self.t_s.push(t_s);
         self.p1_pa.push(o.p1_pa);

@@ -114,7 +114,9 @@ pub struct Energies {
 /// adds the running one.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Ledger {
+    /// Where the pump's feed went since t = 0 [m³].
     pub volumes: Volumes,
+    /// The energies that flowed through the drive since t = 0 [J].
     pub energies: Energies,
     /// p1 where the open epoch started [Pa].
     #[serde(skip)]

@@ -13,6 +13,7 @@
 use super::trig;
 use std::f64::consts::PI;
 
+/// The ripple factor r(t) of eq. (11), by which the geometric feed Q10 is multiplied.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FeedRipple {
     /// Depth k ∈ [0, 1].
@@ -26,6 +27,7 @@ pub struct FeedRipple {
 }
 
 impl FeedRipple {
+    /// The ripple of depth k, angular frequency Ωf [rad/s] and shift τ [s].
     pub fn new(depth: f64, omega_rad_s: f64, shift_s: f64) -> Self {
         Self {
             depth,
@@ -35,6 +37,7 @@ impl FeedRipple {
         }
     }
 
+    /// The ripple depth k, 0 … 1.
     pub fn depth(&self) -> f64 {
         self.depth
     }

@@ -18,6 +18,7 @@ pub const P_ATM_PA: f64 = 98_066.5;
 /// Lowest absolute pressure the air model is evaluated at [Pa].
 pub const P_ABS_MIN_PA: f64 = 1_000.0;
 
+/// The oil–air mixture's constants of eq. (10), in SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fluid {
     /// Density ρ [kg/m³].

@@ -20,8 +20,10 @@
 use super::trig;
 use crate::params::LoadKind;
 
+/// The load on the motor shaft, in SI: the law of eq. (12) and how it acts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Load {
+    /// Reactive (holds the shaft at rest) or active (pushes whatever the shaft does).
     pub kind: LoadKind,
     /// Steady resistance moment Mc0 [N·m].
     pub torque_nm: f64,

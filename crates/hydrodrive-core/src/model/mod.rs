@@ -84,6 +84,7 @@ pub struct Mode {
     pub spool: SpoolMode,
     /// The pilot poppet (stays `Seated` with a direct valve).
     pub pilot: SpoolMode,
+    /// The motor shaft: held at rest by a reactive load, or turning.
     pub shaft: ShaftMode,
 }
 
@@ -93,20 +94,27 @@ pub struct Mode {
 /// spool area, the feed per ripple factor).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drive {
+    /// The gear pump, eqs. (2)/(4).
     pub pump: Pump,
+    /// The planetary motor, eqs. (2)/(4) and (7).
     pub motor: Motor,
     /// The direct valve, or the main stage of a pilot-operated one.
     pub valve: ReliefValve,
     /// The pilot stage of a pilot-operated valve.
     pub pilot: Option<PilotStage>,
+    /// The oil with its undissolved air, eq. (10).
     pub fluid: Fluid,
+    /// The resistance moment's law, eq. (12), and how it acts on the shaft.
     pub load: Load,
+    /// The feed ripple r(t), eq. (11).
     pub feed: FeedRipple,
     /// Line volume Vline + valve cavity V3 [m³].
     pub line_volume_m3: f64,
-    /// Suction p0, drain p0', outlet p2 [Pa gauge].
+    /// Suction pressure p0 [Pa gauge].
     pub suction_pa: f64,
+    /// Drain pressure p0' [Pa gauge].
     pub drain_pa: f64,
+    /// Outlet pressure p2 of the motor and the valve [Pa gauge].
     pub outlet_pa: f64,
     /// Values set from outside (an FMU's importer) in place of the preset's laws.
     pub inputs: Inputs,
@@ -198,13 +206,21 @@ pub struct Outputs {
 /// Every flow term of the pressure node [m³/s], and what the node does with them.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Flows {
+    /// Geometric pump feed Q10 [m³/s].
     pub q10: f64,
+    /// Pump leakage to the drain Q11 [m³/s].
     pub q11: f64,
+    /// Pump flow-over to the suction Q12 [m³/s].
     pub q12: f64,
+    /// Pump compression/deformation flow Q14 [m³/s].
     pub q14: f64,
+    /// Geometric motor flow Q20 [m³/s].
     pub q20: f64,
+    /// Motor leakage to the case Q21 [m³/s].
     pub q21: f64,
+    /// Motor cross-port flow-over Q22 [m³/s].
     pub q22: f64,
+    /// Motor compression/deformation flow Q24 [m³/s].
     pub q24: f64,
     /// What leaves the node for the valve: its port, plus a pilot valve's balancing orifice.
     pub q3: f64,
@@ -212,8 +228,11 @@ pub struct Flows {
     pub q3_tank: f64,
     /// Volume swept by the spool, S·v.
     pub swept: f64,
+    /// Bulk modulus E(p1) the flows were taken at [Pa].
     pub modulus_pa: f64,
+    /// Motor torque M2 [N·m].
     pub m2_nm: f64,
+    /// Resistance moment Mc [N·m] (NaN under [`Drive::feed_forcing`]).
     pub mc_nm: f64,
 }
 

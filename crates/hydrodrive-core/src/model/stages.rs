@@ -20,10 +20,12 @@ use crate::trace::{FINAL_LEVEL_FRACTION, M3_S_TO_LPM, Trace};
 pub const SHUT_LPM: f64 = 0.5;
 /// How long it must stay shut [s].
 pub const SHUT_HOLD_S: f64 = 0.1;
-/// Speed band around the final mean that counts as steady (fraction, and floor in rpm).
+/// Speed band around the final mean that counts as steady, as a fraction of the mean.
 pub const STEADY_BAND: f64 = 0.02;
+/// The narrowest the band may be, so that a shaft at rest has one [rpm].
 pub const STEADY_BAND_MIN_RPM: f64 = 0.5;
 
+/// The ends of the first three stages of a start; `None` for one the run never reaches.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Stages {
     /// End of stage 1 [s].

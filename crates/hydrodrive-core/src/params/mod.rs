@@ -61,24 +61,35 @@ pub const PRG22_SIZES: [(f64, f64); 7] = [
 /// are their rows in [`table::ROWS`]; [`Params::default`] is the paper's 160 cm³ ideal case.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
+    /// The preset's name (its `name` key): how summaries, tables and recordings label its runs.
     pub name: String,
+    /// One line on what the preset models, as the preset listing shows it.
     pub description: String,
     /// A short lesson (markdown: what to look at, what to try, what happens and why), shown
     /// by the explorer beside the knobs; empty for most presets.
     pub lesson: String,
+    /// Duration, sampling interval and solver tolerance of the run (`[run]`).
     pub run: Run,
+    /// The gear pump: feed Q10, shaft speed ω1, control e, losses and inactive volume (`[pump]`).
     pub pump: Pump,
+    /// The planetary motor: working volume V2, losses, efficiency ηm and inertia J (`[motor]`).
     pub motor: Motor,
+    /// The resistance moment on the motor shaft, eq. (12) (`[load]`).
     pub load: Load,
+    /// The ripple of the pump's feed, eq. (11) (`[feed_ripple]`).
     pub feed_ripple: FeedRipple,
+    /// The safety valve: the direct spool, or the pilot-operated valve's two stages (`[valve]`).
     pub valve: Valve,
+    /// The oil and its undissolved air, eq. (10) (`[fluid]`).
     pub fluid: Fluid,
+    /// Line volume Vline, valve cavity V3, leakage unit kL, pressures p0, p0', p2 (`[circuit]`).
     pub circuit: Circuit,
 }
 
 // The sections' own `Default` is all zeros: it only gives `Params::default` a value to fill
 // from the table. A preset's values always come from `Params::default` or a parsed file.
 
+/// The settings of a run, `[run]`: how long, how often sampled, how tightly solved.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Run {
     /// Simulated duration [s].
@@ -89,6 +100,7 @@ pub struct Run {
     pub rel_tol: f64,
 }
 
+/// The gear pump, `[pump]`: its geometric feed and losses, eqs. (2)/(4).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Pump {
     /// Geometric feed Q10 at e = 1 [l/min]; sets the displacement V1 = 2π·Q10/ω1.
@@ -107,6 +119,7 @@ pub struct Pump {
     pub inactive_volume_cm3: f64,
 }
 
+/// The planetary motor, `[motor]`: flows, eqs. (2)/(4), torque, eq. (7), and the inertia it turns.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Motor {
     /// Working volume V2 [cm³ per revolution].
@@ -125,6 +138,7 @@ pub struct Motor {
     pub inertia_kg_m2: f64,
 }
 
+/// How the load acts on the motor shaft (`load.kind`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LoadKind {
     /// Opposes rotation and holds the shaft at rest while |M2| ≤ Mc (friction, cutting).
@@ -134,8 +148,10 @@ pub enum LoadKind {
     Active,
 }
 
+/// The resistance moment Mc(t) on the motor shaft, `[load]`, eq. (12).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Load {
+    /// Reactive (holds the shaft at rest) or active (pushes whatever the shaft does), `load.kind`.
     pub kind: LoadKind,
     /// Steady resistance moment Mc0 [N·m].
     pub torque_nm: f64,
@@ -147,6 +163,7 @@ pub struct Load {
     pub ripple_hz: f64,
 }
 
+/// The ripple r(t) of the pump's feed, `[feed_ripple]`, eq. (11).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FeedRipple {
     /// Ripple depth k ∈ [0, 1]: 0 is a constant feed, 1 is eq. (11) in full.
@@ -157,6 +174,7 @@ pub struct FeedRipple {
     pub shift_s: f64,
 }
 
+/// Which safety valve protects the line (`valve.kind`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ValveKind {
     /// Direct-acting spring-loaded spool.
@@ -167,8 +185,11 @@ pub enum ValveKind {
     Pilot,
 }
 
+/// The safety valve, `[valve]`: the spool and its port, eq. (3); with `kind = "pilot"` also the
+/// pilot stage.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Valve {
+    /// Direct-acting or pilot-operated (`valve.kind`).
     pub kind: ValveKind,
     /// Spring rate Cs [N/mm].
     pub spring_rate_n_per_mm: f64,
@@ -208,6 +229,7 @@ pub struct Valve {
     pub orifice_discharge_coeff: f64,
 }
 
+/// The working fluid, `[fluid]`: oil with undissolved air, its bulk modulus E(p1) from eq. (10).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Fluid {
     /// Density ρ [kg/m³].
@@ -222,6 +244,8 @@ pub struct Fluid {
     pub air_content_pct: f64,
 }
 
+/// The rest of the pressure node, `[circuit]`: the line volume Vline and valve cavity V3, the
+/// leakage unit kL, and the pressures p0, p0', p2 around it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Circuit {
     /// Volume of the pressure line Vline [cm³].
@@ -305,6 +329,7 @@ const CHOICES: [Choice; 2] = [
 const TEXT_KEYS: [&str; 3] = ["name", "description", "lesson"];
 
 impl Params {
+    /// The preset's sections, in the order [`Params::to_toml`] writes them.
     pub const SECTIONS: [&'static str; 8] = [
         "run",
         "pump",
@@ -659,56 +684,91 @@ fn line_of<'t>(
 /// file), and, where it is about one key, the key: see [`ParamsError::key`].
 #[derive(Debug, thiserror::Error)]
 pub enum ParamsError {
+    /// The text is not valid TOML, or a key in it is unknown or of the wrong type.
     #[error("{source_name}: {message}")]
     Parse {
+        /// The preset's name or the file's path, as the message names it.
         source_name: String,
         /// The key the text got wrong, when it is about one.
         key: Option<String>,
+        /// What is wrong, with the line it is on when known.
         message: String,
     },
+    /// The preset file could not be read.
     #[error("{source_name}: cannot read the file: {reason}")]
-    Read { source_name: String, reason: String },
+    Read {
+        /// The path as given.
+        source_name: String,
+        /// Why the operating system could not read it.
+        reason: String,
+    },
+    /// The name is neither a shipped preset nor a file.
     #[error(
         "unknown preset '{name}'; the shipped presets are: {known}. A path to a .toml file also works"
     )]
-    UnknownPreset { name: String, known: String },
+    UnknownPreset {
+        /// The name as given.
+        name: String,
+        /// The shipped presets' names, comma-separated.
+        known: String,
+    },
+    /// A `--set` override is not `section.key=value` with a known key and a value.
     #[error("override '{text}': {reason}")]
     BadOverride {
+        /// The override as given.
         text: String,
         /// The key named, when it could be read.
         key: Option<String>,
+        /// What is wrong with it.
         reason: String,
     },
+    /// A value lies outside its key's physical range.
     #[error(
         "{source_name}: {key} = {}{}{unit} is out of range: {rule}",
         table::bound_text(*.value),
         if .unit.is_empty() { "" } else { " " }
     )]
     OutOfRange {
+        /// The preset's name or the file's path, as the message names it.
         source_name: String,
+        /// The dotted key.
         key: String,
+        /// The value given, in the key's unit.
         value: f64,
+        /// The key's unit symbol (empty for a pure number).
         unit: &'static str,
+        /// The allowed range, as the message states it.
         rule: String,
     },
+    /// A circuit's element or node is refused.
     #[error("{source_name}: element '{id}': {message}")]
     Element {
+        /// The preset's name or the file's path, as the message names it.
         source_name: String,
         /// The element's id (or the node's name).
         id: String,
         /// The key to change, when it is about one.
         key: Option<String>,
+        /// What is wrong with it.
         message: String,
     },
+    /// The preset is a circuit of elements, given where only the paper's drive is taken.
     #[error(
         "{source_name} is a circuit of elements: `run` and `presets show` take it; the explorer, the FMU, sweeps, sensitivity and fits take the paper's drive only, so far"
     )]
-    IsCircuit { source_name: String },
+    IsCircuit {
+        /// The preset's name or the file's path, as the message names it.
+        source_name: String,
+    },
+    /// Values, each within its range, that cannot work together (a stroke no longer than the
+    /// overlap, …).
     #[error("{source_name}: {message}")]
     Inconsistent {
+        /// The preset's name or the file's path, as the message names it.
         source_name: String,
         /// The key to change.
         key: &'static str,
+        /// What is wrong, with the values involved.
         message: String,
     },
 }
@@ -744,6 +804,7 @@ impl ParamsError {
 pub struct PresetSource {
     /// The preset's name or the file's path, as errors name it.
     pub label: String,
+    /// The preset's TOML text.
     pub text: String,
 }
 

@@ -18,9 +18,13 @@ use super::units::{self, Unit};
 /// A closed or open bound pair: the values a key may take.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Range {
+    /// Lower bound, in the key's unit.
     pub min: f64,
+    /// Whether `min` itself is excluded.
     pub min_open: bool,
+    /// Upper bound, in the key's unit.
     pub max: f64,
+    /// Whether `max` itself is excluded.
     pub max_open: bool,
 }
 
@@ -105,15 +109,20 @@ pub fn bound_text(x: f64) -> String {
 /// How a knob's slider maps its travel to the value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Scale {
+    /// Equal travel, equal change of value.
     Linear,
+    /// Equal travel, equal ratio of values.
     Log,
 }
 
 /// The explorer's slider for a key: its range (inside the physical range) and scale.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Knob {
+    /// The slider's lowest value, in the key's unit.
     pub min: f64,
+    /// The slider's highest value, in the key's unit.
     pub max: f64,
+    /// How the slider's travel maps to the value.
     pub scale: Scale,
 }
 
@@ -141,12 +150,19 @@ const fn linear(min: f64, max: f64) -> Control {
 /// in the status line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Group {
+    /// The run's settings: no knob group.
     Run,
+    /// The pump's feed and its ripple ("Feed & ripple").
     Feed,
+    /// The resistance moment on the motor shaft.
     Load,
+    /// The safety valve, both kinds ("Safety valve").
     Valve,
+    /// The oil and its undissolved air.
     Fluid,
+    /// The motor and the inertia it turns.
     Motor,
+    /// The node's volumes, the leakage unit and the pressures around the node: no knob group.
     Circuit,
 }
 
@@ -179,6 +195,8 @@ pub enum Origin {
 }
 
 impl Origin {
+    /// The origin in one word, as preset comments and recordings' metadata write it: `paper`,
+    /// `calibrated`, `extension` or `setting`.
     pub fn word(self) -> &'static str {
         match self {
             Self::Paper => "paper",
@@ -194,6 +212,7 @@ impl Origin {
 pub struct Row {
     /// The dotted TOML key, `section.field`.
     pub key: &'static str,
+    /// The engineering unit the key is written in, and so its conversion to SI.
     pub unit: Unit,
     /// The default: the value of the paper's 160 cm³ ideal case.
     pub default: f64,
@@ -207,11 +226,13 @@ pub struct Row {
     pub name: &'static str,
     /// What it does physically: the knob's hover text.
     pub help: &'static str,
+    /// The explorer group that holds its knob or shows its refusals.
     pub group: Group,
     /// How the explorer sets it: a slider, a hand-made control, or not at all.
     pub control: Control,
     /// The range a sweep over this key starts from; `None` if the explorer does not offer it.
     pub sweep: Option<(f64, f64)>,
+    /// Where the default comes from: the paper, a calibration, our extension, or a setting.
     pub origin: Origin,
     /// Where the default comes from, in a few words ("section 5", "sets the valve lag").
     pub source: &'static str,

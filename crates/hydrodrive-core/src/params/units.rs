@@ -36,31 +36,37 @@ impl PartialEq for Unit {
     }
 }
 
+/// A pure number: no unit, unchanged in SI.
 pub const NUMBER: Unit = Unit {
     symbol: "",
     si_symbol: "",
     to_si: |x| x,
 };
+/// Time [s], already SI.
 pub const SECOND: Unit = Unit {
     symbol: "s",
     si_symbol: "s",
     to_si: |x| x,
 };
+/// Frequency [Hz], already SI.
 pub const HERTZ: Unit = Unit {
     symbol: "Hz",
     si_symbol: "Hz",
     to_si: |x| x,
 };
+/// Angular speed [rad/s], already SI.
 pub const RAD_PER_S: Unit = Unit {
     symbol: "rad/s",
     si_symbol: "rad/s",
     to_si: |x| x,
 };
+/// Flow: l/min to m³/s.
 pub const LITRE_PER_MIN: Unit = Unit {
     symbol: "l/min",
     si_symbol: "m³/s",
     to_si: |x| x * 1e-3 / 60.0,
 };
+/// Volume: cm³ to m³.
 pub const CM3: Unit = Unit {
     symbol: "cm³",
     si_symbol: "m³",
@@ -72,66 +78,79 @@ pub const CM3_PER_REV: Unit = Unit {
     si_symbol: "m³/rad",
     to_si: |x| x * 1e-6 / TAU,
 };
+/// Length: mm to m.
 pub const MM: Unit = Unit {
     symbol: "mm",
     si_symbol: "m",
     to_si: |x| x * 1e-3,
 };
+/// Spring rate: N/mm to N/m.
 pub const N_PER_MM: Unit = Unit {
     symbol: "N/mm",
     si_symbol: "N/m",
     to_si: |x| x * 1e3,
 };
+/// Viscous damping [N·s/m], already SI.
 pub const N_S_PER_M: Unit = Unit {
     symbol: "N·s/m",
     si_symbol: "N·s/m",
     to_si: |x| x,
 };
+/// Mass [kg], already SI.
 pub const KG: Unit = Unit {
     symbol: "kg",
     si_symbol: "kg",
     to_si: |x| x,
 };
+/// Moment of inertia [kg·m²], already SI.
 pub const KG_M2: Unit = Unit {
     symbol: "kg·m²",
     si_symbol: "kg·m²",
     to_si: |x| x,
 };
+/// Density [kg/m³], already SI.
 pub const KG_PER_M3: Unit = Unit {
     symbol: "kg/m³",
     si_symbol: "kg/m³",
     to_si: |x| x,
 };
+/// Torque [N·m], already SI.
 pub const NM: Unit = Unit {
     symbol: "N·m",
     si_symbol: "N·m",
     to_si: |x| x,
 };
+/// Pressure: MPa to Pa.
 pub const MPA: Unit = Unit {
     symbol: "MPa",
     si_symbol: "Pa",
     to_si: |x| x * 1e6,
 };
+/// A share: per cent to a fraction of 1.
 pub const PERCENT: Unit = Unit {
     symbol: "%",
     si_symbol: "",
     to_si: |x| x / 100.0,
 };
+/// Length [m], already SI.
 pub const METRE: Unit = Unit {
     symbol: "m",
     si_symbol: "m",
     to_si: |x| x,
 };
+/// Volume: litres to m³.
 pub const LITRE: Unit = Unit {
     symbol: "l",
     si_symbol: "m³",
     to_si: |x| x * 1e-3,
 };
+/// Area: mm² to m².
 pub const MM2: Unit = Unit {
     symbol: "mm²",
     si_symbol: "m²",
     to_si: |x| x * 1e-6,
 };
+/// Force [N], already SI.
 pub const NEWTON: Unit = Unit {
     symbol: "N",
     si_symbol: "N",
