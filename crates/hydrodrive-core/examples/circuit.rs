@@ -50,9 +50,8 @@ fn main() {
     // A reader that goes away early (`| head -1`) ends the output quietly.
     let _ = writeln!(
         out,
-        "{name}: {} states ({} differences a Jacobian, band {:?}), best of {repeats}: {:.2} ms, {:?}",
+        "{name}: {} states (Jacobian band {:?}), best of {repeats}: {:.2} ms, {:?}",
         sim.circuit().states,
-        sim.circuit().jacobian_groups(),
         sim.circuit().jacobian_band(),
         best * 1e3,
         sim.stats()

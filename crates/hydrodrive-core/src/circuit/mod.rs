@@ -98,9 +98,7 @@ pub struct Circuit {
     /// All states: the nodes' pressures, then the elements' own.
     pub states: usize,
     scale: Vec<f64>,
-    /// The Jacobian's columns in groups that share no row (perturbed together), and for each
-    /// column the rows it reaches.
-    groups: Vec<Vec<usize>>,
+    /// For each column of the Jacobian, the rows it reaches (its pattern).
     rows_of: Vec<Vec<usize>>,
     /// The Jacobian's lower and upper bandwidths in this layout.
     bandwidth: (usize, usize),
@@ -222,7 +220,6 @@ impl Circuit {
             p.model.scale(&mut scale[p.offset..p.offset + p.states]);
         }
         let rows_of = pattern(&placed, offset);
-        let groups = groups(&rows_of, offset);
         let bandwidth = rows_of
             .iter()
             .enumerate()
@@ -247,7 +244,6 @@ impl Circuit {
             elements: placed,
             states: offset,
             scale,
-            groups,
             rows_of,
             bandwidth,
             timed: placed_timed,
@@ -526,9 +522,136 @@ impl Circuit {
         }
     }
 
-    /// How many right-hand sides a Jacobian by differences takes (the column groups).
-    pub fn jacobian_groups(&self) -> usize {
-        self.groups.len()
+    /// The Jacobian ∂f/∂y at `(t, y)` in `mode`, where `f` is the right-hand side there,
+    /// assembled from each element's partials ([`Element::partials`], by differences of its
+    /// own [`Element::eval`] for an element that gives none) and its compliance's: each entry
+    /// is handed to `add(row, col, value)`, to be summed from zero on the pattern. A node's
+    /// row is dp/dt = Σq_in/C, so its entries are ∂Σq_in/∂y / C − (dp/dt)/C · ∂C/∂y.
+    pub fn jacobian_into(
+        &self,
+        mode: &CircuitMode,
+        t: f64,
+        y: &[f64],
+        f: &[f64],
+        add: &mut impl FnMut(usize, usize, f64),
+    ) {
+        let ctx = self.ctx();
+        let mut c = [0.0; MAX_STATES];
+        let c = &mut c[..self.nodes.len()];
+        self.compliances_into(mode, y, c);
+        for (i, e) in self.elements.iter().enumerate() {
+            let np = e.kind.ports.len();
+            let p = self.port_pressures(e, y);
+            let s = &y[e.offset..e.offset + e.states];
+            let col_of = |col: usize| {
+                if col < np {
+                    e.port_states[col]
+                } else {
+                    Some(e.offset + col - np)
+                }
+            };
+            let mut put = |row: usize, col: usize, v: f64| {
+                let Some(to) = col_of(col) else { return };
+                if row < np {
+                    if let Some(k) = e.ports[row] {
+                        add(self.nodes[k].state, to, -v / c[k]);
+                    }
+                } else {
+                    add(e.offset + row - np, to, v);
+                }
+            };
+            if !e.model.partials(&ctx, mode.0[i], t, &p[..np], s, &mut put) {
+                self.element_differences(e, mode.0[i], t, y, &mut put);
+            }
+            let mut put_c = |port: usize, col: usize, v: f64| {
+                let (Some(k), Some(to)) = (e.ports[port], col_of(col)) else {
+                    return;
+                };
+                let row = self.nodes[k].state;
+                add(row, to, -f[row] / c[k] * v);
+            };
+            e.model
+                .compliance_partials(&ctx, mode.0[i], &p[..np], s, &mut put_c);
+        }
+        for (k, n) in self.nodes.iter().enumerate() {
+            let (e, slope) = self.fluid.bulk_modulus_and_slope(y[n.state]);
+            let dc = -n.volume_m3 * slope / (e * e);
+            add(n.state, n.state, -f[n.state] / c[k] * dc);
+        }
+    }
+
+    /// An element's partials by forward differences of its own [`Element::eval`], one local
+    /// column at a time (its ports' pressures, its states), in the local indices of
+    /// [`Element::partials`].
+    fn element_differences(
+        &self,
+        e: &Placed,
+        mode: u8,
+        t: f64,
+        y: &[f64],
+        put: &mut impl FnMut(usize, usize, f64),
+    ) {
+        let ctx = self.ctx();
+        let np = e.kind.ports.len();
+        let ns = e.states;
+        let mut p = self.port_pressures(e, y);
+        let mut s = [0.0; MAX_STATES];
+        s[..ns].copy_from_slice(&y[e.offset..e.offset + ns]);
+        let (mut q0, mut d0) = ([0.0; MAX_PORTS], [0.0; MAX_STATES]);
+        e.model.eval(
+            &ctx,
+            mode,
+            t,
+            &p[..np],
+            &s[..ns],
+            &mut q0[..np],
+            &mut d0[..ns],
+        );
+        let sqrt_eps = f64::EPSILON.sqrt();
+        for col in 0..np + ns {
+            let state = if col < np {
+                match e.port_states[col] {
+                    Some(k) => k,
+                    None => continue,
+                }
+            } else {
+                e.offset + col - np
+            };
+            let x = if col < np {
+                &mut p[col]
+            } else {
+                &mut s[col - np]
+            };
+            let x0 = *x;
+            *x += sqrt_eps * x0.abs().max(self.scale[state]);
+            let dx = *x - x0;
+            let (mut q1, mut d1) = ([0.0; MAX_PORTS], [0.0; MAX_STATES]);
+            e.model.eval(
+                &ctx,
+                mode,
+                t,
+                &p[..np],
+                &s[..ns],
+                &mut q1[..np],
+                &mut d1[..ns],
+            );
+            if col < np {
+                p[col] = x0;
+            } else {
+                s[col - np] = x0;
+            }
+            for row in 0..np + ns {
+                if !e.model.coupled(row, col) {
+                    continue;
+                }
+                let v = if row < np {
+                    (q1[row] - q0[row]) / dx
+                } else {
+                    (d1[row - np] - d0[row - np]) / dx
+                };
+                put(row, col, v);
+            }
+        }
     }
 
     /// The Jacobian's lower and upper bandwidths in the circuit's layout of states.
@@ -701,29 +824,6 @@ fn lay_out(nodes: &mut [Node], elements: &mut [Placed]) -> usize {
     offset
 }
 
-/// Columns grouped greedily so that no two in a group reach the same row (Curtis, Powell and
-/// Reid): one difference per group gives all of its columns.
-fn groups(rows_of: &[Vec<usize>], states: usize) -> Vec<Vec<usize>> {
-    let mut groups: Vec<(Vec<usize>, Vec<bool>)> = Vec::new();
-    for (col, rows) in rows_of.iter().enumerate() {
-        match groups
-            .iter_mut()
-            .find(|(_, used)| rows.iter().all(|&r| !used[r]))
-        {
-            Some((cols, used)) => {
-                cols.push(col);
-                rows.iter().for_each(|&r| used[r] = true);
-            }
-            None => {
-                let mut used = vec![false; states];
-                rows.iter().for_each(|&r| used[r] = true);
-                groups.push((vec![col], used));
-            }
-        }
-    }
-    groups.into_iter().map(|(cols, _)| cols).collect()
-}
-
 fn circuit_error(label: &str, message: String) -> ParamsError {
     ParamsError::Parse {
         source_name: label.to_owned(),
@@ -757,22 +857,14 @@ impl<const N: usize> OdeSystem<N> for Circuit {
         jac: &mut SMatrix<f64, N, N>,
         f_t: &mut SVector<f64, N>,
     ) -> bool {
-        // Only the entries of `rows_of` are written: the others are structurally zero, and
-        // zero in `jac` from its start.
-        let sqrt_eps = f64::EPSILON.sqrt();
-        for group in &self.groups {
-            let mut yp = *y;
-            for &j in group {
-                yp[j] += sqrt_eps * y[j].abs().max(self.scale[j]);
-            }
-            let fp = OdeSystem::<N>::rhs(self, mode, t, &yp);
-            for &j in group {
-                let dj = yp[j] - y[j];
-                for &i in &self.rows_of[j] {
-                    jac[(i, j)] = (fp[i] - f0[i]) / dj;
-                }
+        for (j, rows) in self.rows_of.iter().enumerate() {
+            for &i in rows {
+                jac[(i, j)] = 0.0;
             }
         }
+        self.jacobian_into(&mode, *t, y.as_slice(), f0.as_slice(), &mut |i, j, v| {
+            jac[(i, j)] += v;
+        });
         f_t.fill(0.0);
         self.time_slope_into(&mode, *t, y.as_slice(), f_t.as_mut_slice());
         true

@@ -18,7 +18,7 @@
 
 use super::element::{
     Ctx, EDGE_LAMINAR_DP_PA, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed,
-    orifice_flow, orifice_gain, positive,
+    orifice_flow, orifice_gain, orifice_slope, positive,
 };
 use super::fluid::P_ATM_PA;
 use crate::params::units::{LITRE, MM, MPA, NUMBER};
@@ -118,6 +118,15 @@ impl Accumulator {
         (self.precharge_pa + P_ATM_PA) * (self.volume_m3 / gas).powf(self.index) - P_ATM_PA
     }
 
+    /// ∂p_gas/∂V_fluid [Pa/m³]: n·(p0 + p_atm)·(V0/V_gas)^n / V_gas, zero at the gas's floor.
+    fn gas_stiffness(&self, fluid_m3: f64) -> f64 {
+        let gas = self.volume_m3 - fluid_m3;
+        if gas <= self.volume_m3 * 1e-3 {
+            return 0.0;
+        }
+        self.index * (self.precharge_pa + P_ATM_PA) * (self.volume_m3 / gas).powf(self.index) / gas
+    }
+
     fn inflow(&self, mode: u8, p_pa: f64, fluid_m3: f64) -> f64 {
         if mode == EMPTY {
             return 0.0;
@@ -160,6 +169,32 @@ impl Element for Accumulator {
         let flow = self.inflow(mode, p[0], s[0]);
         q[0] = flow;
         ds[0] = flow;
+    }
+
+    fn partials(
+        &self,
+        _: &Ctx,
+        mode: u8,
+        _: f64,
+        p: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        if mode == EMPTY {
+            return true;
+        }
+        let g = orifice_slope(
+            self.inlet_gain,
+            p[0] - self.gas_pressure_pa(s[0]),
+            EDGE_LAMINAR_DP_PA,
+        );
+        let d_fluid = -g * self.gas_stiffness(s[0]);
+        // Its port flow and its fluid's rate are the same flow.
+        for row in [0, 1] {
+            out(row, 0, g);
+            out(row, 1, d_fluid);
+        }
+        true
     }
 
     fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {

@@ -17,7 +17,7 @@
 
 use super::element::{
     Ctx, EDGE_LAMINAR_DP_PA, Element, ElementRow, Kind, circle_area, closed, orifice_flow,
-    orifice_gain, positive,
+    orifice_gain, orifice_slope, positive, through_flow_partials,
 };
 use crate::params::units::{MM, MPA, NUMBER};
 
@@ -122,6 +122,24 @@ impl CheckValve {
         );
         s * orifice_flow(k, dp_pa, EDGE_LAMINAR_DP_PA)
     }
+
+    /// ∂q/∂Δp [m³/(s·Pa)] in `mode` at pressure drop `dp_pa`: the opening's slope times the
+    /// orifice's flow and the opening times the orifice's slope.
+    pub fn slope(&self, ctx: &Ctx, mode: u8, dp_pa: f64) -> f64 {
+        let k = orifice_gain(
+            self.discharge_coeff,
+            circle_area(self.diameter_m),
+            ctx.fluid.density_kg_m3,
+        );
+        let s = self.opening(mode, dp_pa);
+        let s_slope = if mode == OPENING {
+            1.0 / (self.full_open_pa - self.cracking_pa)
+        } else {
+            0.0
+        };
+        s_slope * orifice_flow(k, dp_pa, EDGE_LAMINAR_DP_PA)
+            + s * orifice_slope(k, dp_pa, EDGE_LAMINAR_DP_PA)
+    }
 }
 
 impl Element for CheckValve {
@@ -142,6 +160,19 @@ impl Element for CheckValve {
         let flow = self.flow(ctx, mode, p[0] - p[1]);
         q[0] = flow;
         q[1] = -flow;
+    }
+
+    fn partials(
+        &self,
+        ctx: &Ctx,
+        mode: u8,
+        _: f64,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        through_flow_partials(self.slope(ctx, mode, p[0] - p[1]), out);
+        true
     }
 
     fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], _: &[f64], g: &mut [f64]) -> usize {

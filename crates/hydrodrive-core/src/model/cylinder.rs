@@ -243,6 +243,17 @@ impl Cylinder {
         self.cushion_n_s_per_m * share * share
     }
 
+    /// ∂(cushion damping)/∂x [N·s/m²].
+    fn cushion_damping_slope(&self, x: f64) -> f64 {
+        if self.cushion_m <= 0.0 {
+            return 0.0;
+        }
+        let (low, high) = (self.cushion_m - x, x - (self.stroke_m - self.cushion_m));
+        let depth = low.max(0.0) + high.max(0.0);
+        let depth_slope = if low > 0.0 { -1.0 } else { 0.0 } + if high > 0.0 { 1.0 } else { 0.0 };
+        2.0 * self.cushion_n_s_per_m * depth * depth_slope / (self.cushion_m * self.cushion_m)
+    }
+
     /// The net force on the moving mass while it is free [N].
     pub fn net_force_n(&self, p: &[f64], x: f64, v: f64) -> f64 {
         self.hydraulic_force_n(p)
@@ -298,6 +309,62 @@ impl Element for Cylinder {
             ds[0] = 0.0;
             ds[1] = 0.0;
         }
+    }
+
+    fn partials(
+        &self,
+        _: &Ctx,
+        mode: u8,
+        _: f64,
+        _: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        // Local columns: pa 0, pb 1, x 2, v 3; rows: q_a 0, q_b 1, dx/dt 2, dv/dt 3.
+        let (x, v) = (s[0], s[1]);
+        let cl = self.leakage_m3_per_s_pa;
+        for (row, sign) in [(0, 1.0), (1, -1.0)] {
+            out(row, 0, sign * cl);
+            out(row, 1, -sign * cl);
+        }
+        out(0, 3, self.cap_area_m2);
+        out(1, 3, -self.rod_area_m2);
+        if mode == FREE {
+            let m = self.mass_kg;
+            let sech = 1.0 / (v / COULOMB_SMOOTHING_M_S).cosh();
+            out(2, 3, 1.0);
+            out(3, 0, self.cap_area_m2 / m);
+            out(3, 1, -self.rod_area_m2 / m);
+            out(3, 2, -self.cushion_damping_slope(x) * v / m);
+            out(
+                3,
+                3,
+                -(self.viscous_n_s_per_m
+                    + self.coulomb_n * sech * sech / COULOMB_SMOOTHING_M_S
+                    + self.cushion_damping(x))
+                    / m,
+            );
+        }
+        true
+    }
+
+    fn compliance_partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        p: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let x = s[0];
+        let (ea, sa) = ctx.fluid.bulk_modulus_and_slope(p[0]);
+        let (eb, sb) = ctx.fluid.bulk_modulus_and_slope(p[1]);
+        let va = self.dead_volume_m3 + self.cap_area_m2 * x;
+        let vb = self.dead_volume_m3 + self.rod_area_m2 * (self.stroke_m - x);
+        out(0, 0, -va * sa / (ea * ea));
+        out(0, 2, self.cap_area_m2 / ea);
+        out(1, 1, -vb * sb / (eb * eb));
+        out(1, 2, -self.rod_area_m2 / eb);
     }
 
     fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {

@@ -21,7 +21,7 @@
 
 use super::element::{
     Ctx, EDGE_LAMINAR_DP_PA, Element, ElementChoice, ElementRow, Kind, Quantity, Signal, closed,
-    orifice_flow, orifice_gain, positive,
+    orifice_flow, orifice_gain, orifice_slope, positive,
 };
 use crate::params::units::{MM, MM2, NUMBER, SECOND};
 
@@ -277,6 +277,45 @@ impl Element for Distributor {
         q[1] = -(q_bt + q_at + c_pt + c_at + c_bt);
         q[2] = -q_pa + q_at + c_at;
         q[3] = -q_pb + q_bt + c_bt;
+    }
+
+    fn partials(
+        &self,
+        _: &Ctx,
+        _: u8,
+        t: f64,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        let (plus, minus, centre) = self.openings(t);
+        // Each open passage from port i to port j: q[i] += f(p_i − p_j), q[j] −= f.
+        let mut edge = |gain: f64, i: usize, j: usize| {
+            if gain > 0.0 {
+                let g = orifice_slope(gain, p[i] - p[j], EDGE_LAMINAR_DP_PA);
+                out(i, i, g);
+                out(i, j, -g);
+                out(j, i, -g);
+                out(j, j, g);
+            }
+        };
+        let (pp, tt, aa, bb) = (0, 1, 2, 3);
+        let (edge_plus, edge_minus) = (self.edge_gain_per_m * plus, self.edge_gain_per_m * minus);
+        edge(edge_plus, pp, aa);
+        edge(edge_plus, bb, tt);
+        edge(edge_minus, pp, bb);
+        edge(edge_minus, aa, tt);
+        let passage = self.centre_gain * centre;
+        match self.centre {
+            Centre::Closed => {}
+            Centre::Tandem => edge(passage, pp, tt),
+            Centre::Open => {
+                edge(passage, pp, tt);
+                edge(passage, aa, tt);
+                edge(passage, bb, tt);
+            }
+        }
+        true
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {

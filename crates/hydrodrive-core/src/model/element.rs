@@ -26,6 +26,9 @@ use crate::params::units::Unit;
 /// The most ports an element has (the 4/3 distributor's P, T, A, B).
 pub const MAX_PORTS: usize = 4;
 
+/// The most states of one element (a line of the most segments: 2·30 − 1).
+pub const MAX_LOCAL_STATES: usize = 64;
+
 /// What an element reads of the circuit besides its ports: the working fluid.
 #[derive(Clone, Copy, Debug)]
 pub struct Ctx<'a> {
@@ -260,6 +263,72 @@ pub trait Element: Send + Sync + std::fmt::Debug {
         true
     }
 
+    /// Its partial derivatives at `(t, p, s)` in `mode`, each handed to `out(row, col, value)`
+    /// in the local indices of [`Self::coupled`]: rows its port flows (as [`Self::eval`] gives
+    /// them) then its states' rates, columns its port pressures then its states. An entry not
+    /// handed out is zero; one handed out twice is summed. `false` (the default): it has none,
+    /// and the circuit takes differences of [`Self::eval`] for it.
+    #[allow(clippy::too_many_arguments)]
+    fn partials(
+        &self,
+        _ctx: &Ctx,
+        _mode: u8,
+        _t: f64,
+        _p: &[f64],
+        _s: &[f64],
+        _out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        false
+    }
+
+    /// The partial derivatives of the compliance it adds at each port ([`Self::compliance`]),
+    /// as `out(port, col, value)` with `col` a local column as in [`Self::partials`]. The
+    /// default takes forward differences of [`Self::compliance`] (which adds none for most
+    /// kinds, and is cheap where it does).
+    fn compliance_partials(
+        &self,
+        ctx: &Ctx,
+        mode: u8,
+        p: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let (np, ns) = (p.len(), s.len());
+        let mut c0 = [0.0; MAX_PORTS];
+        self.compliance(ctx, mode, p, s, &mut c0[..np]);
+        if c0[..np].iter().all(|c| *c == 0.0) {
+            return;
+        }
+        let (mut pp, mut ss) = ([0.0; MAX_PORTS], [0.0; MAX_LOCAL_STATES]);
+        pp[..np].copy_from_slice(p);
+        ss[..ns].copy_from_slice(s);
+        for col in 0..np + ns {
+            let x = if col < np {
+                &mut pp[col]
+            } else {
+                &mut ss[col - np]
+            };
+            let x0 = *x;
+            // A pressure's step on the scale of 1 MPa, a state's on its own or 1e-6.
+            let floor = if col < np { 1e6 } else { 1e-6 };
+            *x += f64::EPSILON.sqrt() * x0.abs().max(floor);
+            let dx = *x - x0;
+            let mut c1 = [0.0; MAX_PORTS];
+            self.compliance(ctx, mode, &pp[..np], &ss[..ns], &mut c1[..np]);
+            if col < np {
+                pp[col] = x0;
+            } else {
+                ss[col - np] = x0;
+            }
+            for port in 0..np {
+                let d = (c1[port] - c0[port]) / dx;
+                if d != 0.0 {
+                    out(port, col, d);
+                }
+            }
+        }
+    }
+
     /// What its mode is called, for the event log ("open", "at its stop").
     fn mode_name(&self, _mode: u8) -> &'static str {
         ""
@@ -419,6 +488,21 @@ pub const EDGE_LAMINAR_DP_PA: f64 = 1_000.0;
 /// |Δp| > 7·Δp_t.
 pub fn orifice_flow(k: f64, dp: f64, dp_t: f64) -> f64 {
     k * dp / (dp * dp + dp_t * dp_t).sqrt().sqrt()
+}
+
+/// The partials of a two-port element whose one flow q enters at port 0 and leaves at port 1
+/// (q[0] = q, q[1] = −q) and depends on Δp = p0 − p1 alone with slope `g` = ∂q/∂Δp.
+pub fn through_flow_partials(g: f64, out: &mut dyn FnMut(usize, usize, f64)) {
+    out(0, 0, g);
+    out(0, 1, -g);
+    out(1, 0, -g);
+    out(1, 1, g);
+}
+
+/// ∂q/∂Δp of [`orifice_flow`]: k·(Δp²/2 + Δp_t²)/(Δp² + Δp_t²)^(5/4).
+pub fn orifice_slope(k: f64, dp: f64, dp_t: f64) -> f64 {
+    let r = dp * dp + dp_t * dp_t;
+    k * (0.5 * dp * dp + dp_t * dp_t) / (r * r.sqrt().sqrt())
 }
 
 /// The orifice gain Cd·A·√(2/ρ) of an opening of area `a_m2`.

@@ -143,20 +143,28 @@ impl Line {
 
     /// The friction drop over one segment at flow `q` [Pa], signed with the flow.
     pub fn friction_pa(&self, ctx: &Ctx, q_m3_s: f64) -> f64 {
+        self.friction_and_slope(ctx, q_m3_s).0
+    }
+
+    /// The friction drop [Pa] and its slope ∂Δp_f/∂q [Pa·s/m³]: the laminar law's is constant,
+    /// Blasius's, Δp_f ∝ v·|v|^¾, is 7/4 of Δp_f/q.
+    fn friction_and_slope(&self, ctx: &Ctx, q_m3_s: f64) -> (f64, f64) {
         let d = self.diameter_m;
         let dl = self.segment_m();
-        let v = q_m3_s / self.area_m2();
-        let laminar = 32.0 * ctx.dynamic_viscosity_pa_s() * dl * v / (d * d);
+        let a = self.area_m2();
+        let v = q_m3_s / a;
+        let laminar_per_v = 32.0 * ctx.dynamic_viscosity_pa_s() * dl / (d * d);
+        let laminar = laminar_per_v * v;
         let re = v.abs() * d / ctx.viscosity_m2_s;
         if re <= 1.0 {
-            return laminar;
+            return (laminar, laminar_per_v / a);
         }
         let turbulent =
             0.316 / re.sqrt().sqrt() * (dl / d) * ctx.fluid.density_kg_m3 * v * v.abs() / 2.0;
         if turbulent.abs() > laminar.abs() {
-            turbulent
+            (turbulent, 1.75 * turbulent / q_m3_s)
         } else {
-            laminar
+            (laminar, laminar_per_v / a)
         }
     }
 
@@ -220,6 +228,56 @@ impl Element for Line {
         let half = 0.5 * self.area_m2() * self.segment_m();
         c[0] = half / ctx.fluid.bulk_modulus_pa(p[0]);
         c[1] = half / ctx.fluid.bulk_modulus_pa(p[1]);
+    }
+
+    fn partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        _: f64,
+        _: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        let n = self.segments;
+        let a = self.area_m2();
+        let dl = self.segment_m();
+        let per_inertance = a / (ctx.fluid.density_kg_m3 * dl);
+        let vs = a * dl;
+        let flow = |k: usize| 2 + Self::flow_at(k);
+        out(0, flow(1), 1.0);
+        out(1, flow(n), -1.0);
+        for k in 1..=n {
+            let row = flow(k);
+            out(row, self.point_index(k - 1), per_inertance);
+            out(row, self.point_index(k), -per_inertance);
+            let (_, slope) = self.friction_and_slope(ctx, s[Self::flow_at(k)]);
+            out(row, row, -per_inertance * slope);
+        }
+        for i in 1..n {
+            let row = 2 + Self::pressure_at(i);
+            let (e, e_slope) = ctx.fluid.bulk_modulus_and_slope(s[Self::pressure_at(i)]);
+            let net = s[Self::flow_at(i)] - s[Self::flow_at(i + 1)];
+            out(row, row, e_slope / vs * net);
+            out(row, flow(i), e / vs);
+            out(row, flow(i + 1), -e / vs);
+        }
+        true
+    }
+
+    fn compliance_partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let half = 0.5 * self.area_m2() * self.segment_m();
+        for (port, p) in p.iter().enumerate().take(2) {
+            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(*p);
+            out(port, port, -half * slope / (e * e));
+        }
     }
 
     fn eval(&self, ctx: &Ctx, _: u8, _: f64, p: &[f64], s: &[f64], q: &mut [f64], ds: &mut [f64]) {

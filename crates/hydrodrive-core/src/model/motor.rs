@@ -295,6 +295,53 @@ impl Element for MotorElement {
         );
     }
 
+    fn partials(
+        &self,
+        ctx: &Ctx,
+        mode: u8,
+        _: f64,
+        p: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        let m = &self.motor;
+        let (dp, omega) = (p[0] - p[1], s[0]);
+        let (mut d_a, mut d_b, mut d_w) = (
+            m.leak_m3_per_s_pa,
+            -m.leak_m3_per_s_pa,
+            m.displacement_m3_per_rad,
+        );
+        if m.c2_m3 > 0.0 {
+            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[0]);
+            let per = m.c2_m3 * omega.abs() / e;
+            d_a += per - m.c2_m3 * omega.abs() * dp * slope / (e * e);
+            d_b -= per;
+            d_w += m.c2_m3 * omega.signum() / e * dp;
+        }
+        for (col, v) in [(0, d_a), (1, d_b), (2, d_w)] {
+            out(0, col, v);
+            out(1, col, -v);
+        }
+        if shaft_mode(mode) == ShaftMode::Turning {
+            let per_pa = m.displacement_m3_per_rad * m.mech_efficiency / m.inertia_kg_m2;
+            out(2, 0, per_pa);
+            out(2, 1, -per_pa);
+        }
+        true
+    }
+
+    fn compliance_partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[0]);
+        out(0, 0, -self.volume_m3 * slope / (e * e));
+    }
+
     fn events(&self, _: &Ctx, mode: u8, t: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {
         let m2 = self.motor.torque(p[0] - p[1]);
         match self

@@ -198,6 +198,42 @@ impl Element for PumpElement {
         q[1] = -delivery;
     }
 
+    fn partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        _: f64,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        let dp = p[1] - p[0];
+        let (mut d_in, mut d_out) = (self.leak_m3_per_s_pa, -self.leak_m3_per_s_pa);
+        if self.compression_m3_per_rad > 0.0 {
+            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[1]);
+            let c = self.compression_m3_per_rad;
+            d_in += c / e;
+            d_out += -c / e + c * dp * slope / (e * e);
+        }
+        out(0, 0, d_in);
+        out(0, 1, d_out);
+        out(1, 0, -d_in);
+        out(1, 1, -d_out);
+        true
+    }
+
+    fn compliance_partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[1]);
+        out(1, 1, -self.volume_m3 * slope / (e * e));
+    }
+
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.ripple.next_kink(t)
     }

@@ -409,6 +409,40 @@ impl Element for ReliefValve {
         ds[1] = dv;
     }
 
+    fn partials(
+        &self,
+        ctx: &Ctx,
+        mode: u8,
+        _: f64,
+        p: &[f64],
+        s: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        let m = spool_mode(mode);
+        let dp = p[0] - p[1];
+        // Local columns: p_in 0, p_out 1, x 2, v 3; rows: q_in 0, q_out 1, dx/dt 2, dv/dt 3.
+        let (mut d_dp, mut d_x, mut d_v) = (0.0, 0.0, 0.0);
+        if matches!(m, SpoolMode::Open | SpoolMode::AtStop) {
+            let h = self.opening_m(m, s[0]);
+            let (_, f_h, f_dp) = self.flow_and_slopes(h, dp, ctx.fluid.density_kg_m3);
+            (d_dp, d_x) = (f_dp, f_h);
+        }
+        if matches!(m, SpoolMode::Covered | SpoolMode::Open) {
+            d_v = self.area_m2();
+            out(2, 3, 1.0);
+            let (a_dp, a_x, a_v) = self.acceleration_slopes(m, s[0], dp);
+            out(3, 0, a_dp);
+            out(3, 1, -a_dp);
+            out(3, 2, a_x);
+            out(3, 3, a_v);
+        }
+        for (col, v) in [(0, d_dp), (1, -d_dp), (2, d_x), (3, d_v)] {
+            out(0, col, v);
+            out(1, col, -v);
+        }
+        true
+    }
+
     fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {
         ReliefValve::events(self, spool_mode(mode), s[0], p[0] - p[1], g)
     }

@@ -13,7 +13,8 @@
 //! Assumptions: a fixed discharge coefficient, no cavitation. Switches: none.
 
 use super::element::{
-    Ctx, Element, ElementRow, Kind, circle_area, closed, orifice_flow, orifice_gain, positive,
+    Ctx, Element, ElementRow, Kind, circle_area, closed, orifice_flow, orifice_gain, orifice_slope,
+    positive, through_flow_partials,
 };
 use crate::params::units::{MM, NUMBER, PERCENT};
 
@@ -92,6 +93,17 @@ impl Throttle {
         orifice_flow(k, dp_pa, self.transition_dp_pa(ctx))
     }
 
+    /// ∂q/∂Δp [m³/(s·Pa)] at pressure drop `dp_pa`.
+    pub fn slope(&self, ctx: &Ctx, dp_pa: f64) -> f64 {
+        let rho = ctx.fluid.density_kg_m3;
+        let k = orifice_gain(
+            self.discharge_coeff,
+            self.opening * circle_area(self.diameter_m),
+            rho,
+        );
+        orifice_slope(k, dp_pa, self.transition_dp_pa(ctx))
+    }
+
     /// The pressure drop Δp_t at which the jet turns turbulent [Pa].
     pub fn transition_dp_pa(&self, ctx: &Ctx) -> f64 {
         let v = RE_TRANSITION * ctx.viscosity_m2_s / (self.discharge_coeff * self.diameter_m);
@@ -104,5 +116,18 @@ impl Element for Throttle {
         let flow = self.flow(ctx, p[0] - p[1]);
         q[0] = flow;
         q[1] = -flow;
+    }
+
+    fn partials(
+        &self,
+        ctx: &Ctx,
+        _: u8,
+        _: f64,
+        p: &[f64],
+        _: &[f64],
+        out: &mut dyn FnMut(usize, usize, f64),
+    ) -> bool {
+        through_flow_partials(self.slope(ctx, p[0] - p[1]), out);
+        true
     }
 }

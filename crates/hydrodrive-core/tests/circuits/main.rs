@@ -4,6 +4,7 @@
 mod books;
 mod changes;
 mod elements;
+mod jacobian;
 mod lines;
 mod paper;
 mod presets;

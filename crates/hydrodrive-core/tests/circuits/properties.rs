@@ -2,7 +2,7 @@
 //! each numeric parameter anywhere on its knob's range): building one either succeeds or is
 //! refused with a one-line error; a built one either reaches its end or stops with a typed
 //! solver error; nothing panics; every sample is finite; a cylinder's piston stays within its
-//! stroke.
+//! stroke; where a run ends, the assembled Jacobian is the right-hand side's.
 
 use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation};
 use hydrodrive_core::circuit::{Circuit, CircuitPreset};
@@ -95,7 +95,12 @@ proptest! {
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
         match sim.run_to_end() {
-            Ok(()) | Err(CircuitError::Solver(_)) => {}
+            Ok(()) => {
+                // The assembled Jacobian where the run ended, against the right-hand side's.
+                let (mode, y) = sim.now();
+                super::jacobian::agree(sim.circuit(), &mode, sim.t_s(), &y, &text);
+            }
+            Err(CircuitError::Solver(_)) => {}
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         }
         let trace = sim.trace();
