@@ -27,7 +27,7 @@ fn start_up(c: &mut Criterion) {
     ] {
         for rtol in [1e-6, 1e-5] {
             let params = PresetSource::find(preset)
-                .and_then(|s| s.resolve(&[format!("run.rel_tol={rtol}")]))
+                .and_then(|s| s.resolve(&[("run.rel_tol".to_owned(), rtol.to_string())]))
                 .expect("shipped presets resolve");
             group.bench_function(format!("{preset} rtol={rtol:e}"), |b| {
                 b.iter(|| Simulation::run(black_box(params.clone())).expect("runs"))
@@ -185,8 +185,8 @@ fn calibration(c: &mut Criterion) {
     let truth = PresetSource::find("paper-160-ideal")
         .and_then(|s| {
             s.resolve(&[
-                "fluid.air_content_pct=1.5".into(),
-                "valve.damping_n_s_per_m=3500".into(),
+                ("fluid.air_content_pct".into(), "1.5".into()),
+                ("valve.damping_n_s_per_m".into(), "3500".into()),
             ])
         })
         .expect("resolves");

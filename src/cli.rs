@@ -7,7 +7,9 @@ use crate::record::rerun as rerun_io;
 use crate::record::{self, csv};
 use clap::{Parser, Subcommand};
 use hydrodrive_core::paper::{Cases, table_text, valve_comparison, valve_table_text};
-use hydrodrive_core::params::{DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS};
+use hydrodrive_core::params::{
+    DEFAULT_PRESET, PresetSource, SHIPPED_PRESETS, parse_override, parse_overrides,
+};
 use hydrodrive_core::sim::{SimError, Simulation};
 use hydrodrive_core::summary::Summary;
 use hydrodrive_core::sweep::{self as sweeps, Variation};
@@ -214,10 +216,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode, Failure> {
         }) => {
             let source = PresetSource::find(&name)?;
             if source.is_circuit() {
-                let circuit = source.resolve_circuit(&key_values(&sets, "--set")?)?;
+                let circuit = source.resolve_circuit(&parse_overrides(&sets)?)?;
                 out!("{}", circuit.to_toml());
             } else {
-                out!("{}", source.resolve(&sets)?.to_toml());
+                out!("{}", source.resolve(&parse_overrides(&sets)?)?.to_toml());
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -242,9 +244,9 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
     if source.is_circuit() {
         return run_circuit(&args, &source);
     }
-    let mut sets = args.sets.clone();
+    let mut sets = parse_overrides(&args.sets)?;
     if let Some(t) = args.t_end {
-        sets.push(format!("run.t_end_s={t}"));
+        sets.push(("run.t_end_s".to_owned(), t.to_string()));
     }
     let params = PresetSource::find(&args.preset)?.resolve(&sets)?;
     for path in [&args.csv, &args.rrd].into_iter().flatten() {
@@ -265,7 +267,9 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
             )));
         }
         let mut upto = sets.clone();
-        upto.extend(changes[..=i].iter().map(|(_, kv)| kv.clone()));
+        for (_, kv) in &changes[..=i] {
+            upto.push(parse_override(kv)?);
+        }
         staged.push((*t, source.resolve(&upto)?));
     }
     let mut best = f64::INFINITY;
@@ -332,29 +336,12 @@ fn run(args: RunArgs) -> Result<ExitCode, Failure> {
     }
 }
 
-/// `KEY=VALUE` texts as `(key, value)` pairs; a text without `=` is refused.
-fn key_values(texts: &[String], flag: &str) -> Result<Vec<(String, String)>, Failure> {
-    texts
-        .iter()
-        .map(|text| {
-            text.split_once('=')
-                .filter(|(k, v)| !k.trim().is_empty() && !v.trim().is_empty())
-                .map(|(k, v)| (k.trim().to_owned(), v.trim().to_owned()))
-                .ok_or_else(|| {
-                    Failure::Input(format!(
-                        "{flag} '{text}': expected KEY=VALUE, e.g. pipe.length_m=20"
-                    ))
-                })
-        })
-        .collect()
-}
-
 /// `run` of a circuit of elements: the same outputs as the drive's (text, JSON, CSV), its
 /// columns the circuit's.
 fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failure> {
     use hydrodrive_core::circuit::Circuit;
     use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation, CircuitSummary};
-    let mut sets = key_values(&args.sets, "--set")?;
+    let mut sets = parse_overrides(&args.sets)?;
     if let Some(t) = args.t_end {
         sets.push(("run.t_end_s".to_owned(), t.to_string()));
     }
@@ -380,8 +367,9 @@ fn run_circuit(args: &RunArgs, source: &PresetSource) -> Result<ExitCode, Failur
             return Err(Failure::Input(format!("{what}: the run ends at {t_end} s")));
         }
         let mut upto = sets.clone();
-        let texts: Vec<String> = changes[..=i].iter().map(|(_, kv)| kv.clone()).collect();
-        upto.extend(key_values(&texts, "--change")?);
+        for (_, kv) in &changes[..=i] {
+            upto.push(parse_override(kv)?);
+        }
         let circuit = Circuit::build(&source.resolve_circuit(&upto)?, label)?;
         if !first.same_states(&circuit) {
             return Err(Failure::Input(CircuitError::Structure(what).to_string()));
@@ -507,8 +495,8 @@ fn sweep(args: SweepArgs) -> Result<ExitCode, Failure> {
         .map(|v| Variation::parse(v))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| Failure::Input(e.to_string()))?;
-    let planned =
-        sweeps::plan(&base, &args.sets, &vary).map_err(|e| Failure::Input(e.to_string()))?;
+    let planned = sweeps::plan(&base, &parse_overrides(&args.sets)?, &vary)
+        .map_err(|e| Failure::Input(e.to_string()))?;
     for path in [&args.csv, &args.rrd].into_iter().flatten() {
         record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
     }

@@ -694,7 +694,7 @@ fn a_measured_recording_is_drawn_over_the_plots_and_fitted() {
     use hydrodrive_core::fit::{Measured, model_at};
     use hydrodrive_core::signals::Signal;
     let truth = PresetSource::find("paper-160-ideal")
-        .and_then(|s| s.resolve(&["fluid.air_content_pct=1.6".to_owned()]))
+        .and_then(|s| s.resolve(&[("fluid.air_content_pct".to_owned(), "1.6".to_owned())]))
         .expect("valid");
     let mut grid = Measured {
         t_s: (0..=300).map(|i| f64::from(i) * 5e-3).collect(),

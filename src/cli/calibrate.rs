@@ -3,7 +3,7 @@
 
 use super::Failure;
 use hydrodrive_core::fit::{self, FitOptions, Measured};
-use hydrodrive_core::params::{DEFAULT_PRESET, PresetSource, row};
+use hydrodrive_core::params::{DEFAULT_PRESET, PresetSource, parse_overrides, row};
 use hydrodrive_core::sensitivity::{self, Entry};
 use hydrodrive_core::summary::fixed;
 use std::io::Write;
@@ -76,7 +76,7 @@ fn significant(x: f64) -> String {
 }
 
 pub(super) fn sensitivity(args: &SensitivityArgs) -> Result<ExitCode, Failure> {
-    let params = PresetSource::find(&args.preset)?.resolve(&args.sets)?;
+    let params = PresetSource::find(&args.preset)?.resolve(&parse_overrides(&args.sets)?)?;
     let started = std::time::Instant::now();
     let table = sensitivity::compute(&params, &|_, _| {}, &AtomicBool::new(false))
         .map_err(|e| Failure::Run(e.to_string()))?;
@@ -202,7 +202,7 @@ pub(super) fn sensitivity(args: &SensitivityArgs) -> Result<ExitCode, Failure> {
 }
 
 pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
-    let base = PresetSource::find(&args.preset)?.resolve(&args.sets)?;
+    let base = PresetSource::find(&args.preset)?.resolve(&parse_overrides(&args.sets)?)?;
     let source_name = args.data.display().to_string();
     let text = std::fs::read_to_string(&args.data)
         .map_err(|e| Failure::Input(format!("{source_name}: cannot read the file: {e}")))?;

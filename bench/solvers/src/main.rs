@@ -194,7 +194,7 @@ fn resolve(preset: &str, rtol: f64, sets: &[String]) -> Result<Params, String> {
     let mut overrides = sets.to_vec();
     overrides.push(format!("run.rel_tol={rtol:e}"));
     PresetSource::find(preset)
-        .and_then(|s| s.resolve(&overrides))
+        .and_then(|s| s.resolve(&hydrodrive_core::params::parse_overrides(&overrides)?))
         .map_err(|e| e.to_string())
 }
 

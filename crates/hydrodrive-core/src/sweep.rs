@@ -128,7 +128,7 @@ pub type Settings = Vec<(String, String)>;
 /// Every combination of the variations, as resolved parameters (checked before anything runs).
 pub fn plan(
     base: &PresetSource,
-    sets: &[String],
+    sets: &[(String, String)],
     vary: &[Variation],
 ) -> Result<Vec<(Settings, Params)>, SweepError> {
     let total: usize = vary.iter().map(|v| v.values.len()).product();
@@ -158,12 +158,7 @@ pub fn plan(
                 None => base.clone(),
             };
             let mut all_sets = sets.to_vec();
-            all_sets.extend(
-                settings
-                    .iter()
-                    .filter(|(k, _)| k != "preset")
-                    .map(|(k, v)| format!("{k}={v}")),
-            );
+            all_sets.extend(settings.iter().filter(|(k, _)| k != "preset").cloned());
             let params = source.resolve(&all_sets)?;
             Ok((settings, params))
         })

@@ -3,14 +3,14 @@
 //! and unit, has a control or says it has none, and has its default inside its range.
 
 use hydrodrive_core::params::table::{Control, Group, ROWS, Row, sweep_rows};
-use hydrodrive_core::params::{DEFAULT_PRESET, Params, ParamsError, PresetSource};
+use hydrodrive_core::params::{DEFAULT_PRESET, Params, ParamsError, PresetSource, parse_overrides};
 
 fn resolve(text: &str, sets: &[String]) -> Result<Params, ParamsError> {
     PresetSource {
         label: "table-test.toml".to_owned(),
         text: text.to_owned(),
     }
-    .resolve(sets)
+    .resolve(&parse_overrides(sets)?)
 }
 
 /// A legal value other than the default: ±10 % of it, or the middle of the range for a

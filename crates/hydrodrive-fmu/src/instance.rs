@@ -216,16 +216,16 @@ impl Instance {
 
     /// The parameters the instance runs: the preset with the importer's values and tolerance.
     pub fn params(&self) -> Result<Params, FmuError> {
-        let mut sets: Vec<String> = self
+        let mut sets: Vec<(String, String)> = self
             .overrides
             .iter()
-            .map(|(k, v)| format!("{k}={v:?}"))
+            .map(|(k, v)| ((*k).to_owned(), format!("{v:?}")))
             .collect();
         if let Some(tol) = self.tolerance {
-            sets.push(format!("run.rel_tol={tol:?}"));
+            sets.push(("run.rel_tol".to_owned(), format!("{tol:?}")));
         }
         if let Some(stop) = self.stop_time_s {
-            sets.push(format!("run.t_end_s={stop:?}"));
+            sets.push(("run.t_end_s".to_owned(), format!("{stop:?}")));
         }
         PresetSource::find(&self.preset)
             .and_then(|s| s.resolve(&sets))

@@ -712,7 +712,7 @@ pub enum ParamsError {
         /// The shipped presets' names, comma-separated.
         known: String,
     },
-    /// A `--set` override is not `section.key=value` with a known key and a value.
+    /// An override is not `section.key=value` with a known key and a value.
     #[error("override '{text}': {reason}")]
     BadOverride {
         /// The override as given.
@@ -869,7 +869,7 @@ impl PresetSource {
 
     /// Parses the text, applies the `key=value` overrides in order, and validates. A circuit
     /// of elements is refused ([`ParamsError::IsCircuit`]): it has no drive's parameters.
-    pub fn resolve(&self, overrides: &[String]) -> Result<Params, ParamsError> {
+    pub fn resolve(&self, overrides: &[(String, String)]) -> Result<Params, ParamsError> {
         if self.is_circuit() {
             return Err(ParamsError::IsCircuit {
                 source_name: self.label.clone(),
@@ -883,8 +883,8 @@ impl PresetSource {
                     key: None,
                     message: one_line(&e, &self.text),
                 })?;
-        for text in overrides {
-            apply_override(&mut table, text)?;
+        for (key, value) in overrides {
+            apply_override(&mut table, key, value)?;
         }
         let (label, text) = if overrides.is_empty() {
             (self.label.clone(), Some(self.text.as_str()))
@@ -923,17 +923,49 @@ fn one_line(e: &toml::de::Error, text: &str) -> String {
 
 /// Reads `section.key=value` into the table. The value is read as TOML (a number, a quoted or
 /// bare string, a boolean); its type is checked when the table is read into [`Params`].
-fn apply_override(table: &mut toml::Table, text: &str) -> Result<(), ParamsError> {
-    let (key, raw) = text.split_once('=').unwrap_or((text, ""));
-    let key = key.trim();
-    let named = (!key.is_empty() && text.contains('=')).then(|| key.to_owned());
-    let bad = |reason: &str| ParamsError::BadOverride {
+/// A `KEY=VALUE` text as the `(key, value)` pair [`PresetSource::resolve`] takes, both
+/// trimmed; a text without `=`, or with an empty key or value, is refused.
+pub fn parse_override(text: &str) -> Result<(String, String), ParamsError> {
+    let bad = |key: Option<String>, reason: &str| ParamsError::BadOverride {
         text: text.to_owned(),
+        key,
+        reason: reason.to_owned(),
+    };
+    let Some((key, value)) = text.split_once('=') else {
+        return Err(bad(
+            None,
+            "expected KEY=VALUE, e.g. fluid.air_content_pct=5",
+        ));
+    };
+    let (key, value) = (key.trim(), value.trim());
+    if key.is_empty() {
+        return Err(bad(
+            None,
+            "expected KEY=VALUE, e.g. fluid.air_content_pct=5",
+        ));
+    }
+    if value.is_empty() {
+        return Err(bad(Some(key.to_owned()), "the value is empty"));
+    }
+    Ok((key.to_owned(), value.to_owned()))
+}
+
+/// [`parse_override`] of every text.
+pub fn parse_overrides(texts: &[String]) -> Result<Vec<(String, String)>, ParamsError> {
+    texts.iter().map(|t| parse_override(t)).collect()
+}
+
+fn apply_override(table: &mut toml::Table, key: &str, raw: &str) -> Result<(), ParamsError> {
+    let key = key.trim();
+    let text = format!("{key}={}", raw.trim());
+    let named = (!key.is_empty()).then(|| key.to_owned());
+    let bad = |reason: &str| ParamsError::BadOverride {
+        text: text.clone(),
         key: named.clone(),
         reason: reason.to_owned(),
     };
-    if !text.contains('=') {
-        return Err(bad("expected KEY=VALUE, e.g. fluid.air_content_pct=5"));
+    if key.is_empty() {
+        return Err(bad("the key is empty"));
     }
     let raw = raw.trim();
     if raw.is_empty() {
@@ -989,7 +1021,8 @@ mod tests {
             label: "test.toml".into(),
             text: text.into(),
         };
-        src.resolve(&sets.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>())
+        let texts: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+        src.resolve(&parse_overrides(&texts)?)
     }
 
     #[test]

@@ -7,8 +7,8 @@ use hydrodrive_core::summary::Summary;
 
 fn figures(preset: &str, rtol: f64) -> (f64, f64) {
     let sets = vec![
-        format!("run.rel_tol={rtol}"),
-        "run.sample_interval_s=0.0001".to_owned(),
+        ("run.rel_tol".to_owned(), rtol.to_string()),
+        ("run.sample_interval_s".to_owned(), "0.0001".to_owned()),
     ];
     let p = PresetSource::find(preset)
         .expect("ships")

@@ -3,12 +3,13 @@
 
 use hydrodrive_core::model::fluid::Fluid;
 use hydrodrive_core::model::{Drive, OMEGA2, P1};
-use hydrodrive_core::params::{Params, PresetSource};
+use hydrodrive_core::params::{Params, PresetSource, parse_overrides};
 use hydrodrive_core::sim::Simulation;
 
 fn params(sets: &[&str]) -> Params {
     let src = PresetSource::find("paper-160-ideal").expect("ships");
-    src.resolve(&sets.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>())
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_owned()).collect();
+    src.resolve(&parse_overrides(&sets).expect("KEY=VALUE"))
         .expect("valid")
 }
 
@@ -107,7 +108,7 @@ fn steady_state_speed_is_net_flow_over_displacement_and_torque_balances_the_load
     for preset in ["paper-160-ideal", "paper-630-ideal", "prg22-320"] {
         let p = PresetSource::find(preset)
             .expect("ships")
-            .resolve(&["run.rel_tol=1e-8".to_owned()])
+            .resolve(&[("run.rel_tol".to_owned(), "1e-8".to_owned())])
             .expect("valid");
         let sim = Simulation::run(p).expect("runs");
         let drive = sim.drive();

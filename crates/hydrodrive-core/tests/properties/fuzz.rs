@@ -16,7 +16,7 @@
 //! which keeps drawing new cases from each generator for that many seconds (split evenly) and
 //! prints how many it tried.
 
-use hydrodrive_core::params::{Params, ParamsError, PresetSource};
+use hydrodrive_core::params::{Params, ParamsError, PresetSource, parse_overrides};
 use hydrodrive_core::sim::Simulation;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
@@ -296,7 +296,7 @@ fn set_overrides_on_a_valid_preset() {
         "--set",
         proptest::collection::vec(any_override(), 1..4),
         |sets| {
-            let outcome = base.resolve(&sets);
+            let outcome = parse_overrides(&sets).and_then(|pairs| base.resolve(&pairs));
             // A bad override is named by its own text; one that parses but leaves the preset
             // invalid is named by the preset it was applied to.
             let origin = match &outcome {
