@@ -20,6 +20,8 @@
 //! - [`signals`]: names, units, colours and entity paths of the outputs.
 //! - [`paper`]: the paper's reproduction table.
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod circuit;
 pub mod fit;

@@ -63,6 +63,7 @@ pub struct CircuitMode(pub [u8; MAX_ELEMENTS]);
 /// One node of a built circuit.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Node {
+    /// Its name, as the ports name it (`p1`); its pressure's column is `p_<name>_mpa`.
     pub name: String,
     /// Its own volume [m³].
     pub volume_m3: f64,
@@ -75,7 +76,9 @@ pub struct Node {
 /// One element of a built circuit.
 #[derive(Clone, Debug)]
 pub struct Placed {
+    /// Its `id` in the preset: the first part of its keys (`hose.length_m`) and columns.
     pub id: String,
+    /// Its kind: ports, parameter rows and word choices.
     pub kind: &'static Kind,
     /// The node index on each port (`None`: the tank).
     pub ports: [Option<usize>; MAX_PORTS],
@@ -83,17 +86,25 @@ pub struct Placed {
     pub port_states: [Option<usize>; MAX_PORTS],
     /// Where its states start in the state vector.
     pub offset: usize,
+    /// How many states of its own it has, from `offset` on.
     pub states: usize,
+    /// The element built from its values in SI: its flows, states' rates, modes and events.
     pub model: Arc<dyn Element>,
 }
 
 /// A circuit in SI, ready to solve.
 #[derive(Clone, Debug)]
 pub struct Circuit {
+    /// The preset it was built from, in engineering units.
     pub preset: CircuitPreset,
+    /// The working fluid: E(p) with entrained air, eq. (10), and the density ρ.
     pub fluid: Fluid,
+    /// Kinematic viscosity ν of the fluid [m²/s].
     pub viscosity_m2_s: f64,
+    /// Its nodes, the tank left out: those declared in `[[node]]` first, then the others in the
+    /// order the elements' ports first name them.
     pub nodes: Vec<Node>,
+    /// Its elements, in the preset's order: the element order of its modes, events and outputs.
     pub elements: Vec<Placed>,
     /// All states: the nodes' pressures, then the elements' own.
     pub states: usize,
@@ -111,6 +122,7 @@ pub struct Circuit {
 pub struct Column {
     /// As the CSV names it (`p_p1_mpa`, `q_hose_a_lpm`).
     pub name: String,
+    /// What it measures: the engineering unit its SI values are shown in.
     pub quantity: crate::model::element::Quantity,
     /// The element it belongs to (`None`: a node's pressure).
     pub element: Option<usize>,

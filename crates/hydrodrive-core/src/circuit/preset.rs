@@ -72,6 +72,7 @@ pub const RESERVED: [&str; 7] = [
 /// One node of the circuit as the preset gives it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeSpec {
+    /// Its name, as the ports name it (`p1`); never `tank`.
     pub name: String,
     /// Volume [l] and initial pressure [MPa].
     pub values: [f64; 2],
@@ -82,7 +83,9 @@ pub struct NodeSpec {
 /// One element as the preset gives it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ElementSpec {
+    /// Its `id`: the first part of its keys (`hose.length_m`) and of its columns' names.
     pub id: String,
+    /// Its kind, as `kind = "line"` names it.
     pub kind: &'static Kind,
     /// The node on each of the kind's ports.
     pub ports: Vec<String>,
@@ -103,14 +106,20 @@ impl PartialEq for Kind {
 /// A whole circuit preset in engineering units, before it is built.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CircuitPreset {
+    /// The preset's name (its `name` key): how its runs' summaries and recordings label them.
     pub name: String,
+    /// One line on what the circuit models, as the preset listing shows it.
     pub description: String,
+    /// A short lesson in markdown (what to look at, what to try, what happens and why); empty
+    /// when the preset has none.
     pub lesson: String,
     /// One per row of the `run` section of the table.
     pub run: Vec<f64>,
     /// One per row of the `fluid` section of the table, then the viscosity.
     pub fluid: Vec<f64>,
+    /// Its `[[node]]` tables, in the order given.
     pub nodes: Vec<NodeSpec>,
+    /// Its `[[element]]` tables, in the order given: the circuit's element order.
     pub elements: Vec<ElementSpec>,
 }
 

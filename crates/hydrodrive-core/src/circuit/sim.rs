@@ -29,8 +29,10 @@ macro_rules! with_sized {
 /// Why a circuit's run could not go on.
 #[derive(Debug, thiserror::Error)]
 pub enum CircuitError {
+    /// The circuit's preset or a value set in it failed validation.
     #[error(transparent)]
     Params(#[from] ParamsError),
+    /// The integrator stopped (its step collapsed, the state went non-finite, …).
     #[error("the solver stopped: {0} (the trace is kept up to there)")]
     Solver(#[from] SolverError),
     /// A change in the middle of a run that would change the circuit's states, not only values.
@@ -41,6 +43,7 @@ pub enum CircuitError {
 /// A circuit's sampled outputs, in SI, a column each ([`Circuit::columns`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CircuitTrace {
+    /// What each of `values` is, in order: the nodes' pressures, then each element's signals.
     pub columns: Vec<Column>,
     /// Sample times [s].
     pub t_s: Vec<f64>,
@@ -68,7 +71,9 @@ impl CircuitTrace {
 /// An element's mode change: when, which element, and what it now is.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModeChange {
+    /// Simulated time of the change [s].
     pub t_s: f64,
+    /// The element's index in the circuit's element order.
     pub element: usize,
     /// The new mode, in words ("open", "at the top stop").
     pub what: &'static str,
@@ -266,9 +271,11 @@ impl CircuitSimulation {
         self.step_to(self.circuit.preset.run_value("t_end_s"))
     }
 
+    /// The circuit in force: the one it started with, or the last [`Self::set_circuit`] gave.
     pub fn circuit(&self) -> &Circuit {
         &self.circuit
     }
+    /// The samples so far, in SI.
     pub fn trace(&self) -> &CircuitTrace {
         &self.trace
     }
@@ -467,9 +474,11 @@ struct Books<'a> {
 /// One node's pressure figures, in engineering units.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct NodeFigures {
+    /// The node's name, as the ports name it (`p1`).
     pub node: String,
-    /// Highest pressure [MPa], located on the solver's steps, and when [s].
+    /// Highest pressure [MPa], located on the solver's steps.
     pub peak_mpa: f64,
+    /// When the highest pressure was reached [s].
     pub peak_t_s: f64,
     /// Pressure at the end of the run [MPa].
     pub end_mpa: f64,
@@ -480,25 +489,33 @@ pub struct NodeFigures {
 pub struct SignalEnd {
     /// The CSV column (`n_motor_rpm`): the unit is its suffix.
     pub column: String,
+    /// Its value at the last sample, in the column's engineering unit.
     pub value: f64,
 }
 
 /// One mode change, for the summary: when, which element, what it became.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct EventFigure {
+    /// Simulated time of the change [s].
     pub t_s: f64,
+    /// The element's id.
     pub element: String,
+    /// Its new mode, in words ("open", "at the top stop").
     pub what: String,
 }
 
 /// A circuit run's key figures, in engineering units.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CircuitSummary {
+    /// The preset's name.
     pub preset: String,
+    /// Simulated time reached [s].
     pub t_end_s: f64,
     /// Wall time of the solve [s] (set by the caller that timed it; 0 otherwise).
     pub wall_time_s: f64,
+    /// The solver's work over the whole run, across changes in the middle of it.
     pub stats: Stats,
+    /// Each node's pressure figures, in node order.
     pub nodes: Vec<NodeFigures>,
     /// Every element signal's value at the end of the run, in its column's unit.
     pub end: Vec<SignalEnd>,
@@ -514,24 +531,33 @@ pub struct CircuitSummary {
 /// the node's compliance took up, and what is left over.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct NodeBalance {
+    /// The node's name, as the ports name it (`p1`).
     pub node: String,
+    /// What each element's port on the node brought in.
     pub into: Vec<PortVolume>,
+    /// What the node's fluid and its ports' compliances took up, ∫C dp [l].
     pub stored_l: f64,
+    /// What came in less what was stored [l]: the error the solver and the quadrature leave.
     pub residual_l: f64,
 }
 
 /// What one element's port brought into its node [l] (negative: it took out).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PortVolume {
+    /// The element's id.
     pub element: String,
+    /// The port, as its kind names it (`in`, `a`).
     pub port: String,
+    /// What it brought in, ∫−q dt [l].
     pub l: f64,
 }
 
 /// An element's energy taken from the circuit over the run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ElementEnergy {
+    /// The element's id.
     pub element: String,
+    /// Energy taken from the circuit, ∫ Σ p·q dt over its ports [kJ] (a pump's negative).
     pub kj: f64,
 }
 

@@ -171,14 +171,18 @@ pub static KIND: Kind = Kind {
 /// What the centre position connects.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Centre {
+    /// Every port blocked.
     Closed,
+    /// P, A and B to T.
     Open,
+    /// P to T, A and B blocked.
     Tandem,
 }
 
 /// A 4/3 valve, in SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Distributor {
+    /// What its centre position connects while |x| < x_o.
     pub centre: Centre,
     /// Cd·π·D·√(2/ρ): an edge's orifice gain per metre of opening.
     pub edge_gain_per_m: f64,
@@ -188,10 +192,13 @@ pub struct Distributor {
     pub stroke_m: f64,
     /// Overlap x_o [m].
     pub overlap_m: f64,
-    /// The law: from u0 to u1, starting at t_s, over Δt [s].
+    /// Spool position u0 before the switch, in [−1, 1] (1: fully to the P → A side).
     pub from: f64,
+    /// Spool position u1 after the switch, in [−1, 1].
     pub to: f64,
+    /// Time t_s at which the spool starts to move from u0 [s].
     pub at_s: f64,
+    /// Time Δt the spool takes from u0 to u1 [s] (0: a step).
     pub duration_s: f64,
     /// The law's kinks in time, ascending (infinity past the last).
     kinks: [f64; 5],

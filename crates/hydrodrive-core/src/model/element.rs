@@ -126,6 +126,7 @@ impl Quantity {
 /// One output of an element: `<prefix>_<id>[_<part>]_<unit>`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Signal {
+    /// What it measures: its column's prefix and engineering unit.
     pub quantity: Quantity,
     /// What part of the element it is ("a", "gas"); empty for the element's one value of it.
     pub part: &'static str,
@@ -340,7 +341,9 @@ pub trait Element: Send + Sync + std::fmt::Debug {
 pub struct ElementRow {
     /// The key's field, with its unit (`length_m`).
     pub field: &'static str,
+    /// The engineering unit a preset writes it in, and its conversion to SI.
     pub unit: Unit,
+    /// Its value where a preset does not set it, in `unit`.
     pub default: f64,
     /// The physical range: anything outside is refused.
     pub range: Range,
@@ -395,7 +398,9 @@ impl ElementRow {
 /// A parameter of an element kind whose value is one of a few words.
 #[derive(Clone, Copy, Debug)]
 pub struct ElementChoice {
+    /// The key's field (`centre`).
     pub field: &'static str,
+    /// The words it may be; the first is its default.
     pub words: &'static [&'static str],
     /// What each word means.
     pub help: &'static str,
@@ -404,6 +409,7 @@ pub struct ElementChoice {
 /// An element's values as its kind's `build` reads them.
 #[derive(Clone, Copy, Debug)]
 pub struct Values<'a> {
+    /// The kind whose rows and choices `numbers` and `words` follow.
     pub kind: &'static Kind,
     /// The circuit's working fluid.
     pub ctx: Ctx<'a>,
@@ -446,7 +452,9 @@ pub struct Kind {
     pub summary: &'static str,
     /// Its ports, as a preset names them (`a = "p1"`).
     pub ports: &'static [&'static str],
+    /// Its numeric parameters, in the order of an element's numbers.
     pub rows: &'static [ElementRow],
+    /// Its parameters that are one of a few words, in the order of an element's words.
     pub choices: &'static [ElementChoice],
     /// Whether it can raise the pressure of a circuit on its own (a pump).
     pub source: bool,

@@ -28,6 +28,7 @@ use super::load::{Load, ShaftMode};
 use crate::params::LoadKind;
 use crate::params::units::{CM3, CM3_PER_REV, HERTZ, KG_M2, LPM_PER_MPA, NM, NUMBER, SECOND};
 
+/// The planetary motor's constants of eqs. (2)/(4) and (7), in SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motor {
     /// Displacement V2/(2π) [m³/rad].
@@ -211,6 +212,7 @@ pub static KIND: Kind = Kind {
 pub struct MotorElement {
     /// The flows and torque (leakage a → b in `leak_m3_per_s_pa`).
     pub motor: Motor,
+    /// The resistance moment's law on its shaft, eq. (12), and how it acts (reactive, active).
     pub load: Load,
     /// The volume it adds to port a's node [m³].
     pub volume_m3: f64,

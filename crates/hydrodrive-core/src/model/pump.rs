@@ -23,6 +23,7 @@ use super::element::{Ctx, Element, ElementRow, Kind, closed, positive};
 use super::feed::FeedRipple;
 use crate::params::units::{CM3, LITRE_PER_MIN, LPM_PER_MPA, NUMBER, RAD_PER_S, SECOND};
 
+/// The gear pump's constants of eqs. (2)/(4), in SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pump {
     /// Displacement V1/(2π) [m³/rad].
@@ -176,6 +177,7 @@ pub struct PumpElement {
     pub volume_m3: f64,
     /// Whether the feed ripples (its depth above zero): the feed is then a law of time.
     pub rippled: bool,
+    /// The ripple factor r(t) of eq. (11) the feed Q10 is multiplied by.
     pub ripple: FeedRipple,
 }
 

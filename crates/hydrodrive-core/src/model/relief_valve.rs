@@ -36,6 +36,8 @@ use crate::params::units::{KG, MM, N_PER_MM, N_S_PER_M, NUMBER};
 /// Below this pressure drop the orifice law turns laminar (linear) [Pa].
 pub const LAMINAR_DP_PA: f64 = 1_000.0;
 
+/// A direct-acting safety valve's spool, spring and port, in SI; also the main stage of a
+/// pilot-operated valve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReliefValve {
     /// Spring rate Cs [N/m].
@@ -61,9 +63,13 @@ pub struct ReliefValve {
 /// Where the spool is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SpoolMode {
+    /// On the seat, x = 0, v = 0: held while the net force presses it there.
     Seated,
+    /// Off the seat with the port still shut, 0 < x < xz (h = 0): free motion.
     Covered,
+    /// Past the overlap, xz < x < xmax: free motion with flow Q3 through h = x − xz.
     Open,
+    /// On the stroke stop, x = xmax, v = 0: held while the net force presses it there.
     AtStop,
 }
 

@@ -167,18 +167,41 @@ impl std::ops::AddAssign for Stats {
 /// Why the integrator stopped short. Each carries the simulated time it reached.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SolverError {
+    /// The step size fell below the resolution of time, 16·ε·max(|t|, 1 ms), or one
+    /// [`Integrator::step`] used up [`Options::max_attempts_per_step`]: the solution changes
+    /// faster than the solver can follow.
     #[error(
         "the step size collapsed to {h_s:.3e} s at t = {t_s:.6} s: the solution changes faster than the solver can follow"
     )]
-    StepSizeCollapse { t_s: f64, h_s: f64 },
+    StepSizeCollapse {
+        /// Simulated time reached [s].
+        t_s: f64,
+        /// The step size it had come down to [s].
+        h_s: f64,
+    },
+    /// The state or its slope became NaN or infinite.
     #[error("the state became non-finite (NaN or infinite) at t = {t_s:.6} s")]
-    NonFinite { t_s: f64 },
+    NonFinite {
+        /// Simulated time reached [s].
+        t_s: f64,
+    },
+    /// The iteration matrix W = I/(γh) − J is singular.
     #[error("the iteration matrix is singular at t = {t_s:.6} s")]
-    Singular { t_s: f64 },
+    Singular {
+        /// Simulated time reached [s].
+        t_s: f64,
+    },
+    /// More mode switches at one instant than [`Options::max_events_at_instant`]: the system
+    /// switches back and forth without time advancing.
     #[error(
         "more than {count} mode switches at one instant, t = {t_s:.6} s: the system chatters between modes"
     )]
-    Chattering { t_s: f64, count: usize },
+    Chattering {
+        /// Simulated time reached [s].
+        t_s: f64,
+        /// The most switches one instant may take, [`Options::max_events_at_instant`].
+        count: usize,
+    },
 }
 
 impl SolverError {
@@ -197,12 +220,19 @@ impl SolverError {
 /// Hermite interpolant, third order, valid on `[t0, t1]`.
 #[derive(Clone, Copy, Debug)]
 pub struct Segment<const N: usize, M> {
+    /// Time at the step's start [s].
     pub t0: f64,
+    /// Time at its end [s].
     pub t1: f64,
+    /// State at `t0`.
     pub y0: SVector<f64, N>,
+    /// State at `t1`.
     pub y1: SVector<f64, N>,
+    /// Slope `f` at `(t0, y0)`.
     pub f0: SVector<f64, N>,
+    /// Slope `f` at `(t1, y1)`.
     pub f1: SVector<f64, N>,
+    /// The mode the step was taken in (before any event at `t1` switched it).
     pub mode: M,
 }
 

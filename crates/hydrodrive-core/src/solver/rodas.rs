@@ -157,18 +157,23 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
         self.restart(sys)
     }
 
+    /// Time reached [s].
     pub fn t(&self) -> f64 {
         self.t
     }
+    /// State at `t`.
     pub fn y(&self) -> SVector<f64, N> {
         self.y
     }
+    /// Mode at `t`.
     pub fn mode(&self) -> M {
         self.mode
     }
+    /// Solver work since the start or the last [`Self::reset`].
     pub fn stats(&self) -> Stats {
         self.stats
     }
+    /// The settings it runs with.
     pub fn options(&self) -> Options {
         self.opts
     }
