@@ -6,8 +6,8 @@
 //! `pins/<label>/`. Samples go out as whole columns, as in the file writer.
 
 use crate::record::rerun::{self as rr, RunRecord};
-use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::Params;
+use hydrodrive_core::stages::Stages;
 use hydrodrive_core::trace::Trace;
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};

@@ -2,8 +2,8 @@
 //! `t_s,p1_mpa,m2_nm,n2_rpm,q1_lpm,q2_lpm,q3_lpm,valve_x_mm,e_mpa,mc_nm,stage`.
 
 use hydrodrive_core::circuit::sim::CircuitTrace;
-use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::signals::Signal;
+use hydrodrive_core::stages::Stages;
 use hydrodrive_core::sweep::{SweepRun, Variation};
 use hydrodrive_core::trace::Trace;
 use std::io::Write;

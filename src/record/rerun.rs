@@ -20,9 +20,9 @@
 use hydrodrive_core::circuit::sim::CircuitSimulation;
 use hydrodrive_core::circuit::{Circuit, Column};
 use hydrodrive_core::model::element::Quantity;
-use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::{Params, ROWS};
 use hydrodrive_core::signals::Signal;
+use hydrodrive_core::stages::Stages;
 use hydrodrive_core::trace::Trace;
 use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{

@@ -2,8 +2,8 @@
 //! grid from the solver's own interpolant, the peak of p1 located on the solver's steps, the
 //! four stages (t_close) by hydrodrive's rule, and the work counts.
 
-use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::model::{Drive, Mode, P1, State};
+use hydrodrive_core::stages::Stages;
 use hydrodrive_core::trace::{RowBatch, Trace};
 
 /// Bisection steps for a maximum of p1 inside a step (the bracket shrinks 2^-60).

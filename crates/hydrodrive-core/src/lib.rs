@@ -32,6 +32,7 @@ pub mod sensitivity;
 pub mod signals;
 pub mod sim;
 pub mod solver;
+pub mod stages;
 pub mod summary;
 pub mod sweep;
 pub mod trace;

@@ -9,12 +9,12 @@
 use crate::model::balance::Ledger;
 use crate::model::load::ShaftMode;
 use crate::model::relief_valve::{SpoolMode, project_spool};
-use crate::model::stages::Stages;
 use crate::model::{
     Drive, Forcing, Inputs, Mode, NSTATE, OMEGA2, Outputs, P1, PC, State, V, VP, X, XP, pad, shrink,
 };
 use crate::params::{LoadKind, Params, ParamsError};
 use crate::solver::{Integrator, Options, Segment, SolverError, Stats};
+use crate::stages::Stages;
 use crate::trace::{RowBatch, Trace};
 
 /// `with_integrator!(integ, i => expr)` evaluates `expr` with `i` bound to the integrator of

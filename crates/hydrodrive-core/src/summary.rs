@@ -1,9 +1,9 @@
 //! The key figures of a run, in engineering units: what `hydrodrive run` prints, what
 //! `--json` writes and what the reproduction table compares with the paper.
 
-use crate::model::stages::Stages;
 use crate::sim::Simulation;
 use crate::solver::Stats;
+use crate::stages::Stages;
 use crate::trace::{M3_S_TO_LPM, STEADY_WINDOW_FRACTION, Trace};
 use std::ops::Range;
 

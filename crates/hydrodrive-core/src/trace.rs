@@ -72,21 +72,21 @@ pub const FINAL_LEVEL_FRACTION: f64 = 0.1;
 impl Trace {
     /// The rows of the last `fraction` of the run by time: those with
     /// t ≥ t_end − fraction·(t_end − t_0).
-    pub fn tail_rows(&self, fraction: f64) -> std::ops::Range<usize> {
+    pub(crate) fn tail_rows(&self, fraction: f64) -> std::ops::Range<usize> {
         let from = self.tail_from_s(fraction);
         let first = self.t_s.partition_point(|&t| t < from);
         first..self.len()
     }
 
     /// Where the last `fraction` of the run begins [s].
-    pub fn tail_from_s(&self, fraction: f64) -> f64 {
+    pub(crate) fn tail_from_s(&self, fraction: f64) -> f64 {
         let t_end = self.t_s.last().copied().unwrap_or(0.0);
         let t0 = self.t_s.first().copied().unwrap_or(0.0);
         t_end - fraction * (t_end - t0)
     }
 
     /// The rows of the steady window ([`STEADY_WINDOW_FRACTION`]).
-    pub fn steady_rows(&self) -> std::ops::Range<usize> {
+    pub(crate) fn steady_rows(&self) -> std::ops::Range<usize> {
         self.tail_rows(STEADY_WINDOW_FRACTION)
     }
 
@@ -124,7 +124,7 @@ impl Trace {
     /// Appends `rows` (time, outputs), column by column: each column grows once for them all
     /// (a push per value checks the room of every column for every row). A simulation hands
     /// over the samples of each stepping call so.
-    pub fn extend_rows(&mut self, rows: &[(f64, Outputs)]) {
+    pub(crate) fn extend_rows(&mut self, rows: &[(f64, Outputs)]) {
         self.t_s.extend(rows.iter().map(|r| r.0));
         self.p1_pa.extend(rows.iter().map(|r| r.1.p1_pa));
         self.m2_nm.extend(rows.iter().map(|r| r.1.m2_nm));

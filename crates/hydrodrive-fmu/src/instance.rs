@@ -5,10 +5,10 @@
 
 use crate::variables::Variable;
 use hydrodrive_core::model::Inputs;
-use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::units::LITRE_PER_MIN;
 use hydrodrive_core::params::{DEFAULT_PRESET, Params, PresetSource, row};
 use hydrodrive_core::sim::{SimError, Simulation};
+use hydrodrive_core::stages::Stages;
 use hydrodrive_core::trace::M3_S_TO_LPM;
 
 /// Where an instance is in the FMI 2.0 co-simulation state machine.

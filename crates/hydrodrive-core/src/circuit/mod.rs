@@ -2,7 +2,7 @@
 //! nodes, assembled into one ODE system for the integrator.
 //!
 //! ```text
-//! y = [p_1 … p_k (the nodes' pressures), s_1 (element 1's states), s_2, …]
+//! y = the nodes' pressures p_k and each element's own states s_e, in Cuthill–McKee order
 //! dp_k/dt = (Σ flows into node k) / (V_k/E(p_k) + Σ compliance its elements add)
 //! ds_e/dt = element e's own equations
 //! ```
@@ -11,9 +11,10 @@
 //! a state with its own volume (`[[node]]`, default 0.05 l of passages and fittings) and the
 //! circuit's working fluid. An element's mode is one byte of [`CircuitMode`]; its event
 //! functions are the circuit's, in element order; its time laws' kinks are the circuit's
-//! breakpoints. The integrator is sized to the circuit (8, 16, 32 or 64 states, padded with
-//! states that stay 0), so a step allocates nothing and its linear algebra stays on the stack;
-//! the Jacobian is by differences over the circuit's own states only.
+//! breakpoints. The integrator is sized to the circuit (8, 16, 24, 32, 40, 48 or 64 states,
+//! padded with states that stay 0 and are left out of its linear algebra), so a step allocates
+//! nothing and stays on the stack; the Jacobian is assembled from the elements' partial
+//! derivatives ([`Circuit::jacobian_into`]) on the band the layout gives.
 
 pub mod preset;
 pub mod sim;
@@ -21,10 +22,11 @@ pub mod sim;
 use crate::model::element::{Ctx, Element, Kind, MAX_PORTS, Signal, Values};
 use crate::model::fluid::Fluid;
 use crate::params::ParamsError;
+pub use crate::params::is_circuit;
 use crate::params::units::{LITRE, MM2_PER_S, MPA, PERCENT};
 use crate::solver::{MAX_EVENTS, OdeSystem};
 use nalgebra::{SMatrix, SVector};
-pub use preset::{CircuitPreset, is_circuit};
+pub use preset::CircuitPreset;
 use std::sync::Arc;
 
 /// The reservoir's node name.
@@ -42,19 +44,8 @@ pub const MAX_STATES: usize = 64;
 /// The scale of a node's pressure for the absolute tolerance [Pa].
 const PRESSURE_SCALE_PA: f64 = 1e6;
 
-macro_rules! shipped_circuits {
-    ($($name:literal),* $(,)?) => {
-        &[$(($name, include_str!(concat!("../../../../presets/", $name, ".toml")))),*]
-    };
-}
-
-/// The shipped circuit presets, embedded: `(name, TOML text)`.
-pub const SHIPPED_CIRCUITS: &[(&str, &str)] = shipped_circuits!(
-    "circuit-water-hammer",
-    "circuit-cylinder",
-    "circuit-meter-in",
-    "circuit-accumulator",
-);
+/// The shipped circuit presets (their texts are presets, kept with the drive's in `params`).
+pub use crate::params::SHIPPED_CIRCUITS;
 
 /// Each element's mode, one byte an element.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -20,13 +20,13 @@
 
 use super::{DEFAULT_NODE_VOLUME_L, TANK};
 use crate::model::element::{ElementRow, KINDS, Kind, kind};
-use crate::params::ParamsError;
 use crate::params::table::{self, Range, Row};
 use crate::params::units::{self, Unit};
+use crate::params::{ParamsError, PresetSource};
 use std::fmt::Write as _;
 
 /// The fluid's viscosity, a key of a circuit's `[fluid]` (the drive's model has no friction).
-pub static VISCOSITY: ElementRow = ElementRow::new(
+pub(crate) static VISCOSITY: ElementRow = ElementRow::new(
     "viscosity_mm2_s",
     units::MM2_PER_S,
     46.0,
@@ -37,7 +37,7 @@ pub static VISCOSITY: ElementRow = ElementRow::new(
 );
 
 /// A node's keys: `node.<name>.volume_l`, `node.<name>.p0_mpa`.
-pub static NODE_ROWS: [ElementRow; 2] = [
+pub(crate) static NODE_ROWS: [ElementRow; 2] = [
     ElementRow::new(
         "volume_l",
         units::LITRE,
@@ -59,7 +59,7 @@ pub static NODE_ROWS: [ElementRow; 2] = [
 ];
 
 /// Words a circuit gives no element or node, so that every key has one reading.
-pub const RESERVED: [&str; 7] = [
+pub(crate) const RESERVED: [&str; 7] = [
     "run",
     "fluid",
     "node",
@@ -123,10 +123,24 @@ pub struct CircuitPreset {
     pub elements: Vec<ElementSpec>,
 }
 
-/// Whether a preset's text is a circuit of elements (it has `[[element]]` tables).
-pub fn is_circuit(text: &str) -> bool {
-    text.parse::<toml::Table>()
-        .is_ok_and(|t| t.contains_key("element"))
+/// A preset source read as a circuit: here, so that `params` depends on nothing above it.
+impl PresetSource {
+    /// The circuit this preset describes, with the `(key, value)` overrides applied in order,
+    /// checked.
+    pub fn resolve_circuit(
+        &self,
+        overrides: &[(String, String)],
+    ) -> Result<CircuitPreset, ParamsError> {
+        let mut preset = CircuitPreset::parse(&self.label, &self.text)?;
+        let label = if overrides.is_empty() {
+            self.label.clone()
+        } else {
+            format!("{} with overrides", self.label)
+        };
+        preset.apply(overrides, &label)?;
+        preset.validate(&label)?;
+        Ok(preset)
+    }
 }
 
 fn run_rows() -> Vec<&'static Row> {
@@ -733,7 +747,12 @@ fn kind_names() -> String {
 }
 
 /// An error about one element, naming its id (and the key, when it is about one).
-pub fn element_error(label: &str, id: &str, key: Option<&str>, message: String) -> ParamsError {
+pub(crate) fn element_error(
+    label: &str,
+    id: &str,
+    key: Option<&str>,
+    message: String,
+) -> ParamsError {
     ParamsError::Element {
         source_name: label.to_owned(),
         id: id.to_owned(),

@@ -24,7 +24,7 @@ use super::fluid::P_ATM_PA;
 use crate::params::units::{LITRE, MM, MPA, NUMBER};
 
 /// The kind `accumulator`.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "accumulator",
     summary: "a gas-charged accumulator: precharge, gas volume, polytropic index",
     ports: &["a"],

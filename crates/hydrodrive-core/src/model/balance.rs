@@ -195,12 +195,12 @@ impl Ledger {
 /// ∫ dp/E(p) from `pa` to `pb` [-], composite three-point Gauss–Legendre on panels a fixed
 /// fraction of the absolute pressure wide: 1/E changes on the scale of the absolute pressure
 /// (the air's volume goes as 1/pabs^(1/K)), so near p1 = 0 the panels are a few kPa.
-pub fn compliance_integral(drive: &Drive, pa: f64, pb: f64) -> f64 {
+pub(crate) fn compliance_integral(drive: &Drive, pa: f64, pb: f64) -> f64 {
     fluid_compliance_integral(&drive.fluid, pa, pb)
 }
 
 /// [`compliance_integral`] of any fluid.
-pub fn fluid_compliance_integral(fluid: &Fluid, pa: f64, pb: f64) -> f64 {
+pub(crate) fn fluid_compliance_integral(fluid: &Fluid, pa: f64, pb: f64) -> f64 {
     let (lo, hi, sign) = if pa < pb {
         (pa, pb, 1.0)
     } else {

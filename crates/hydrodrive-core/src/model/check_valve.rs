@@ -22,7 +22,7 @@ use super::element::{
 use crate::params::units::{MM, MPA, NUMBER};
 
 /// The kind `check_valve`.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "check_valve",
     summary: "a spring-loaded poppet passing a → b only: cracking and full-open pressures",
     ports: &["a", "b"],

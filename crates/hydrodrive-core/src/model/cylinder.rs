@@ -30,7 +30,7 @@ use crate::params::units::{CM3, KG, LPM_PER_MPA, MM, N_S_PER_M, NEWTON};
 pub const COULOMB_SMOOTHING_M_S: f64 = 1e-3;
 
 /// The kind `cylinder`.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "cylinder",
     summary: "a double-acting cylinder: moving mass, friction, load force, end stops with cushions",
     ports: &["a", "b"],

@@ -26,7 +26,7 @@ use super::element::{
 use crate::params::units::{MM, MM2, NUMBER, SECOND};
 
 /// The kind `distributor`.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "distributor",
     summary: "a 4/3 directional valve (P, T, A, B), closed, open or tandem centre, spool on a time law",
     ports: &["p", "t", "a", "b"],

@@ -27,7 +27,7 @@ use crate::params::units::Unit;
 pub const MAX_PORTS: usize = 4;
 
 /// The most states of one element (a line of the most segments: 2·30 − 1).
-pub const MAX_LOCAL_STATES: usize = 64;
+pub(crate) const MAX_LOCAL_STATES: usize = 64;
 
 /// What an element reads of the circuit besides its ports: the working fluid.
 #[derive(Clone, Copy, Debug)]
@@ -488,19 +488,19 @@ pub fn kind(name: &str) -> Option<&'static Kind> {
 }
 
 /// Below this pressure drop an edge's orifice law is laminar (linear in Δp) [Pa].
-pub const EDGE_LAMINAR_DP_PA: f64 = 1_000.0;
+pub(crate) const EDGE_LAMINAR_DP_PA: f64 = 1_000.0;
 
 /// Flow through an orifice of gain `k` = Cd·A·√(2/ρ) [m³/(s·√Pa)] at pressure drop `dp` [Pa],
 /// turbulent (k·√|Δp|) above `dp_t` and laminar (linear) below, joined smoothly:
 /// q = k·Δp / (Δp² + Δp_t²)^¼. Smooth through Δp = 0, within 1 % of the square-root law for
 /// |Δp| > 7·Δp_t.
-pub fn orifice_flow(k: f64, dp: f64, dp_t: f64) -> f64 {
+pub(crate) fn orifice_flow(k: f64, dp: f64, dp_t: f64) -> f64 {
     k * dp / (dp * dp + dp_t * dp_t).sqrt().sqrt()
 }
 
 /// The partials of a two-port element whose one flow q enters at port 0 and leaves at port 1
 /// (q[0] = q, q[1] = −q) and depends on Δp = p0 − p1 alone with slope `g` = ∂q/∂Δp.
-pub fn through_flow_partials(g: f64, out: &mut dyn FnMut(usize, usize, f64)) {
+pub(crate) fn through_flow_partials(g: f64, out: &mut dyn FnMut(usize, usize, f64)) {
     out(0, 0, g);
     out(0, 1, -g);
     out(1, 0, -g);
@@ -508,18 +508,18 @@ pub fn through_flow_partials(g: f64, out: &mut dyn FnMut(usize, usize, f64)) {
 }
 
 /// ∂q/∂Δp of [`orifice_flow`]: k·(Δp²/2 + Δp_t²)/(Δp² + Δp_t²)^(5/4).
-pub fn orifice_slope(k: f64, dp: f64, dp_t: f64) -> f64 {
+pub(crate) fn orifice_slope(k: f64, dp: f64, dp_t: f64) -> f64 {
     let r = dp * dp + dp_t * dp_t;
     k * (0.5 * dp * dp + dp_t * dp_t) / (r * r.sqrt().sqrt())
 }
 
 /// The orifice gain Cd·A·√(2/ρ) of an opening of area `a_m2`.
-pub fn orifice_gain(cd: f64, a_m2: f64, density_kg_m3: f64) -> f64 {
+pub(crate) fn orifice_gain(cd: f64, a_m2: f64, density_kg_m3: f64) -> f64 {
     cd * a_m2 * (2.0 / density_kg_m3).sqrt()
 }
 
 /// The area of a circle of diameter `d_m`.
-pub fn circle_area(d_m: f64) -> f64 {
+pub(crate) fn circle_area(d_m: f64) -> f64 {
     std::f64::consts::PI * d_m * d_m / 4.0
 }
 

@@ -40,7 +40,7 @@ pub const MAX_SEGMENTS: usize = 30;
 pub const RULE_PRESSURE_PA: f64 = 10e6;
 
 /// The kind `line`.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "line",
     summary: "a pipe or hose as lumped segments: pressure waves at c = √(E/ρ), friction",
     ports: &["a", "b"],

@@ -40,9 +40,8 @@ pub mod motor;
 pub mod pilot_valve;
 pub mod pump;
 pub mod relief_valve;
-pub mod stages;
 pub mod throttle;
-pub mod trig;
+pub(crate) mod trig;
 
 use crate::params::units::{CM3, CM3_PER_REV, LITRE_PER_MIN, LPM_PER_MPA, MM, MPA, N_PER_MM};
 use crate::params::{LoadKind, Params, ValveKind};
@@ -353,7 +352,7 @@ impl Drive {
 
     /// The feed's part of [`Self::forcing`] alone, for a caller of the flows that reads no load
     /// (the run's books): the load's two fields are NaN, so a reading of them would show.
-    pub fn feed_forcing(&self, t_s: f64) -> Forcing {
+    pub(crate) fn feed_forcing(&self, t_s: f64) -> Forcing {
         let (feed_m3_s, feed_rate_m3_s2) = self.feed_and_rate(t_s);
         Forcing {
             feed_m3_s,
@@ -453,7 +452,7 @@ impl Drive {
     }
 
     /// Every flow of the node at state `y` in `mode` under the time laws `at`.
-    pub fn flows_at(&self, mode: Mode, at: &Forcing, y: &State) -> Flows {
+    pub(crate) fn flows_at(&self, mode: Mode, at: &Forcing, y: &State) -> Flows {
         self.flows_at_modulus(mode, at, y, self.fluid.bulk_modulus_pa(y[P1]))
     }
 
@@ -506,7 +505,7 @@ impl Drive {
 
     /// The outputs from the node's flows `f` at state `y` (what [`Self::outputs`] computes,
     /// for a caller that has the flows already).
-    pub fn outputs_from(&self, f: &Flows, y: &State) -> Outputs {
+    pub(crate) fn outputs_from(&self, f: &Flows, y: &State) -> Outputs {
         // A half-volume's compression flow V/E·dp1/dt is its share V/Vc of the node's net
         // flow (dp1/dt = E/Vc·net): E cancels.
         let net_per_m3 = f.net() / self.node_volume_m3();
@@ -534,7 +533,7 @@ impl Drive {
     }
 
     /// A scale for each state: the absolute tolerance is `rtol` times this.
-    pub fn state_scale(&self) -> State {
+    pub(crate) fn state_scale(&self) -> State {
         let p_scale = self.valve_setting_pa().max(1e6);
         let pilot_stroke = self.pilot.map_or(1.0, |ps| ps.poppet.stroke_m);
         State::from_column_slice(&[
@@ -553,7 +552,7 @@ impl Drive {
 impl Drive {
     /// dy/dt on the full state under the time laws `at` (zero in the pilot states with a
     /// direct valve).
-    pub fn rhs_full(&self, mode: Mode, at: &Forcing, y: &State) -> State {
+    pub(crate) fn rhs_full(&self, mode: Mode, at: &Forcing, y: &State) -> State {
         let f = self.flows_at(mode, at, y);
         let (dx, dv) = self.valve.motion(mode.spool, y[X], y[V], self.spool_dp(y));
         let domega = self
@@ -578,7 +577,7 @@ impl Drive {
 
     /// The analytic Jacobian ∂f/∂y and ∂f/∂t of the direct valve's four states under the time
     /// laws `at`.
-    pub fn jacobian_direct(
+    pub(crate) fn jacobian_direct(
         &self,
         mode: Mode,
         at: &Forcing,
@@ -782,6 +781,30 @@ impl OdeSystem<NSTATE> for Drive {
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.next_feed_kink(t)
+    }
+}
+
+/// What of the drive's parameters needs the drive's model: here, so that `params` depends on
+/// nothing above it.
+impl Params {
+    /// Legal combinations whose outcome a user may not expect, in plain words.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let crack_mpa = self.cracking_pressure_mpa();
+        let load_mpa = self.load_pressure_mpa();
+        if crack_mpa <= load_mpa {
+            out.push(format!(
+                "the valve cracks at {crack_mpa:.1} MPa, below the {load_mpa:.1} MPa the load needs: the relief valve takes the pump's flow and the motor never reaches its speed"
+            ));
+        }
+        out
+    }
+
+    /// The valve's setting [MPa gauge]: for the direct valve p_crack = Cs·(x0 + xz)/S; for the
+    /// pilot valve the inlet pressure at which its main port starts to open with the pilot
+    /// just cracked, kp·x0p/Ap + km·(x0m + xzm)/Am (`model/pilot_valve.rs`). Both above p2.
+    pub fn cracking_pressure_mpa(&self) -> f64 {
+        Drive::from_params(self).valve_setting_pa() * 1e-6 + self.circuit.outlet_mpa
     }
 }
 

@@ -75,7 +75,7 @@ impl Motor {
 }
 
 /// The kind `motor`: the shaft and its load are the element's.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "motor",
     summary: "a hydraulic motor with its shaft and load law (eq. 12, reactive or active)",
     ports: &["a", "b"],

@@ -66,7 +66,7 @@ impl Pump {
 }
 
 /// The kind `pump`: a flow source with the feed ripple of eq. (11).
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "pump",
     summary: "a fixed-displacement pump: its geometric feed with the ripple of eq. (11), less its leakage",
     ports: &["in", "out"],

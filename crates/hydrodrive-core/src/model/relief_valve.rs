@@ -215,7 +215,7 @@ impl ReliefValve {
 }
 
 /// The kind `relief_valve`: the direct-acting valve above between two nodes.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "relief_valve",
     summary: "a direct-acting pressure relief (safety) valve: a spring-loaded spool with overlap",
     ports: &["in", "out"],

@@ -22,7 +22,7 @@ use crate::params::units::{MM, NUMBER, PERCENT};
 pub const RE_TRANSITION: f64 = 100.0;
 
 /// The kind `throttle`.
-pub static KIND: Kind = Kind {
+pub(crate) static KIND: Kind = Kind {
     name: "throttle",
     summary: "a fixed or adjustable orifice, turbulent with a laminar region near Δp = 0",
     ports: &["a", "b"],

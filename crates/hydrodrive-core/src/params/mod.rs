@@ -20,6 +20,14 @@ macro_rules! shipped {
     };
 }
 
+/// The shipped circuit presets, embedded: `(name, TOML text)` ([`PresetSource::is_circuit`]).
+pub const SHIPPED_CIRCUITS: &[(&str, &str)] = shipped!(
+    "circuit-water-hammer",
+    "circuit-cylinder",
+    "circuit-meter-in",
+    "circuit-accumulator",
+);
+
 /// The shipped presets, embedded so the default works anywhere: `(name, TOML text)`.
 pub const SHIPPED_PRESETS: &[(&str, &str)] = shipped!(
     "paper-160-ideal",
@@ -610,26 +618,6 @@ impl Params {
         Ok(())
     }
 
-    /// Legal combinations whose outcome a user may not expect, in plain words.
-    pub fn warnings(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        let crack_mpa = self.cracking_pressure_mpa();
-        let load_mpa = self.load_pressure_mpa();
-        if crack_mpa <= load_mpa {
-            out.push(format!(
-                "the valve cracks at {crack_mpa:.1} MPa, below the {load_mpa:.1} MPa the load needs: the relief valve takes the pump's flow and the motor never reaches its speed"
-            ));
-        }
-        out
-    }
-
-    /// The valve's setting [MPa gauge]: for the direct valve p_crack = Cs·(x0 + xz)/S; for the
-    /// pilot valve the inlet pressure at which its main port starts to open with the pilot
-    /// just cracked, kp·x0p/Ap + km·(x0m + xzm)/Am (`model/pilot_valve.rs`). Both above p2.
-    pub fn cracking_pressure_mpa(&self) -> f64 {
-        crate::model::Drive::from_params(self).valve_setting_pa() * 1e-6 + self.circuit.outlet_mpa
-    }
-
     /// The pressure the steady load needs: p2 + 2π·Mc0/(V2·ηm) [MPa].
     pub fn load_pressure_mpa(&self) -> f64 {
         let m = &self.motor;
@@ -814,7 +802,7 @@ impl PresetSource {
     pub fn find(name_or_path: &str) -> Result<Self, ParamsError> {
         if let Some((_, text)) = SHIPPED_PRESETS
             .iter()
-            .chain(crate::circuit::SHIPPED_CIRCUITS)
+            .chain(SHIPPED_CIRCUITS)
             .find(|(n, _)| *n == name_or_path)
         {
             return Ok(Self {
@@ -837,34 +825,17 @@ impl PresetSource {
             name: name_or_path.to_owned(),
             known: SHIPPED_PRESETS
                 .iter()
-                .chain(crate::circuit::SHIPPED_CIRCUITS)
+                .chain(SHIPPED_CIRCUITS)
                 .map(|(n, _)| *n)
                 .collect::<Vec<_>>()
                 .join(", "),
         })
     }
 
-    /// Whether the preset is a circuit of elements ([`crate::circuit::CircuitPreset`]) rather
-    /// than the paper's drive.
+    /// Whether the preset is a circuit of elements (it has `[[element]]` tables) rather than the
+    /// paper's drive.
     pub fn is_circuit(&self) -> bool {
-        crate::circuit::is_circuit(&self.text)
-    }
-
-    /// The circuit this preset describes, with the `(key, value)` overrides applied in order,
-    /// checked.
-    pub fn resolve_circuit(
-        &self,
-        overrides: &[(String, String)],
-    ) -> Result<crate::circuit::CircuitPreset, ParamsError> {
-        let mut preset = crate::circuit::CircuitPreset::parse(&self.label, &self.text)?;
-        let label = if overrides.is_empty() {
-            self.label.clone()
-        } else {
-            format!("{} with overrides", self.label)
-        };
-        preset.apply(overrides, &label)?;
-        preset.validate(&label)?;
-        Ok(preset)
+        is_circuit(&self.text)
     }
 
     /// Parses the text, applies the `key=value` overrides in order, and validates. A circuit
@@ -895,6 +866,12 @@ impl PresetSource {
         params.validate(&label)?;
         Ok(params)
     }
+}
+
+/// Whether a preset's text is a circuit of elements (it has `[[element]]` tables).
+pub fn is_circuit(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("element"))
 }
 
 /// A TOML syntax error as one line: where it is in the text (line and column) when known, and

@@ -8,7 +8,7 @@ use nalgebra::{SMatrix, SVector};
 /// of U (on and above it), rows in pivot order. Plain arrays let the compiler see every bound,
 /// so the loops over the fixed size unroll without index checks, and a row swap is a swap of
 /// two arrays.
-pub struct Lu<const N: usize> {
+pub(crate) struct Lu<const N: usize> {
     lu: [[f64; N]; N],
     perm: [usize; N],
     /// The leading block factorised; past it the matrix is diagonal.
@@ -20,7 +20,7 @@ pub struct Lu<const N: usize> {
 
 impl<const N: usize> Lu<N> {
     /// The factors of the identity: a workspace for [`Self::refactor_banded`].
-    pub fn identity() -> Self {
+    pub(crate) fn identity() -> Self {
         let mut lu = [[0.0; N]; N];
         for (i, row) in lu.iter_mut().enumerate() {
             row[i] = 1.0;
@@ -44,7 +44,7 @@ impl<const N: usize> Lu<N> {
     /// room pivoting fills, and the padding's diagonal are read and written: nothing of size
     /// N × N is built, copied or cleared, and a workspace from an earlier factorisation gives
     /// the same factors as a fresh one. `false` if it is singular.
-    pub fn refactor_banded(
+    pub(crate) fn refactor_banded(
         &mut self,
         jac: &SMatrix<f64, N, N>,
         shift: f64,

@@ -1,9 +1,9 @@
 //! The `Simulation` API: stepping in pieces, parameter changes mid-run, restart, determinism.
 
 use hydrodrive_core::model::P1;
-use hydrodrive_core::model::stages::Stages;
 use hydrodrive_core::params::{Params, PresetSource};
 use hydrodrive_core::sim::Simulation;
+use hydrodrive_core::stages::Stages;
 
 fn preset(name: &str) -> Params {
     PresetSource::find(name)
