@@ -267,7 +267,10 @@ impl Element for MotorElement {
     }
 
     fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
-        c[0] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[0]);
+        // Most circuits give it no volume of its own: no modulus to evaluate then.
+        if self.volume_m3 > 0.0 {
+            c[0] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[0]);
+        }
     }
 
     fn eval(
@@ -340,8 +343,10 @@ impl Element for MotorElement {
         _: &[f64],
         out: &mut dyn FnMut(usize, usize, f64),
     ) {
-        let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[0]);
-        out(0, 0, -self.volume_m3 * slope / (e * e));
+        if self.volume_m3 > 0.0 {
+            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[0]);
+            out(0, 0, -self.volume_m3 * slope / (e * e));
+        }
     }
 
     fn events(&self, _: &Ctx, mode: u8, t: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {

@@ -187,7 +187,10 @@ impl Element for PumpElement {
     }
 
     fn compliance(&self, ctx: &Ctx, _: u8, p: &[f64], _: &[f64], c: &mut [f64]) {
-        c[1] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[1]);
+        // Most circuits give it no volume of its own: no modulus to evaluate then.
+        if self.volume_m3 > 0.0 {
+            c[1] = self.volume_m3 / ctx.fluid.bulk_modulus_pa(p[1]);
+        }
     }
 
     fn eval(&self, ctx: &Ctx, _: u8, t: f64, p: &[f64], _: &[f64], q: &mut [f64], _: &mut [f64]) {
@@ -232,8 +235,10 @@ impl Element for PumpElement {
         _: &[f64],
         out: &mut dyn FnMut(usize, usize, f64),
     ) {
-        let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[1]);
-        out(1, 1, -self.volume_m3 * slope / (e * e));
+        if self.volume_m3 > 0.0 {
+            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[1]);
+            out(1, 1, -self.volume_m3 * slope / (e * e));
+        }
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
