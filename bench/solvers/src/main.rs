@@ -1,7 +1,9 @@
-//! `solver-peers`: hydrodrive's compiled model (its right-hand side, dense Jacobian, event
-//! functions, mode switches and breakpoints) solved by library integrators — diffsol's BDF and
-//! SDIRK methods, SUNDIALS CVODE — and by hydrodrive's own Rosenbrock integrator, on the same
-//! presets and tolerances, each run measured the same way. One machine-readable row per run.
+//! `solver-peers`: hydrodrive's compiled systems — the drive of the paper's presets and circuits
+//! of elements (`circuit-water-hammer`) — with their right-hand sides, Jacobians, event
+//! functions, mode switches and breakpoints, solved by library integrators (diffsol's BDF and
+//! SDIRK methods, SUNDIALS CVODE with a dense or, for a circuit, a band linear solver) and by
+//! hydrodrive's own Rosenbrock integrator, on the same presets and tolerances, each run measured
+//! the same way. One machine-readable row per run.
 //!
 //! ```text
 //! cargo run --release -p hydrodrive-solver-peers -- [--preset NAME]... [--solver NAME]...
@@ -9,16 +11,22 @@
 //!     [--breakpoints stop|ignore|restart] [--format jsonl|csv] [--trace] [--set KEY=VALUE]...
 //! ```
 //!
-//! Solvers: `hydrodrive`, `diffsol-bdf`, `diffsol-sdirk` (ESDIRK34), `diffsol-tr-bdf2`,
-//! `cvode` (default: all but TR-BDF2). CVODE is there when built with `--features cvode` (it
-//! links the system's SUNDIALS). Every run uses rtol as given and atol = rtol × the
-//! model's size per state (hydrodrive's rule). Each row: the wall time (the best of the
-//! repeats), the work (RHS and Jacobian evaluations, steps, rejected steps, events, restarts),
-//! peak p1 and its time, t_close (hydrodrive's rule on the trace), and the errors of peak p1,
-//! t_close and the p1 trace (RMS over hydrodrive's sampling grid) against hydrodrive at
-//! `--ref-tol` (1e-11). With `--format jsonl` a row `"solver": "reference"` per preset comes
-//! first; `--trace` adds each run's p1 trace (`p1_mpa`, the grid's values) to its row.
-//! `--set KEY=VALUE` overrides a preset key for every run and the reference (as
+//! Solvers: `hydrodrive` (as `hydrodrive run` solves a preset: `Simulation`, or
+//! `CircuitSimulation` for a circuit), `hydrodrive-loop` (its integrator stepped by the peers'
+//! loop and recorder), `diffsol-bdf`, `diffsol-sdirk` (ESDIRK34), `diffsol-tr-bdf2`, `cvode`
+//! (dense), `cvode-band` (circuits: the band of `OdeSystem::bandwidth`). Default: hydrodrive,
+//! BDF, SDIRK and CVODE, and for a circuit CVODE band too. CVODE is there when built with
+//! `--features cvode` (it links the system's SUNDIALS). Every run uses rtol as given and
+//! atol = rtol × the system's size per state (hydrodrive's rule). Each row: the wall time (the
+//! best of the repeats), the work (RHS evaluations, those inside Jacobians included; Jacobians,
+//! LU factorisations, Newton iterations, steps, rejected steps, events, restarts), the measured
+//! pressure's located peak (the drive's p1, the circuit's node `p2`), for the drive t_close
+//! (hydrodrive's rule on the trace), and the errors against hydrodrive at `--ref-tol` (1e-11
+//! for a drive, 1e-10 for a circuit): peak, t_close, the measured pressure's RMS over
+//! hydrodrive's sampling grid, and for a circuit every node's RMS error over its range in the
+//! reference (the largest). With `--format jsonl` a row `"solver": "reference"` per preset comes
+//! first; `--trace` adds each run's measured trace (`p1_mpa` for a drive, `signal_mpa` for a
+//! circuit). `--set KEY=VALUE` overrides a preset key for every run and the reference (as
 //! `hydrodrive run --set`), e.g. `run.sample_interval_s=0.01` to see what sampling costs.
 
 #[cfg(feature = "cvode")]
@@ -28,33 +36,143 @@ mod hd;
 mod model;
 mod record;
 
+use hydrodrive_core::circuit::Circuit;
+use hydrodrive_core::model::{Drive, Forcing, Mode};
 use hydrodrive_core::params::{Params, PresetSource};
-use model::Breakpoints;
+use hydrodrive_core::solver::OdeSystem;
+use model::{Breakpoints, System};
 use record::Outcome;
 use serde_json::{Value, json};
 
-const PRESETS: [&str; 2] = ["paper-160-ideal", "paper-160-operating"];
+const PRESETS: [&str; 3] = [
+    "paper-160-ideal",
+    "paper-160-operating",
+    "circuit-water-hammer",
+];
 const TOLS: [f64; 7] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
 const TOLS_QUICK: [f64; 3] = [1e-3, 1e-5, 1e-7];
+/// The references' tolerances: hydrodrive at 1e-11 for a drive, 1e-10 for a circuit (the water
+/// hammer's 1e-11 run takes 9 s and differs from the 1e-10 one by 7e-9 MPa RMS on p2).
+const REF_TOL_DRIVE: f64 = 1e-11;
+const REF_TOL_CIRCUIT: f64 = 1e-10;
+
+/// A run's time span and sampling grid.
+#[derive(Clone, Copy, Debug)]
+pub struct RunSpec {
+    pub t_end_s: f64,
+    pub sample_interval_s: f64,
+}
+
+/// A preset at one tolerance, ready to solve.
+enum Case {
+    Drive(Box<Params>),
+    Circuit(Box<Circuit>),
+}
+
+impl Case {
+    fn run(&self) -> RunSpec {
+        match self {
+            Self::Drive(p) => RunSpec {
+                t_end_s: p.run.t_end_s,
+                sample_interval_s: p.run.sample_interval_s,
+            },
+            Self::Circuit(c) => RunSpec {
+                t_end_s: c.preset.run_value("t_end_s"),
+                sample_interval_s: c.preset.run_value("sample_interval_s"),
+            },
+        }
+    }
+
+    /// The rel_tol it was built with.
+    fn rtol(&self) -> f64 {
+        match self {
+            Self::Drive(p) => p.run.rel_tol,
+            Self::Circuit(c) => c.preset.run_value("rel_tol"),
+        }
+    }
+
+    /// The name of the pressure the errors measure.
+    fn signal(&self) -> String {
+        match self {
+            Self::Drive(_) => "p1".to_owned(),
+            Self::Circuit(c) => c.nodes[model::measured_node(c)].name.clone(),
+        }
+    }
+}
+
+/// `with_size!(states, N => expr)`: `expr` with the const `N` the next size up from `states`
+/// that a circuit's integrator is built for (as `CircuitSimulation` sizes it).
+macro_rules! with_size {
+    ($states:expr, $n:ident => $e:expr) => {
+        match $states {
+            0..=8 => {
+                const $n: usize = 8;
+                $e
+            }
+            9..=16 => {
+                const $n: usize = 16;
+                $e
+            }
+            17..=24 => {
+                const $n: usize = 24;
+                $e
+            }
+            25..=32 => {
+                const $n: usize = 32;
+                $e
+            }
+            33..=40 => {
+                const $n: usize = 40;
+                $e
+            }
+            41..=48 => {
+                const $n: usize = 48;
+                $e
+            }
+            _ => {
+                const $n: usize = 64;
+                $e
+            }
+        }
+    };
+}
+
+/// `with_drive!(drive, N => expr)`: `expr` with the drive's size (7 with a pilot valve, else 4).
+macro_rules! with_drive {
+    ($drive:expr, $n:ident => $e:expr) => {
+        if $drive.pilot.is_some() {
+            const $n: usize = 7;
+            $e
+        } else {
+            const $n: usize = 4;
+            $e
+        }
+    };
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Solver {
     Hydrodrive,
+    HydrodriveLoop,
     Diffsol(dsol::Method),
     Cvode,
+    CvodeBand,
 }
 
 impl Solver {
     fn parse(s: &str) -> Result<Self, String> {
         Ok(match s {
             "hydrodrive" => Self::Hydrodrive,
+            "hydrodrive-loop" => Self::HydrodriveLoop,
             "diffsol-bdf" => Self::Diffsol(dsol::Method::Bdf),
             "diffsol-sdirk" | "diffsol-esdirk34" => Self::Diffsol(dsol::Method::Esdirk34),
             "diffsol-tr-bdf2" => Self::Diffsol(dsol::Method::TrBdf2),
             "cvode" => Self::Cvode,
+            "cvode-band" => Self::CvodeBand,
             _ => {
                 return Err(format!(
-                    "--solver {s}: expected hydrodrive, diffsol-bdf, diffsol-sdirk, diffsol-tr-bdf2 or cvode"
+                    "--solver {s}: expected hydrodrive, hydrodrive-loop, diffsol-bdf, \
+                     diffsol-sdirk, diffsol-tr-bdf2, cvode or cvode-band"
                 ));
             }
         })
@@ -64,10 +182,12 @@ impl Solver {
     fn name(self) -> &'static str {
         match self {
             Self::Hydrodrive => "hydrodrive",
+            Self::HydrodriveLoop => "hydrodrive loop",
             Self::Diffsol(dsol::Method::Bdf) => "diffsol BDF",
             Self::Diffsol(dsol::Method::Esdirk34) => "diffsol SDIRK",
             Self::Diffsol(dsol::Method::TrBdf2) => "diffsol TR-BDF2",
             Self::Cvode => "CVODE compiled",
+            Self::CvodeBand => "CVODE band",
         }
     }
 
@@ -75,34 +195,72 @@ impl Solver {
     fn method(self) -> &'static str {
         match self {
             Self::Hydrodrive => "RODAS (Rosenbrock, order 4(3))",
+            Self::HydrodriveLoop => "RODAS, stepped by the peers' loop and recorder",
             Self::Diffsol(dsol::Method::Bdf) => "BDF orders 1-5, Newton, nalgebra LU",
             Self::Diffsol(dsol::Method::Esdirk34) => "ESDIRK34, Newton, nalgebra LU",
             Self::Diffsol(dsol::Method::TrBdf2) => "TR-BDF2, Newton, nalgebra LU",
             Self::Cvode => "SUNDIALS CVODE BDF, Newton, dense LU",
+            Self::CvodeBand => "SUNDIALS CVODE BDF, Newton, band LU",
         }
     }
 
-    fn solve(self, params: &Params, rtol: f64, bp: Breakpoints) -> Result<Outcome, String> {
+    fn solve(self, case: &Case, rtol: f64, bp: Breakpoints) -> Result<Outcome, String> {
+        let run = case.run();
+        match case {
+            Case::Drive(params) => {
+                if self == Self::Hydrodrive {
+                    return hd::solve(params);
+                }
+                let drive = Drive::from_params(params);
+                with_drive!(drive, N => self.solve_system::<Drive, N>(&drive, run, rtol, bp))
+            }
+            Case::Circuit(c) => {
+                if self == Self::Hydrodrive {
+                    return hd::solve_circuit(c);
+                }
+                let c: &Circuit = c;
+                with_size!(c.states, N => self.solve_system::<Circuit, N>(c, run, rtol, bp))
+            }
+        }
+    }
+
+    fn solve_system<S: System<N>, const N: usize>(
+        self,
+        sys: &S,
+        run: RunSpec,
+        rtol: f64,
+        bp: Breakpoints,
+    ) -> Result<Outcome, String> {
         match self {
-            Self::Hydrodrive => hd::solve(params),
-            Self::Diffsol(m) => dsol::solve(params, rtol, bp, m),
+            Self::Hydrodrive | Self::HydrodriveLoop => hd::solve_loop(sys, run, rtol),
+            Self::Diffsol(m) => dsol::solve(sys, run, rtol, bp, m),
             #[cfg(feature = "cvode")]
-            Self::Cvode => cvode::solve(params, rtol, bp),
+            Self::Cvode => cvode::solve(sys, run, rtol, bp, cvode::Linear::Dense),
+            #[cfg(feature = "cvode")]
+            Self::CvodeBand => cvode::solve(sys, run, rtol, bp, cvode::Linear::Band),
             #[cfg(not(feature = "cvode"))]
-            Self::Cvode => Err(format!(
-                "built without CVODE (rtol {rtol:e}, {bp:?}, preset {}): \
+            Self::Cvode | Self::CvodeBand => Err(format!(
+                "built without CVODE (rtol {rtol:e}, {bp:?}, {} states): \
                  cargo build --release -p hydrodrive-solver-peers --features cvode",
-                params.name
+                sys.dimension()
             )),
         }
     }
+}
+
+/// The drive's sizes are systems of the peers (a compile-time check of the bounds).
+#[allow(dead_code)]
+fn _drive_is_a_system<const N: usize>()
+where
+    Drive: System<N> + OdeSystem<N, Mode = Mode, Forcing = Forcing>,
+{
 }
 
 struct Args {
     presets: Vec<String>,
     solvers: Vec<Solver>,
     tols: Vec<f64>,
-    ref_tol: f64,
+    ref_tol: Option<f64>,
     repeats: usize,
     budget_s: f64,
     breakpoints: Breakpoints,
@@ -121,7 +279,7 @@ fn parse_args() -> Result<Args, String> {
         presets: Vec::new(),
         solvers: Vec::new(),
         tols: Vec::new(),
-        ref_tol: 1e-11,
+        ref_tol: None,
         repeats: 5,
         budget_s: 0.25,
         breakpoints: Breakpoints::Stop,
@@ -145,7 +303,7 @@ fn parse_args() -> Result<Args, String> {
                 .solvers
                 .push(Solver::parse(&it.next().ok_or("--solver needs a value")?)?),
             "--rtol" => a.tols.push(num("--rtol", it.next())?),
-            "--ref-tol" => a.ref_tol = num("--ref-tol", it.next())?,
+            "--ref-tol" => a.ref_tol = Some(num("--ref-tol", it.next())?),
             "--repeats" => a.repeats = num("--repeats", it.next())?.max(1.0) as usize,
             "--budget" => a.budget_s = num("--budget", it.next())?,
             "--breakpoints" => {
@@ -167,16 +325,6 @@ fn parse_args() -> Result<Args, String> {
     if a.presets.is_empty() {
         a.presets = PRESETS.iter().map(|s| (*s).to_owned()).collect();
     }
-    if a.solvers.is_empty() {
-        a.solvers = vec![
-            Solver::Hydrodrive,
-            Solver::Diffsol(dsol::Method::Bdf),
-            Solver::Diffsol(dsol::Method::Esdirk34),
-        ];
-        if cfg!(feature = "cvode") {
-            a.solvers.push(Solver::Cvode);
-        }
-    }
     if a.tols.is_empty() {
         a.tols = if quick {
             TOLS_QUICK.to_vec()
@@ -190,27 +338,66 @@ fn parse_args() -> Result<Args, String> {
     Ok(a)
 }
 
-fn resolve(preset: &str, rtol: f64, sets: &[String]) -> Result<Params, String> {
+/// The solvers run on a preset when none is named: hydrodrive, diffsol's BDF and ESDIRK34,
+/// CVODE, and for a circuit CVODE with its band solver.
+fn default_solvers(circuit: bool) -> Vec<Solver> {
+    let mut v = vec![
+        Solver::Hydrodrive,
+        Solver::Diffsol(dsol::Method::Bdf),
+        Solver::Diffsol(dsol::Method::Esdirk34),
+    ];
+    if cfg!(feature = "cvode") {
+        v.push(Solver::Cvode);
+        if circuit {
+            v.push(Solver::CvodeBand);
+        }
+    }
+    v
+}
+
+/// The preset's own rel_tol (with the `--set` overrides, but none of rel_tol from here).
+fn default_rtol(preset: &str, sets: &[String]) -> Result<f64, String> {
+    resolve_with(preset, None, sets).map(|c| c.rtol())
+}
+
+fn resolve(preset: &str, rtol: f64, sets: &[String]) -> Result<Case, String> {
+    resolve_with(preset, Some(rtol), sets)
+}
+
+fn resolve_with(preset: &str, rtol: Option<f64>, sets: &[String]) -> Result<Case, String> {
+    let source = PresetSource::find(preset).map_err(|e| e.to_string())?;
+    if source.is_circuit() {
+        let mut overrides =
+            hydrodrive_core::params::parse_overrides(sets).map_err(|e| e.to_string())?;
+        if let Some(rtol) = rtol {
+            overrides.push(("run.rel_tol".to_owned(), format!("{rtol:e}")));
+        }
+        let p = source
+            .resolve_circuit(&overrides)
+            .map_err(|e| e.to_string())?;
+        let c = Circuit::build(&p, preset).map_err(|e| e.to_string())?;
+        return Ok(Case::Circuit(Box::new(c)));
+    }
     let mut overrides = sets.to_vec();
-    overrides.push(format!("run.rel_tol={rtol:e}"));
-    PresetSource::find(preset)
-        .and_then(|s| s.resolve(&hydrodrive_core::params::parse_overrides(&overrides)?))
+    if let Some(rtol) = rtol {
+        overrides.push(format!("run.rel_tol={rtol:e}"));
+    }
+    let overrides =
+        hydrodrive_core::params::parse_overrides(&overrides).map_err(|e| e.to_string())?;
+    source
+        .resolve(&overrides)
+        .map(|p| Case::Drive(Box::new(p)))
         .map_err(|e| e.to_string())
 }
 
 /// Runs one case: the first run gives the numbers, then repeats (at least `repeats` within
 /// 1.5 s, and as many as fill `budget_s`, up to 1000) give the best wall time.
-fn timed(
-    solver: Solver,
-    params: &Params,
-    rtol: f64,
-    args: &Args,
-) -> Result<(Outcome, usize), String> {
-    let mut best = solver.solve(params, rtol, args.breakpoints)?;
+fn timed(solver: Solver, case: &Case, rtol: f64, args: &Args) -> Result<(Outcome, usize), String> {
+    let mut best = solver.solve(case, rtol, args.breakpoints)?;
     let mut spent = best.wall_s;
     let mut n = 1;
     while (n < args.repeats && spent < 1.5) || (spent < args.budget_s && n < 1000) {
-        let again = solver.solve(params, rtol, args.breakpoints)?;
+        let again = solver.solve(case, rtol, args.breakpoints)?;
         spent += again.wall_s;
         best.wall_s = best.wall_s.min(again.wall_s);
         n += 1;
@@ -225,7 +412,7 @@ fn finite(x: f64) -> Value {
 /// The row of a run: `who` is (solver, method).
 fn row(
     (solver, method): (&str, &str),
-    preset: &str,
+    (preset, case): (&str, &Case),
     rtol: f64,
     run: &Outcome,
     repeats: usize,
@@ -233,6 +420,7 @@ fn row(
     trace: bool,
 ) -> Value {
     let e = run.errors(reference);
+    let circuit = matches!(case, Case::Circuit(_));
     let mut v = json!({
         "solver": solver,
         "method": method,
@@ -242,25 +430,39 @@ fn row(
         "repeats": repeats,
         "rhs_evals": run.rhs_evals,
         "jac_evals": run.jac_evals,
+        "lu": run.lu,
+        "newton_iters": run.newton_iters,
         "steps": run.steps,
         "rejected": run.rejected,
         "events": run.events,
         "restarts": run.restarts,
-        "peak_p1_mpa": run.peak.1 * 1e-6,
+        "signal": case.signal(),
+        "peak_mpa": run.peak.1 * 1e-6,
         "t_peak_s": run.peak.0,
-        "t_close_s": run.t_close_s,
+        "t_close_s": run.measured.t_close_s,
         "err_peak_mpa": finite(e.peak_mpa),
         "err_t_close_s": finite(e.t_close_s),
         "err_rms_mpa": finite(e.rms_mpa),
-        "samples": run.trace.len(),
+        "err_nodes_rel": finite(e.nodes_rel),
+        "samples": run.measured.signal_pa.len(),
     });
+    if !circuit {
+        v["peak_p1_mpa"] = json!(run.peak.1 * 1e-6);
+    }
     if trace {
-        v["p1_mpa"] = json!(run.trace.p1_pa.iter().map(|p| p * 1e-6).collect::<Vec<_>>());
+        let key = if circuit { "signal_mpa" } else { "p1_mpa" };
+        v[key] = json!(
+            run.measured
+                .signal_pa
+                .iter()
+                .map(|p| p * 1e-6)
+                .collect::<Vec<_>>()
+        );
     }
     v
 }
 
-const CSV_COLUMNS: [&str; 19] = [
+const CSV_COLUMNS: [&str; 23] = [
     "solver",
     "preset",
     "rtol",
@@ -268,16 +470,20 @@ const CSV_COLUMNS: [&str; 19] = [
     "repeats",
     "rhs_evals",
     "jac_evals",
+    "lu",
+    "newton_iters",
     "steps",
     "rejected",
     "events",
     "restarts",
-    "peak_p1_mpa",
+    "signal",
+    "peak_mpa",
     "t_peak_s",
     "t_close_s",
     "err_peak_mpa",
     "err_t_close_s",
     "err_rms_mpa",
+    "err_nodes_rel",
     "samples",
     "failed",
 ];
@@ -310,8 +516,22 @@ fn main() {
         println!("{}", CSV_COLUMNS.join(","));
     }
     for preset in &args.presets {
-        let reference = match resolve(preset, args.ref_tol, &args.sets).and_then(|p| hd::solve(&p))
-        {
+        let circuit = PresetSource::find(preset).is_ok_and(|s| s.is_circuit());
+        let ref_tol = args.ref_tol.unwrap_or(if circuit {
+            REF_TOL_CIRCUIT
+        } else {
+            REF_TOL_DRIVE
+        });
+        let reference = resolve(preset, ref_tol, &args.sets).and_then(|case| {
+            let t0 = std::time::Instant::now();
+            let r = Solver::Hydrodrive.solve(&case, ref_tol, args.breakpoints)?;
+            eprintln!(
+                "{preset}: reference (hydrodrive rtol {ref_tol:e}) {:.2} s",
+                t0.elapsed().as_secs_f64()
+            );
+            Ok((case, r))
+        });
+        let (ref_case, reference) = match reference {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("{preset}: reference: {e}");
@@ -321,24 +541,31 @@ fn main() {
         if !args.csv {
             let mut v = row(
                 ("reference", "hydrodrive"),
-                preset,
-                args.ref_tol,
+                (preset, &ref_case),
+                ref_tol,
                 &reference,
                 1,
                 &reference,
                 args.trace,
             );
             v["wall_s"] = Value::Null;
+            v["default_rtol"] = json!(default_rtol(preset, &args.sets).ok());
             emit(&v, false);
         }
-        for &solver in &args.solvers {
+        let solvers = if args.solvers.is_empty() {
+            default_solvers(circuit)
+        } else {
+            args.solvers.clone()
+        };
+        for &solver in &solvers {
             for &rtol in &args.tols {
-                let result =
-                    resolve(preset, rtol, &args.sets).and_then(|p| timed(solver, &p, rtol, &args));
+                let result = resolve(preset, rtol, &args.sets).and_then(|case| {
+                    timed(solver, &case, rtol, &args).map(|(run, n)| (case, run, n))
+                });
                 let v = match result {
-                    Ok((run, n)) => row(
+                    Ok((case, run, n)) => row(
                         (solver.name(), solver.method()),
-                        preset,
+                        (preset, &case),
                         rtol,
                         &run,
                         n,
@@ -366,7 +593,7 @@ mod tests {
     #[test]
     fn peers_agree_with_the_reference_on_the_ideal_start_up() {
         let reference = resolve("paper-160-ideal", 1e-11, &[])
-            .and_then(|p| hd::solve(&p))
+            .and_then(|c| Solver::Hydrodrive.solve(&c, 1e-11, Breakpoints::Stop))
             .expect("reference");
         let mut solvers = vec![
             Solver::Diffsol(dsol::Method::Bdf),
@@ -377,9 +604,9 @@ mod tests {
             solvers.push(Solver::Cvode);
         }
         for solver in solvers {
-            let params = resolve("paper-160-ideal", 1e-8, &[]).expect("preset");
+            let case = resolve("paper-160-ideal", 1e-8, &[]).expect("preset");
             let run = solver
-                .solve(&params, 1e-8, Breakpoints::Stop)
+                .solve(&case, 1e-8, Breakpoints::Stop)
                 .expect("solves");
             let e = run.errors(&reference);
             assert!(e.peak_mpa < 1e-4, "{}: {e:?}", solver.name());
@@ -387,6 +614,53 @@ mod tests {
             assert!(e.rms_mpa < 1e-4, "{}: {e:?}", solver.name());
             assert_eq!(run.events, reference.events, "{}", solver.name());
         }
+    }
+
+    /// On the water hammer too, every peer at a tight tolerance agrees with hydrodrive (the
+    /// pressure at the distributor, every node), and CVODE switches modes as often; diffsol's
+    /// runs count more switches (at the motor's releases, its held shaft's speed a little below
+    /// 0 sends it back to rest and out again at the same instant, bench/README.md), never fewer.
+    #[test]
+    fn peers_agree_with_the_reference_on_the_water_hammer() {
+        let preset = "circuit-water-hammer";
+        let reference = resolve(preset, 1e-9, &[])
+            .and_then(|c| Solver::Hydrodrive.solve(&c, 1e-9, Breakpoints::Stop))
+            .expect("reference");
+        let own = resolve(preset, 1e-8, &[])
+            .and_then(|c| Solver::HydrodriveLoop.solve(&c, 1e-8, Breakpoints::Stop))
+            .expect("hydrodrive loop");
+        let mut solvers = vec![
+            Solver::Diffsol(dsol::Method::Bdf),
+            Solver::Diffsol(dsol::Method::Esdirk34),
+        ];
+        if cfg!(feature = "cvode") {
+            solvers.extend([Solver::Cvode, Solver::CvodeBand]);
+        }
+        for solver in solvers.into_iter().chain([Solver::HydrodriveLoop]) {
+            let case = resolve(preset, 1e-8, &[]).expect("preset");
+            let run = if solver == Solver::HydrodriveLoop {
+                own.clone()
+            } else {
+                solver
+                    .solve(&case, 1e-8, Breakpoints::Stop)
+                    .expect("solves")
+            };
+            let e = run.errors(&reference);
+            // p2 peaks at 36.5 MPa; the surge is about 7 MPa
+            assert!(e.peak_mpa < 1e-3, "{}: {e:?}", solver.name());
+            assert!(e.rms_mpa < 1e-3, "{}: {e:?}", solver.name());
+            assert!(e.nodes_rel < 1e-4, "{}: {e:?}", solver.name());
+            match solver {
+                Solver::Diffsol(_) => assert!(run.events >= reference.events),
+                _ => assert_eq!(run.events, reference.events, "{}", solver.name()),
+            }
+        }
+        // the peers' loop and recorder give hydrodrive's own run the same numbers
+        let sim = resolve(preset, 1e-8, &[])
+            .and_then(|c| Solver::Hydrodrive.solve(&c, 1e-8, Breakpoints::Stop))
+            .expect("hydrodrive");
+        assert_eq!(sim.measured.signal_pa, own.measured.signal_pa);
+        assert_eq!(sim.steps, own.steps);
     }
 
     #[test]
