@@ -6,9 +6,9 @@
 use crate::model::{PeakSearch, System, measured_node};
 use hydrodrive_core::circuit::{Circuit, CircuitMode, MAX_ELEMENTS};
 use hydrodrive_core::model::element::MAX_PORTS;
-use hydrodrive_core::stages::Stages;
 use hydrodrive_core::model::{Drive, Mode, pad};
 use hydrodrive_core::solver::OdeSystem;
+use hydrodrive_core::stages::Stages;
 use hydrodrive_core::trace::{RowBatch, Trace};
 use nalgebra::SVector;
 
