@@ -11,9 +11,13 @@
 //! - [`app`]: the explorer (eframe/egui).
 //! - [`record`]: writers (CSV, Rerun recordings and streams, PNG figures) that only read traces.
 //! - [`cli`]: the `hydrodrive` command.
+//!
+//! Built for `wasm32` (`cargo xtask web`) the crate is the explorer as a web page: the app and
+//! the CSV writer, without the command line, the Rerun SDK and the figures.
 
 pub use hydrodrive_core as core;
 
 pub mod app;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 pub mod record;

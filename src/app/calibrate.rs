@@ -84,7 +84,7 @@ impl SensitivityPanel {
         if self.job.as_ref().is_some_and(|(_, j)| j.finished())
             && let Some((p, job)) = self.job.take()
         {
-            match job.handle.join() {
+            match job.join() {
                 Ok(Ok(table)) => {
                     self.result = Some((p, table));
                     self.error = None;
@@ -110,6 +110,8 @@ impl SensitivityPanel {
                         ui.selectable_value(&mut self.figure, f, f.label());
                     }
                 });
+            #[cfg(target_arch = "wasm32")]
+            ui.label(RichText::new(super::job::RUNS_IN_ONE_GO).weak());
             if let Some((_, job)) = &self.job {
                 let total = 1 + 2 * sensitivity::parameters(params).len();
                 ui.spinner();
@@ -307,7 +309,7 @@ impl FitPanel {
             return None;
         }
         let job = self.job.take()?;
-        match job.handle.join() {
+        match job.join() {
             Ok(Ok(r)) => {
                 let mut p = r.params.clone();
                 p.run.rel_tol = base.run.rel_tol;
@@ -389,7 +391,10 @@ impl FitPanel {
                     });
                 ui.horizontal(|ui| {
                     let can = !self.free.is_empty() && self.measured.is_some() && !self.running();
-                    if ui.add_enabled(can, egui::Button::new("Fit")).clicked() {
+                    let fit = ui.add_enabled(can, egui::Button::new("Fit"));
+                    #[cfg(target_arch = "wasm32")]
+                    let fit = fit.on_hover_text(super::job::RUNS_IN_ONE_GO);
+                    if fit.clicked() {
                         self.start(params);
                     }
                     if let Some(job) = &self.job {

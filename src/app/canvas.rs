@@ -15,11 +15,16 @@
 //!
 //! In the native window the image goes to the GPU through a paint callback of our own
 //! ([`GpuCanvas`]): a textured rectangle without blending, the cheapest thing a rasteriser
-//! draws. Elsewhere (the test harness) it is an ordinary egui texture; the pixels are the same.
+//! draws. Elsewhere (the test harness, the web page) it is an ordinary egui texture; the pixels
+//! are the same. The web page draws through eframe's WebGL2 painter (glow), not wgpu, so the
+//! GPU half of this file is native only.
 
+#[cfg(not(target_arch = "wasm32"))]
 use super::painter::LeanPainter;
 use eframe::egui::{self, Color32, Rect};
+#[cfg(not(target_arch = "wasm32"))]
 use eframe::egui_wgpu::{self, wgpu};
+#[cfg(not(target_arch = "wasm32"))]
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -489,11 +494,11 @@ pub fn size_in_pixels(rect: Rect, pixels_per_point: f32) -> [u32; 2] {
 /// window (or of an egui texture), and the memory of the plot's last image once the renderer
 /// has let go of it.
 pub fn target(ctx: &egui::Context, id: egui::Id, size_px: [u32; 2]) -> Target {
-    let order = if GpuCanvas::installed(ctx) {
-        Order::Bgra
-    } else {
-        Order::Rgba
-    };
+    #[cfg(not(target_arch = "wasm32"))]
+    let on_gpu = GpuCanvas::installed(ctx);
+    #[cfg(target_arch = "wasm32")]
+    let on_gpu = false;
+    let order = if on_gpu { Order::Bgra } else { Order::Rgba };
     let buffer = ctx
         .data_mut(|d| d.remove_temp::<Arc<Vec<u8>>>(buffer_id(id)))
         .and_then(|b| Arc::try_unwrap(b).ok())
@@ -511,62 +516,61 @@ fn buffer_id(id: egui::Id) -> egui::Id {
 
 /// Puts `image` on the screen over `rect`, as the shape at `slot` (reserved before the plot
 /// drew, so that the grid, legend and hover marks come on top): through [`GpuCanvas`] when the
-/// window has one, otherwise as an egui texture kept under `id`. The image's memory is kept for
-/// the plot's next frame ([`target`]).
+/// window has one (a BGRA image), otherwise as an egui texture kept under `id`. The image's
+/// memory is kept for the plot's next frame ([`target`]).
 pub fn show(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rect, image: Image) {
     let size = [image.width, image.height];
-    let image_rows = match image.order {
-        Order::Rgba => image.row_major(),
-        Order::Bgra => Vec::new(),
-    };
-    let bytes = Arc::new(image.bytes);
-    let shape = match image.order {
-        Order::Bgra => {
-            let callback = CanvasCallback {
-                id,
-                size,
-                bgra: Arc::clone(&bytes),
-            };
-            if LeanPainter::installed(ui.ctx()) {
-                // The lean painter draws it in its place among egui's meshes.
-                egui::Shape::Callback(egui::PaintCallback {
-                    rect,
-                    callback: Arc::new(callback),
-                })
-            } else {
-                egui_wgpu::Callback::new_paint_callback(rect, callback).into()
-            }
-        }
-        Order::Rgba => {
-            let image = egui::ColorImage::from_rgba_premultiplied(
-                [size[0] as usize, size[1] as usize],
-                &image_rows,
-            );
-            let handle = match ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
-                Some(mut h) => {
-                    h.set(image, egui::TextureOptions::NEAREST);
-                    h
-                }
-                None => {
-                    let h =
-                        ui.ctx()
-                            .load_texture("trace-canvas", image, egui::TextureOptions::NEAREST);
-                    ui.ctx().data_mut(|d| d.insert_temp(id, h.clone()));
-                    h
-                }
-            };
-            egui::Shape::image(
-                handle.id(),
+    #[cfg(not(target_arch = "wasm32"))]
+    if image.order == Order::Bgra {
+        let bytes = Arc::new(image.bytes);
+        let callback = CanvasCallback {
+            id,
+            size,
+            bgra: Arc::clone(&bytes),
+        };
+        let shape = if LeanPainter::installed(ui.ctx()) {
+            // The lean painter draws it in its place among egui's meshes.
+            egui::Shape::Callback(egui::PaintCallback {
                 rect,
-                Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                Color32::WHITE,
-            )
+                callback: Arc::new(callback),
+            })
+        } else {
+            egui_wgpu::Callback::new_paint_callback(rect, callback).into()
+        };
+        ui.ctx().data_mut(|d| d.insert_temp(buffer_id(id), bytes));
+        ui.painter().set(slot, shape);
+        return;
+    }
+    let image_rows = image.row_major();
+    let bytes = Arc::new(image.bytes);
+    let image = egui::ColorImage::from_rgba_premultiplied(
+        [size[0] as usize, size[1] as usize],
+        &image_rows,
+    );
+    let handle = match ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
+        Some(mut h) => {
+            h.set(image, egui::TextureOptions::NEAREST);
+            h
+        }
+        None => {
+            let h = ui
+                .ctx()
+                .load_texture("trace-canvas", image, egui::TextureOptions::NEAREST);
+            ui.ctx().data_mut(|d| d.insert_temp(id, h.clone()));
+            h
         }
     };
+    let shape = egui::Shape::image(
+        handle.id(),
+        rect,
+        Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+        Color32::WHITE,
+    );
     ui.ctx().data_mut(|d| d.insert_temp(buffer_id(id), bytes));
     ui.painter().set(slot, shape);
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The GPU side: one pipeline (a textured rectangle, no blending) and a texture per plot, kept
 /// in the renderer's callback resources.
 pub struct GpuCanvas {
@@ -577,6 +581,7 @@ pub struct GpuCanvas {
     textures: HashMap<egui::Id, (wgpu::Texture, wgpu::BindGroup, [u32; 2])>,
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 const SHADER: &str = r"
 struct Out {
     @builtin(position) pos: vec4<f32>,
@@ -607,11 +612,13 @@ fn fs(in: Out) -> @location(0) vec4<f32> {
 }
 ";
 
+#[cfg(not(target_arch = "wasm32"))]
 /// Where the flag "this window composites canvases on the GPU" is kept.
 fn installed_id() -> egui::Id {
     egui::Id::unique("hydrodrive-gpu-canvas")
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl GpuCanvas {
     /// Sets the pipeline up in the window's renderer and tells the plots to use it.
     pub fn install(ctx: &egui::Context, rs: &egui_wgpu::RenderState) {
@@ -686,6 +693,7 @@ impl GpuCanvas {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The bind group layout of a sampled texture: the texture at binding 0, its sampler at 1, both
 /// for the fragment stage (the canvas's pipeline and the lean painter's, painter.rs).
 pub(crate) fn texture_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGroupLayout {
@@ -712,6 +720,7 @@ pub(crate) fn texture_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGr
     })
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// A 2-D texture of `[width, height]` texels to be sampled and written to.
 pub(crate) fn new_texture(
     device: &wgpu::Device,
@@ -735,6 +744,7 @@ pub(crate) fn new_texture(
     })
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// `texture` with `sampler`, as [`texture_layout`] binds them.
 pub(crate) fn bind_texture(
     device: &wgpu::Device,
@@ -760,6 +770,7 @@ pub(crate) fn bind_texture(
     })
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// `texels` (4 bytes each, row by row) into `texture` over `[width, height]` from `[x, y]`.
 pub(crate) fn write_texture(
     queue: &wgpu::Queue,
@@ -789,6 +800,7 @@ pub(crate) fn write_texture(
     );
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// One plot's image, handed to the renderer for this frame.
 #[derive(Clone)]
 pub(crate) struct CanvasCallback {
@@ -797,6 +809,7 @@ pub(crate) struct CanvasCallback {
     bgra: Arc<Vec<u8>>,
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl egui_wgpu::CallbackTrait for CanvasCallback {
     fn prepare(
         &self,

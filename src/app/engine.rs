@@ -1,7 +1,7 @@
 //! The explorer's engine: it owns the [`Simulation`], takes commands from the UI and answers
 //! with trace updates. The app runs it on a worker thread paced by the wall clock (so the UI
 //! never waits on the solver); tests run it inline, paced by a fixed simulated step per frame
-//! (so snapshots are the same every time).
+//! (so snapshots are the same every time), and so does the web page, which has no threads.
 //!
 //! Two ways of running:
 //! - **Live**: the plant runs in simulated time at a chosen rate; a parameter change acts from
@@ -9,12 +9,13 @@
 //!   dropped, a whole block at a time), so memory stays bounded however long it runs.
 //! - **Transient**: every parameter change recomputes the whole start-up, t = 0 … t_end.
 
+use super::clock::Instant;
 use hydrodrive_core::params::Params;
 use hydrodrive_core::sim::Simulation;
 use hydrodrive_core::summary::Summary;
 use hydrodrive_core::trace::Trace;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Simulated time kept in the live trace [s].
 pub const LIVE_WINDOW_S: f64 = 20.0;
@@ -261,7 +262,8 @@ pub enum Backend {
         updates: Receiver<Update>,
         worker: Option<std::thread::JoinHandle<()>>,
     },
-    /// In the UI thread, advanced by `sim_dt_per_frame` each frame (tests, screenshots).
+    /// In the UI thread, advanced by `sim_dt_per_frame` each frame (tests, screenshots, the
+    /// web page).
     Inline {
         engine: Box<Engine>,
         outbox: Vec<Update>,
@@ -299,6 +301,15 @@ impl Backend {
                 let _ = commands.send(cmd);
             }
             Self::Inline { engine, outbox, .. } => engine.handle(cmd, outbox),
+        }
+    }
+
+    /// Whether an inline engine has work for the next frame (a start-up to recompute): the
+    /// window must then ask for that frame itself, as the worker thread's wake-up does.
+    pub fn has_pending_work(&self) -> bool {
+        match self {
+            Self::Thread { .. } => false,
+            Self::Inline { engine, .. } => engine.pending_recompute,
         }
     }
 

@@ -4,18 +4,29 @@
 //! a summary strip of the key figures, the knobs on the left, the stacked plots in the middle,
 //! a status line at the bottom. The simulation runs in [`engine::Engine`] on a worker thread;
 //! the UI only reads the updates it sends, so it never waits on the solver.
+//!
+//! The same app is a web page (wasm32, `web.rs`). What a browser cannot do is left out there and
+//! says why where it would be: the engine runs inline (no threads), Stream to Rerun is off
+//! ([`NO_RERUN_IN_BROWSER`]), Open…/Save as…/Open measured… are off ([`NO_FILES_IN_BROWSER`]),
+//! and sweeps, sensitivity tables and fits run in one go ([`job::RUNS_IN_ONE_GO`]). The knobs
+//! are kept in the browser's local storage, through eframe's, as the desktop keeps them on disk.
 
 pub mod calibrate;
 pub mod canvas;
+pub mod clock;
 pub mod controls;
 pub mod engine;
 pub mod job;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod painter;
 pub mod plots;
 pub mod schematic;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod stream;
 pub mod sweep_view;
 pub mod views;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 use crate::record::write_atomically;
 use eframe::egui::{self, Color32, RichText};
@@ -24,12 +35,26 @@ use hydrodrive_core::params::{DEFAULT_PRESET, Params, ParamsError, PresetSource,
 use hydrodrive_core::stages::Stages;
 use hydrodrive_core::summary::{Summary, fixed};
 use hydrodrive_core::trace::Trace;
-use std::time::{Duration, Instant};
-use stream::{StreamMsg, Streamer};
+use std::time::Duration;
+#[cfg(not(target_arch = "wasm32"))]
+use {
+    clock::Instant,
+    stream::{StreamMsg, Streamer},
+};
 
 /// A recomputed start-up goes to Rerun once the knobs have rested this long (a dragged slider
 /// would otherwise make a recording per frame).
+#[cfg(not(target_arch = "wasm32"))]
 const STREAM_SETTLE: Duration = Duration::from_millis(300);
+
+/// Why Stream to Rerun is off in the web page.
+pub const NO_RERUN_IN_BROWSER: &str = "Not in a browser: the Rerun SDK does not log from a browser. Stream from the desktop explorer, or write a recording with `hydrodrive run --rrd`.";
+/// Why Open…, Save as… and Open measured… are off in the web page.
+pub const NO_FILES_IN_BROWSER: &str = "Not in a browser yet: the page reads no files from disk and writes none (the browser's file picker and downloads are still to come). Use the preset list, or the desktop explorer.";
+/// Simulated time the web page's inline engine advances in its first frame at 1× [s]; then
+/// the time since the last frame (`web.rs`).
+#[cfg(target_arch = "wasm32")]
+const WEB_SIM_DT_PER_FRAME_S: f64 = 1.0 / 60.0;
 
 /// Key of the persisted settings in eframe's storage.
 const STORAGE_KEY: &str = "hydrodrive-explorer";
@@ -101,9 +126,12 @@ pub struct ExplorerApp {
     /// Pins made so far, for labels.
     pins_made: usize,
     /// Where "Stream to Rerun" sends to, and the stream when it is on.
+    #[cfg(not(target_arch = "wasm32"))]
     stream_url: String,
+    #[cfg(not(target_arch = "wasm32"))]
     streamer: Option<Streamer>,
     /// A recomputed start-up waiting to be streamed, and since when.
+    #[cfg(not(target_arch = "wasm32"))]
     stream_pending: Option<Instant>,
     /// Transient mode: show only the first 60 ms (the overshoot and the valve's lag).
     zoom_start_up: bool,
@@ -126,17 +154,18 @@ pub struct ExplorerApp {
     frame_cpu_s: f32,
     /// Smoothed time between frames [s] (the fps shown is its inverse).
     frame_dt_s: f32,
-    /// Driven inline (tests, screenshots): no wall-clock figures (fps, compute time), since
-    /// frames must be reproducible, and the background painted, since a test harness clears
-    /// to transparent.
-    inline: bool,
+    /// Driven inline for tests and screenshots: no wall-clock figures (fps, compute time),
+    /// since frames must be reproducible, and the background painted, since a test harness
+    /// clears to transparent. (The web page runs its engine inline too, but is a real window.)
+    reproducible: bool,
 }
 
 /// The start-up view's time span [s].
 const START_UP_VIEW_S: f64 = 0.06;
 
 impl ExplorerApp {
-    /// The app with the engine on a worker thread that wakes `ctx` when it has news.
+    /// The app with the engine on a worker thread that wakes `ctx` when it has news (in a
+    /// browser: inline, a frame's worth of simulated time each frame).
     /// `live`: open in Live mode at 1×, whatever was stored.
     pub fn new(cc: &eframe::CreationContext<'_>, preset: Option<Params>, live: bool) -> Self {
         let stored: Option<Settings> = cc.storage.and_then(|s| eframe::get_value(s, STORAGE_KEY));
@@ -154,16 +183,21 @@ impl ExplorerApp {
             settings.run_mode = RunMode::Live;
             settings.rate = Rate::RealTime;
         }
-        if let Some(rs) = &cc.wgpu_render_state {
-            canvas::GpuCanvas::install(&cc.egui_ctx, rs);
-        }
-        if let Some(rs) = &cc.wgpu_render_state
-            && rs.adapter.get_info().device_type == eframe::wgpu::DeviceType::Cpu
+        // In a browser eframe paints with WebGL2 (glow), and the plots' images go up as egui
+        // textures, as under kittest: the canvas's BGRA texture and the lean painter are wgpu
+        // pipelines for a native window (and lavapipe), and egui's own look stays.
+        #[cfg(not(target_arch = "wasm32"))]
         {
-            software_renderer_style(&cc.egui_ctx);
-            painter::LeanPainter::install(&cc.egui_ctx, rs);
+            if let Some(rs) = &cc.wgpu_render_state {
+                canvas::GpuCanvas::install(&cc.egui_ctx, rs);
+            }
+            if let Some(rs) = &cc.wgpu_render_state
+                && rs.adapter.get_info().device_type == eframe::wgpu::DeviceType::Cpu
+            {
+                software_renderer_style(&cc.egui_ctx);
+                painter::LeanPainter::install(&cc.egui_ctx, rs);
+            }
         }
-        let ctx = cc.egui_ctx.clone();
         let make = |s: &Settings| Engine::new(s.params.clone(), s.run_mode);
         let (engine, settings) = match make(&settings) {
             Ok(e) => (e, settings),
@@ -172,8 +206,15 @@ impl ExplorerApp {
                 (make(&d).unwrap_or_else(|_| unreachable_engine()), d)
             }
         };
-        let backend = Backend::spawn(engine, move || ctx.request_repaint());
-        Self::with_backend(backend, settings)
+        #[cfg(not(target_arch = "wasm32"))]
+        let backend = {
+            let ctx = cc.egui_ctx.clone();
+            Backend::spawn(engine, move || ctx.request_repaint())
+        };
+        // No threads in a browser: the engine runs in the page's, a frame's worth at a time.
+        #[cfg(target_arch = "wasm32")]
+        let backend = Backend::inline(engine, WEB_SIM_DT_PER_FRAME_S);
+        Self::with_backend(backend, settings, false)
     }
 
     /// The app with an inline engine advanced `sim_dt_per_frame` per frame: for tests and
@@ -187,11 +228,11 @@ impl ExplorerApp {
         };
         let engine =
             Engine::new(settings.params.clone(), run_mode).unwrap_or_else(|_| unreachable_engine());
-        Self::with_backend(Backend::inline(engine, sim_dt_per_frame), settings)
+        Self::with_backend(Backend::inline(engine, sim_dt_per_frame), settings, true)
     }
 
-    fn with_backend(mut backend: Backend, s: Settings) -> Self {
-        let inline = matches!(backend, Backend::Inline { .. });
+    /// The app on `backend`; `reproducible`: for tests and screenshots (no wall-clock figures).
+    fn with_backend(mut backend: Backend, s: Settings, reproducible: bool) -> Self {
         backend.send(Command::SetRate(s.rate));
         let base = PresetSource::find(&s.preset)
             .and_then(|src| src.resolve(&[]))
@@ -212,8 +253,11 @@ impl ExplorerApp {
             pins: Vec::new(),
             dialog: None,
             pins_made: 0,
+            #[cfg(not(target_arch = "wasm32"))]
             stream_url: rerun::DEFAULT_CONNECT_URL.to_owned(),
+            #[cfg(not(target_arch = "wasm32"))]
             streamer: None,
+            #[cfg(not(target_arch = "wasm32"))]
             stream_pending: None,
             zoom_start_up: false,
             plot_axis: None,
@@ -225,7 +269,7 @@ impl ExplorerApp {
             fit: calibrate::FitPanel::default(),
             frame_dt_s: 0.0,
             frame_cpu_s: 0.0,
-            inline,
+            reproducible,
         }
     }
 
@@ -320,6 +364,7 @@ impl ExplorerApp {
         self.pins_made += 1;
         let label = format!("#{} {}", self.pins_made, self.describe_params());
         let colour = PIN_COLOURS[(self.pins_made - 1) % PIN_COLOURS.len()];
+        #[cfg(not(target_arch = "wasm32"))]
         if let Some(s) = &mut self.streamer {
             s.send(StreamMsg::Pin {
                 label: label.clone(),
@@ -344,6 +389,7 @@ impl ExplorerApp {
     }
 
     /// Turns "Stream to Rerun" on (to `stream_url`) or off.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn set_streaming(&mut self, on: bool) {
         if on {
             let mut s = Streamer::start(&self.stream_url);
@@ -354,10 +400,24 @@ impl ExplorerApp {
         }
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn streamer(&self) -> Option<&Streamer> {
         self.streamer.as_ref()
     }
 
+    /// Whether a stream is on or a run waits to go to it (the window then wakes up to send it).
+    #[cfg(not(target_arch = "wasm32"))]
+    fn streaming(&self) -> bool {
+        self.stream_pending.is_some() || self.streamer.is_some()
+    }
+
+    /// Whether a stream is on: never in a browser ([`NO_RERUN_IN_BROWSER`]).
+    #[cfg(target_arch = "wasm32")]
+    fn streaming(&self) -> bool {
+        false
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
     fn begin_msg(&self) -> StreamMsg {
         StreamMsg::Begin {
             name: self.params.name.clone(),
@@ -405,11 +465,13 @@ impl ExplorerApp {
                     self.trace = *trace;
                     self.summary = summary.map(|s| *s);
                     reset = true;
+                    #[cfg(not(target_arch = "wasm32"))]
                     if self.streamer.is_some() {
                         self.stream_pending = Some(Instant::now());
                     }
                 }
                 Update::Append(samples) => {
+                    #[cfg(not(target_arch = "wasm32"))]
                     if let (Some(s), None) = (&mut self.streamer, self.stream_pending) {
                         s.send(StreamMsg::Samples(samples.clone()));
                     }
@@ -431,8 +493,14 @@ impl ExplorerApp {
             // Stages are shown for a finished start-up, and come with its summary.
             self.stages = self.summary.as_ref().map(|s| s.stages);
         }
-        // A new run goes to Rerun as a recording of its own: at once when live (its samples
-        // follow), once the knobs rest when transient.
+        #[cfg(not(target_arch = "wasm32"))]
+        self.stream_if_settled();
+    }
+
+    /// A new run goes to Rerun as a recording of its own: at once when live (its samples
+    /// follow), once the knobs rest when transient.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn stream_if_settled(&mut self) {
         let settle = if self.run_mode == RunMode::Live {
             Duration::ZERO
         } else {
@@ -466,13 +534,13 @@ impl ExplorerApp {
             {
                 self.problem = Some(controls::Problem::from(&e));
             }
-            if ui.button("Open…").on_hover_text("Load a preset TOML file").clicked() {
+            if file_button(ui, "Open…", "Load a preset TOML file") {
                 self.dialog = Some(FileDialog { kind: DialogKind::OpenPreset, path: String::new(), error: None });
             }
-            if ui.button("Save as…").on_hover_text("Write the current parameters as a preset TOML file").clicked() {
+            if file_button(ui, "Save as…", "Write the current parameters as a preset TOML file") {
                 self.dialog = Some(FileDialog { kind: DialogKind::SavePreset, path: format!("{}.toml", self.params.name), error: None });
             }
-            if ui.button("Open measured…").on_hover_text("Draw a recording (CSV: t_s and any of p1_mpa, n2_rpm, …) over the plots, to fit the model to it").clicked() {
+            if file_button(ui, "Open measured…", "Draw a recording (CSV: t_s and any of p1_mpa, n2_rpm, …) over the plots, to fit the model to it") {
                 self.dialog = Some(FileDialog { kind: DialogKind::OpenMeasured, path: String::new(), error: None });
             }
             if ui.add_enabled(self.fit.measured.is_some(), egui::Button::new("Fit…"))
@@ -536,7 +604,16 @@ impl ExplorerApp {
                 self.pin_current();
             }
             ui.separator();
+            #[cfg(target_arch = "wasm32")]
+            {
+                let mut off = false;
+                ui.add_enabled(false, egui::Checkbox::new(&mut off, "Stream to Rerun"))
+                    .on_disabled_hover_text(NO_RERUN_IN_BROWSER);
+                ui.label(RichText::new("(not in a browser)").weak()).on_hover_text(NO_RERUN_IN_BROWSER);
+            }
+            #[cfg(not(target_arch = "wasm32"))]
             let mut on = self.streamer.is_some();
+            #[cfg(not(target_arch = "wasm32"))]
             if ui
                 .checkbox(&mut on, "Stream to Rerun")
                 .on_hover_text("Send every run to a Rerun viewer at the address on the right (one is started if none runs and `rerun` is on the PATH)")
@@ -544,6 +621,7 @@ impl ExplorerApp {
             {
                 self.set_streaming(on);
             }
+            #[cfg(not(target_arch = "wasm32"))]
             ui.add_enabled(self.streamer.is_none(), egui::TextEdit::singleline(&mut self.stream_url).desired_width(230.0))
                 .on_hover_text("The viewer's address");
         });
@@ -596,7 +674,7 @@ impl ExplorerApp {
 
     fn status_ui(&self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            if !self.inline {
+            if !self.reproducible {
                 ui.label(format!(
                     "{:.0} fps · {:.1} ms CPU",
                     fps_of(self.frame_dt_s),
@@ -617,11 +695,12 @@ impl ExplorerApp {
                 (RunMode::Live, _, _) if self.paused => {
                     ui.label("· paused");
                 }
-                (RunMode::Transient, _, Some(c)) if !self.inline => {
+                (RunMode::Transient, _, Some(c)) if !self.reproducible => {
                     ui.label(format!("· start-up computed in {:.1} ms", c * 1e3));
                 }
                 _ => {}
             }
+            #[cfg(not(target_arch = "wasm32"))]
             if let Some(s) = &self.streamer {
                 ui.separator();
                 ui.label(s.status_text());
@@ -735,7 +814,7 @@ impl ExplorerApp {
         // clears to transparent, one rectangle stands in for the clear.
         feathering_for(&ctx, self.view);
         let style = ctx.global_style();
-        if self.inline {
+        if self.reproducible {
             ui.painter()
                 .rect_filled(ctx.content_rect(), 0.0, style.visuals.extreme_bg_color);
         }
@@ -842,8 +921,13 @@ impl ExplorerApp {
         }
         if self.run_mode == RunMode::Live && !self.paused {
             ctx.request_repaint();
-        } else if self.stream_pending.is_some() || self.streamer.is_some() {
+        } else if self.streaming() {
             ctx.request_repaint_after(Duration::from_millis(200));
+        }
+        // An inline engine in a real window (the web page) computes a changed start-up at the
+        // next frame, which nothing else would ask for; tests step their frames themselves.
+        if !self.reproducible && self.backend.has_pending_work() {
+            ctx.request_repaint();
         }
     }
 }
@@ -922,6 +1006,7 @@ fn fps_of(frame_dt_s: f32) -> f32 {
 pub const TITLE: &str = "hydrodrive — hydraulic drive transients";
 
 /// Why the explorer's window could not open.
+#[cfg(not(target_arch = "wasm32"))]
 #[derive(Debug, thiserror::Error)]
 pub enum ExplorerError {
     #[error(
@@ -933,6 +1018,7 @@ pub enum ExplorerError {
 }
 
 /// Opens the explorer window. Without a display it says so in one line (the error).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run_explorer(preset: Option<Params>, live: bool) -> Result<(), ExplorerError> {
     #[cfg(target_os = "linux")]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
@@ -956,6 +1042,15 @@ pub fn run_explorer(preset: Option<Params>, live: bool) -> Result<(), ExplorerEr
         Box::new(move |cc| Ok(Box::new(ExplorerApp::new(cc, preset, live)))),
     )
     .map_err(ExplorerError::from)
+}
+
+/// A toolbar button that reads or writes a file, with `hover` saying what it does; in a browser
+/// it is off and says why ([`NO_FILES_IN_BROWSER`]). Whether it was clicked.
+fn file_button(ui: &mut egui::Ui, text: &str, hover: &str) -> bool {
+    ui.add_enabled(cfg!(not(target_arch = "wasm32")), egui::Button::new(text))
+        .on_hover_text(hover)
+        .on_disabled_hover_text(NO_FILES_IN_BROWSER)
+        .clicked()
 }
 
 /// The look on a software renderer (Mesa's lavapipe on a machine without a GPU): square corners,

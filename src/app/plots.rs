@@ -9,6 +9,7 @@ use hydrodrive_core::fit::Measured;
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::stages::Stages;
 use hydrodrive_core::trace::Trace;
+#[cfg(not(target_arch = "wasm32"))]
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -457,10 +458,12 @@ pub fn traces_ui(
                 .data(|d| d.get_temp::<Kept>(c.id.with("pinned layer")))
         })
         .collect();
-    let drawn_images: Vec<_> = canvases
-        .par_iter()
-        .zip(targets)
-        .zip(kept)
+    // On both cores natively; in a browser, which gives the page one thread, one after another.
+    #[cfg(not(target_arch = "wasm32"))]
+    let each = canvases.par_iter().zip(targets).zip(kept);
+    #[cfg(target_arch = "wasm32")]
+    let each = canvases.iter().zip(targets).zip(kept);
+    let drawn_images: Vec<_> = each
         .map(|((c, target), kept)| {
             let frame = *c.transform.frame();
             // The image's first pixel is the one egui_wgpu's viewport starts at (rounded).

@@ -187,7 +187,7 @@ impl SweepPanel {
             return Some((job.done.load(Ordering::Relaxed), *total));
         }
         if let Some((job, _)) = self.job.take() {
-            match job.handle.join() {
+            match job.join() {
                 Ok(points) => self.points = points,
                 Err(_) => self.error = Some("the sweep's thread failed".to_owned()),
             }
@@ -247,7 +247,11 @@ impl SweepPanel {
             let runs = self.count * if self.key2.is_some() { self.count2 } else { 1 };
             if ui
                 .add_enabled(progress.is_none(), egui::Button::new(format!("Run sweep ({runs} runs)")))
-                .on_hover_text("Runs every combination from the explorer's current parameters, on all cores, in the background")
+                .on_hover_text(if cfg!(target_arch = "wasm32") {
+                    super::job::RUNS_IN_ONE_GO
+                } else {
+                    "Runs every combination from the explorer's current parameters, on all cores, in the background"
+                })
                 .clicked()
             {
                 self.start(base);

@@ -1,7 +1,9 @@
 //! Writers that only read traces: CSV here; figures in `reproduce`.
 
 pub mod csv;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod figure;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod rerun;
 
 use std::io::Write;

@@ -4,12 +4,17 @@
 //!
 //! The archive holds `modelDescription.xml` and `binaries/<platform>/hydrodrive.<so|dylib|dll>`
 //! for the platform it was built on: other platforms need a build there.
+//!
+//! `cargo xtask web [--out DIR]`: the explorer as a static web page in `<target dir>/web/`, or
+//! `DIR` (see [`web`]).
+
+mod web;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
-const USAGE: &str = "usage: cargo xtask fmu [--out PATH]";
+const USAGE: &str = "usage: cargo xtask fmu [--out PATH] | cargo xtask web [--out DIR]";
 
 /// The FMI platform folder and the shared library's file names (cargo's, the FMU's).
 fn platform() -> Result<(&'static str, String, String), String> {
@@ -98,6 +103,8 @@ fn main() -> ExitCode {
     {
         ["fmu"] => fmu(None).map(drop),
         ["fmu", "--out", path] => fmu(Some(PathBuf::from(path))).map(drop),
+        ["web"] => web::web(None).map(drop),
+        ["web", "--out", dir] => web::web(Some(PathBuf::from(dir))).map(drop),
         _ => Err(USAGE.to_owned()),
     };
     match result {

@@ -1,0 +1,119 @@
+//! The explorer as a web page (wasm32): eframe's web runner on the page's `<canvas>`, started
+//! when the module loads. `cargo xtask web` builds it and writes the page (`target/web/`).
+//!
+//! The page (`web/index.html`) holds the canvas [`CANVAS_ID`] and a line [`LOADING_ID`] that
+//! says it is loading; once the first frame is drawn the line goes, and the canvas carries the
+//! time since the page was opened in `data-first-frame-ms` (what the browser test reads). If the
+//! app cannot start, the line says why.
+
+use super::ExplorerApp;
+use super::engine::Backend;
+use eframe::egui;
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::wasm_bindgen;
+
+/// The id of the `<canvas>` the app draws on.
+pub const CANVAS_ID: &str = "hydrodrive";
+/// The id of the page's loading line.
+pub const LOADING_ID: &str = "loading";
+
+/// Starts the explorer on the page's canvas; called by the JS glue once the module is loaded.
+#[wasm_bindgen(start)]
+pub fn start() {
+    // Warnings and errors to the browser's console (a second call would fail: ignored).
+    let _ = eframe::WebLogger::init(log::LevelFilter::Warn);
+    wasm_bindgen_futures::spawn_local(async {
+        if let Err(why) = run().await {
+            log::error!("hydrodrive: {why}");
+            set_loading_text(&format!("hydrodrive could not start: {why}"));
+        }
+    });
+}
+
+/// Finds the canvas and runs the app on it.
+async fn run() -> Result<(), String> {
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or("the page has no document")?;
+    let canvas = document
+        .get_element_by_id(CANVAS_ID)
+        .ok_or_else(|| format!("the page has no element with id \"{CANVAS_ID}\""))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| format!("the element \"{CANVAS_ID}\" is not a <canvas>"))?;
+    eframe::WebRunner::new()
+        .start(
+            canvas,
+            eframe::WebOptions::default(),
+            Box::new(|cc| {
+                Ok(Box::new(WebApp {
+                    app: ExplorerApp::new(cc, None, false),
+                    first_frame_marked: false,
+                }))
+            }),
+        )
+        .await
+        .map_err(|e| {
+            e.as_string()
+                .unwrap_or_else(|| format!("the web runner refused to start ({e:?})"))
+        })
+}
+
+/// The explorer, and what the page learns of its first frame.
+struct WebApp {
+    app: ExplorerApp,
+    first_frame_marked: bool,
+}
+
+impl eframe::App for WebApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        // Live runs against the wall clock, as the desktop's worker thread does: a frame
+        // advances the simulated time by the time since the last one (at most 0.1 s, as there).
+        if let Backend::Inline {
+            sim_dt_per_frame, ..
+        } = &mut self.app.backend
+        {
+            *sim_dt_per_frame = f64::from(ui.ctx().input(|i| i.unstable_dt).clamp(0.0, 0.1));
+        }
+        self.app.ui(ui, frame);
+        if !self.first_frame_marked {
+            self.first_frame_marked = true;
+            mark_first_frame();
+        }
+    }
+
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        self.app.clear_color(visuals)
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.app.save(storage);
+    }
+}
+
+/// Removes the loading line and stamps the canvas with the time since the page opened [ms].
+fn mark_first_frame() {
+    let Some(window) = web_sys::window() else {
+        return;
+    };
+    let Some(document) = window.document() else {
+        return;
+    };
+    if let Some(line) = document.get_element_by_id(LOADING_ID) {
+        line.remove();
+    }
+    if let (Some(canvas), Some(performance)) =
+        (document.get_element_by_id(CANVAS_ID), window.performance())
+    {
+        let _ = canvas.set_attribute("data-first-frame-ms", &format!("{:.0}", performance.now()));
+    }
+}
+
+/// Says `text` in the page's loading line.
+fn set_loading_text(text: &str) {
+    if let Some(line) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id(LOADING_ID))
+    {
+        line.set_text_content(Some(text));
+    }
+}
