@@ -1,7 +1,7 @@
 //! The explorer as a web page (wasm32): eframe's web runner on the page's `<canvas>`, started
 //! when the module loads. `cargo xtask web` builds it and writes the page (`target/web/`).
 //!
-//! The page (`web/index.html`) holds the canvas [`CANVAS_ID`] and a line [`LOADING_ID`] that
+//! The page (`assets/web/index.html`) holds the canvas [`CANVAS_ID`] and a line [`LOADING_ID`] that
 //! says it is loading; once the first frame is drawn the line goes, and the canvas carries the
 //! time since the page was opened in `data-first-frame-ms` (what the browser test reads). If the
 //! app cannot start, the line says why.

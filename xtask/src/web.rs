@@ -10,7 +10,7 @@
 //!    others through `HYDRODRIVE_WEB_RUSTC` and `HYDRODRIVE_WEB_CARGO`), linked by the
 //!    toolchain's `rust-lld` or, where that does not run, `wasm-ld-19` or `wasm-ld` (`lld-19`).
 //! 2. `wasm-bindgen` (`wasm-bindgen-cli` of the `wasm-bindgen` crate's exact version in
-//!    `Cargo.lock`) writes the module and its JS glue; beside them go `web/index.html` and the
+//!    `Cargo.lock`) writes the module and its JS glue; beside them go `assets/web/index.html` and the
 //!    icon as `favicon.png`. The folder is written beside the old one and swapped in whole.
 //!
 //! No `wasm-opt`: Debian's (binaryen 108) breaks the module.
@@ -83,7 +83,10 @@ pub fn web(out: Option<PathBuf>) -> Result<PathBuf, String> {
             module.display()
         ));
     }
-    copy(&root.join("web/index.html"), &partial.join("index.html"))?;
+    copy(
+        &root.join("assets/web/index.html"),
+        &partial.join("index.html"),
+    )?;
     copy(&root.join("assets/icon.png"), &partial.join("favicon.png"))?;
     if out.exists() {
         std::fs::remove_dir_all(&out)

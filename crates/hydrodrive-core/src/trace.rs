@@ -66,7 +66,7 @@ pub const RAD_S_TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
 pub const STEADY_WINDOW_FRACTION: f64 = 1.0 / 3.0;
 
 /// The final level: the last tenth of a run, by time. Its mean n2 is the level whose ±2 % band
-/// the stage boundary t_steady waits for (`model::stages`); it is not a steady window.
+/// the stage boundary t_steady waits for (`stages`); it is not a steady window.
 pub const FINAL_LEVEL_FRACTION: f64 = 0.1;
 
 impl Trace {
