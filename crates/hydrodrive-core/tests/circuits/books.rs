@@ -2,21 +2,9 @@
 //! against what its compliance took up, within what the solver and the samples' quadrature
 //! leave; and one port's volume against the geometry that moved it.
 
-use super::{col, rel};
+use super::{col, rel, run_shipped};
+use hydrodrive_core::circuit::SHIPPED_CIRCUITS;
 use hydrodrive_core::circuit::sim::CircuitSimulation;
-use hydrodrive_core::circuit::{Circuit, SHIPPED_CIRCUITS};
-use hydrodrive_core::params::PresetSource;
-
-fn run(name: &str, sets: &[(&str, &str)]) -> CircuitSimulation {
-    let sets: Vec<(String, String)> = sets
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    let preset = PresetSource::find(name)
-        .and_then(|s| s.resolve_circuit(&sets))
-        .expect("ships");
-    CircuitSimulation::run(Circuit::build(&preset, name).expect("builds")).expect("runs")
-}
 
 /// The books' accuracy as shipped: every node of every shipped circuit balances within 2e-3 of
 /// the volume that crossed it (measured at most 1.4e-3, at meter-in's pb, which empties to
@@ -24,7 +12,7 @@ fn run(name: &str, sets: &[(&str, &str)]) -> CircuitSimulation {
 #[test]
 fn every_node_of_every_shipped_circuit_balances() {
     for (name, _) in SHIPPED_CIRCUITS {
-        let sim = run(name, &[]);
+        let sim = run_shipped(name, &[]);
         for (node, v) in sim.circuit().nodes.iter().zip(sim.volumes()) {
             assert!(v.turnover_m3() > 0.0, "{name} {}", node.name);
             assert!(
@@ -47,8 +35,8 @@ fn the_residual_falls_with_the_sampling_and_with_the_tolerance() {
         let k = sim.circuit().node(node).expect("a node");
         (sim.volumes()[k].residual_m3() / sim.volumes()[k].turnover_m3()).abs()
     };
-    let coarse = run("circuit-water-hammer", &[("run.sample_interval_s", "1e-3")]);
-    let fine = run(
+    let coarse = run_shipped("circuit-water-hammer", &[("run.sample_interval_s", "1e-3")]);
+    let fine = run_shipped(
         "circuit-water-hammer",
         &[("run.sample_interval_s", "2.5e-4")],
     );
@@ -59,8 +47,8 @@ fn the_residual_falls_with_the_sampling_and_with_the_tolerance() {
         residual(&coarse, "p2")
     );
     let fine = [("run.sample_interval_s", "6.25e-5")];
-    let loose = run("circuit-meter-in", &[fine[0], ("run.rel_tol", "1e-5")]);
-    let tight = run("circuit-meter-in", &[fine[0], ("run.rel_tol", "1e-7")]);
+    let loose = run_shipped("circuit-meter-in", &[fine[0], ("run.rel_tol", "1e-5")]);
+    let tight = run_shipped("circuit-meter-in", &[fine[0], ("run.rel_tol", "1e-7")]);
     assert!(
         residual(&tight, "pb") < 0.05 * residual(&loose, "pb"),
         "{} {}",
@@ -73,7 +61,7 @@ fn the_residual_falls_with_the_sampling_and_with_the_tolerance() {
 /// against the piston's travel (no leakage across the piston in this circuit).
 #[test]
 fn a_cylinders_port_took_what_its_piston_swept() {
-    let sim = run("circuit-cylinder", &[]);
+    let sim = run_shipped("circuit-cylinder", &[]);
     let c = sim.circuit();
     let pa = c.node("pa").expect("a node");
     let lift = c.element("lift").expect("an element");

@@ -2,35 +2,26 @@
 //! CLI's `--change`): the run goes on from where it was, reaches what the changed circuit
 //! reaches, brings states within the new parameters, and refuses a change of the states.
 
-use super::{at, col, mean, rel};
-use hydrodrive_core::circuit::Circuit;
+use super::{at, col, mean, rel, shipped_circuit};
 use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation};
-use hydrodrive_core::params::PresetSource;
-
-fn build(name: &str, sets: &[(&str, &str)]) -> Circuit {
-    let sets: Vec<(String, String)> = sets
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    let preset = PresetSource::find(name)
-        .and_then(|s| s.resolve_circuit(&sets))
-        .expect("ships");
-    Circuit::build(&preset, name).expect("builds")
-}
 
 /// The meter-in throttle half shut at 1 s: before, the run is the unchanged one's; after, the
 /// piston settles at the speed of a run with the throttle half shut from the start, half the
 /// speed of the open one.
 #[test]
 fn a_throttle_turned_mid_run_reaches_the_speed_of_that_throttle() {
-    let whole = CircuitSimulation::run(build("circuit-meter-in", &[])).expect("runs");
-    let half = CircuitSimulation::run(build("circuit-meter-in", &[("meter.opening_pct", "50")]))
-        .expect("runs");
-    let mut turned = CircuitSimulation::new(build("circuit-meter-in", &[])).expect("starts");
+    let whole = CircuitSimulation::run(shipped_circuit("circuit-meter-in", &[])).expect("runs");
+    let half = CircuitSimulation::run(shipped_circuit(
+        "circuit-meter-in",
+        &[("meter.opening_pct", "50")],
+    ))
+    .expect("runs");
+    let mut turned =
+        CircuitSimulation::new(shipped_circuit("circuit-meter-in", &[])).expect("starts");
     turned.step_to(1.0).expect("runs");
     turned
         .set_circuit(
-            build("circuit-meter-in", &[("meter.opening_pct", "50")]),
+            shipped_circuit("circuit-meter-in", &[("meter.opening_pct", "50")]),
             "meter.opening_pct",
         )
         .expect("same circuit");
@@ -61,7 +52,7 @@ fn a_throttle_turned_mid_run_reaches_the_speed_of_that_throttle() {
 /// top and held there, and stays within the stroke to the end.
 #[test]
 fn a_shorter_stroke_mid_run_puts_the_piston_at_its_new_stop() {
-    let mut sim = CircuitSimulation::new(build("circuit-cylinder", &[])).expect("starts");
+    let mut sim = CircuitSimulation::new(shipped_circuit("circuit-cylinder", &[])).expect("starts");
     let mut t = 0.5;
     loop {
         sim.step_to(t).expect("runs");
@@ -75,7 +66,7 @@ fn a_shorter_stroke_mid_run_puts_the_piston_at_its_new_stop() {
     let offset = sim.circuit().elements[lift].offset;
     assert!(y[offset] > 0.12, "the piston at {} m", y[offset]);
     sim.set_circuit(
-        build("circuit-cylinder", &[("lift.stroke_mm", "100")]),
+        shipped_circuit("circuit-cylinder", &[("lift.stroke_mm", "100")]),
         "lift.stroke_mm",
     )
     .expect("same circuit");
@@ -96,11 +87,12 @@ fn a_shorter_stroke_mid_run_puts_the_piston_at_its_new_stop() {
 /// A line's segments are states: changing them mid-run is refused, naming the change.
 #[test]
 fn a_change_of_the_states_is_refused() {
-    let mut sim = CircuitSimulation::new(build("circuit-water-hammer", &[])).expect("starts");
+    let mut sim =
+        CircuitSimulation::new(shipped_circuit("circuit-water-hammer", &[])).expect("starts");
     sim.step_to(0.1).expect("runs");
     let e = sim
         .set_circuit(
-            build("circuit-water-hammer", &[("pipe.segments", "8")]),
+            shipped_circuit("circuit-water-hammer", &[("pipe.segments", "8")]),
             "pipe.segments",
         )
         .expect_err("other states");
@@ -111,7 +103,7 @@ fn a_change_of_the_states_is_refused() {
     );
     let e = sim
         .set_circuit(
-            build("circuit-water-hammer", &[("run.rel_tol", "1e-6")]),
+            shipped_circuit("circuit-water-hammer", &[("run.rel_tol", "1e-6")]),
             "run.rel_tol",
         )
         .expect_err("other run settings");

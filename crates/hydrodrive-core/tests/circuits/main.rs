@@ -20,6 +20,23 @@ pub fn circuit(text: &str) -> Result<Circuit, ParamsError> {
     Circuit::build(&preset, "test.toml")
 }
 
+/// A shipped circuit with `(key, value)` overrides, built.
+pub fn shipped_circuit(name: &str, sets: &[(&str, &str)]) -> Circuit {
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| ((*k).to_owned(), (*v).to_owned()))
+        .collect();
+    let preset = hydrodrive_core::params::PresetSource::find(name)
+        .and_then(|s| s.resolve_circuit(&sets))
+        .expect("ships");
+    Circuit::build(&preset, name).expect("builds")
+}
+
+/// A shipped circuit with `(key, value)` overrides, run to its end.
+pub fn run_shipped(name: &str, sets: &[(&str, &str)]) -> CircuitSimulation {
+    CircuitSimulation::run(shipped_circuit(name, sets)).expect("runs")
+}
+
 /// A circuit from its preset text, run to its end.
 pub fn run(text: &str) -> CircuitSimulation {
     let c = circuit(text).unwrap_or_else(|e| panic!("{e}"));

@@ -1,18 +1,11 @@
 //! Circuit presets: the shipped ones load, run, write themselves back and read back to the
 //! same run, quote what their runs give; bad circuits are refused naming the element.
 
-use super::{at, circuit, col, mean, rel};
+use super::{at, circuit, col, mean, rel, run_shipped};
 use hydrodrive_core::circuit::sim::CircuitSimulation;
 use hydrodrive_core::circuit::{Circuit, CircuitPreset, SHIPPED_CIRCUITS};
 use hydrodrive_core::params::{Params, ParamsError, PresetSource};
 use hydrodrive_core::sim::Simulation;
-
-fn shipped(name: &str) -> CircuitSimulation {
-    let preset = PresetSource::find(name)
-        .and_then(|s| s.resolve_circuit(&[]))
-        .expect("ships");
-    CircuitSimulation::run(Circuit::build(&preset, name).expect("builds")).expect("runs")
-}
 
 #[test]
 fn every_shipped_circuit_round_trips_through_its_toml_to_the_same_run() {
@@ -56,7 +49,7 @@ fn the_drive_paths_refuse_a_circuit_with_one_message() {
 /// (6.6 MPa) and that plus the line's friction drop; c ≈ 1.44 km/s, 5.3 m/s, 2L/c ≈ 55 ms.
 #[test]
 fn water_hammer_lesson_quotes_its_run() {
-    let sim = shipped("circuit-water-hammer");
+    let sim = run_shipped("circuit-water-hammer", &[]);
     let before = mean(&sim, "p_p2_mpa", 0.99, 1.0);
     let friction = mean(&sim, "p_p1_mpa", 0.99, 1.0) - before;
     let surge = mean(&sim, "p_p2_mpa", 1.006, 1.03) - before;
@@ -86,7 +79,7 @@ fn water_hammer_lesson_quotes_its_run() {
 /// relief valve's setting about 16.6 MPa.
 #[test]
 fn cylinder_lesson_quotes_its_run() {
-    let sim = shipped("circuit-cylinder");
+    let sim = run_shipped("circuit-cylinder", &[]);
     let p = mean(&sim, "p_pa_mpa", 1.0, 2.0);
     assert!(rel(p, 6.3e6) < 0.05, "{p}");
     let v = mean(&sim, "v_lift_m_s", 1.0, 2.0);
@@ -107,7 +100,7 @@ fn cylinder_lesson_quotes_its_run() {
 /// valve at about 16.2 MPa; on the way back the rod side near vacuum.
 #[test]
 fn meter_in_lesson_quotes_its_run() {
-    let sim = shipped("circuit-meter-in");
+    let sim = run_shipped("circuit-meter-in", &[]);
     let q = mean(&sim, "q_meter_lpm", 1.0, 2.0) * 60e3;
     assert!(rel(q, 11.0) < 0.05, "{q} l/min");
     let v = mean(&sim, "v_ram_m_s", 1.0, 2.0);
@@ -275,18 +268,6 @@ fn extreme(t: &[f64], w: &[f64], t0: f64, t1: f64, max: bool) -> (f64, f64) {
     (t, sign * w)
 }
 
-fn accumulator(overrides: &[(&str, &str)]) -> CircuitSimulation {
-    let overrides: Vec<(String, String)> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
-    let preset = PresetSource::find("circuit-accumulator")
-        .and_then(|s| s.resolve_circuit(&overrides))
-        .expect("ships");
-    CircuitSimulation::run(Circuit::build(&preset, "circuit-accumulator").expect("builds"))
-        .expect("runs")
-}
-
 /// The accumulator lesson: the ripple from about 25 MPa to under 1, the start-up's peak from 92
 /// to about 31 MPa, half speed at 0.44 s against 0.37 s, the overshoot to about 68 rad/s at
 /// 1.2 s, the swing at D/(2π·√(J·C)) (about 0.7 Hz, the oil's own about 6 Hz, the gas's
@@ -294,7 +275,7 @@ fn accumulator(overrides: &[(&str, &str)]) -> CircuitSimulation {
 /// what its Try list says.
 #[test]
 fn accumulator_lesson_quotes_its_run() {
-    let sim = shipped("circuit-accumulator");
+    let sim = run_shipped("circuit-accumulator", &[]);
     let mut params = Params::shipped("paper-160-operating")
         .expect("ships")
         .expect("valid");
@@ -354,20 +335,20 @@ fn accumulator_lesson_quotes_its_run() {
 
     // Try: a litre of gas swings slower and deeper; 8 MPa never empties; a 2 mm inlet lets
     // some of the ripple through.
-    let big = accumulator(&[("acc.volume_l", "1")]);
+    let big = run_shipped("circuit-accumulator", &[("acc.volume_l", "1")]);
     let (bt, bw) = (&big.trace().t_s, col(&big, "n_motor_rpm"));
     let (bt_max, bw_max) = extreme(bt, bw, 0.5, 2.5, true);
     let (bt_min, bw_min) = extreme(bt, bw, bt_max, 3.0, false);
     let (_, w_min) = extreme(t, w, t_max, 3.0, false);
     assert!(bt_min - bt_max > t_min - t_max, "{bt_max} {bt_min}");
     assert!(bw_max - bw_min > w_max - w_min, "{bw_max} {bw_min}");
-    let low = accumulator(&[("acc.precharge_mpa", "8")]);
+    let low = run_shipped("circuit-accumulator", &[("acc.precharge_mpa", "8")]);
     assert!(
         !low.mode_changes().iter().any(|m| m.what == "empty"),
         "{:?}",
         low.mode_changes()
     );
-    let narrow = accumulator(&[("acc.inlet_diameter_mm", "2")]);
+    let narrow = run_shipped("circuit-accumulator", &[("acc.inlet_diameter_mm", "2")]);
     let through = ripple(&narrow.trace().t_s, col(&narrow, "p_p1_mpa"), 2.0, 3.0);
     assert!(through > 2.0 * ours && through < theirs, "{through}");
 }
