@@ -23,6 +23,7 @@
 
 use super::element::{
     Ctx, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed, positive,
+    volume_compliance_slope,
 };
 use crate::params::units::{CM3, KG, LPM_PER_MPA, MM, N_S_PER_M, NEWTON};
 
@@ -357,14 +358,12 @@ impl Element for Cylinder {
         out: &mut dyn FnMut(usize, usize, f64),
     ) {
         let x = s[0];
-        let (ea, sa) = ctx.fluid.bulk_modulus_and_slope(p[0]);
-        let (eb, sb) = ctx.fluid.bulk_modulus_and_slope(p[1]);
         let va = self.dead_volume_m3 + self.cap_area_m2 * x;
         let vb = self.dead_volume_m3 + self.rod_area_m2 * (self.stroke_m - x);
-        out(0, 0, -va * sa / (ea * ea));
-        out(0, 2, self.cap_area_m2 / ea);
-        out(1, 1, -vb * sb / (eb * eb));
-        out(1, 2, -self.rod_area_m2 / eb);
+        out(0, 0, volume_compliance_slope(ctx, va, p[0]));
+        out(0, 2, self.cap_area_m2 / ctx.fluid.bulk_modulus_pa(p[0]));
+        out(1, 1, volume_compliance_slope(ctx, vb, p[1]));
+        out(1, 2, -self.rod_area_m2 / ctx.fluid.bulk_modulus_pa(p[1]));
     }
 
     fn events(&self, _: &Ctx, mode: u8, _: f64, p: &[f64], s: &[f64], g: &mut [f64]) -> usize {

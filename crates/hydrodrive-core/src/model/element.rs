@@ -513,6 +513,13 @@ pub(crate) fn orifice_slope(k: f64, dp: f64, dp_t: f64) -> f64 {
     k * (0.5 * dp * dp + dp_t * dp_t) / (r * r.sqrt().sqrt())
 }
 
+/// ∂(V/E(p))/∂p = −V·E'(p)/E(p)² [m³/Pa²]: the slope of the compliance a volume `v_m3` of the
+/// working fluid adds at pressure `p_pa`, as every kind with a volume at a port has it.
+pub(crate) fn volume_compliance_slope(ctx: &Ctx, v_m3: f64, p_pa: f64) -> f64 {
+    let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p_pa);
+    -v_m3 * slope / (e * e)
+}
+
 /// The orifice gain Cd·A·√(2/ρ) of an opening of area `a_m2`.
 pub(crate) fn orifice_gain(cd: f64, a_m2: f64, density_kg_m3: f64) -> f64 {
     cd * a_m2 * (2.0 / density_kg_m3).sqrt()

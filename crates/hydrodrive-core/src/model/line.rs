@@ -30,6 +30,7 @@
 
 use super::element::{
     Ctx, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed, positive,
+    volume_compliance_slope,
 };
 use crate::params::units::{HERTZ, METRE, MM, NUMBER};
 
@@ -275,8 +276,7 @@ impl Element for Line {
     ) {
         let half = 0.5 * self.area_m2() * self.segment_m();
         for (port, p) in p.iter().enumerate().take(2) {
-            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(*p);
-            out(port, port, -half * slope / (e * e));
+            out(port, port, volume_compliance_slope(ctx, half, *p));
         }
     }
 

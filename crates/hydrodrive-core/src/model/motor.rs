@@ -23,6 +23,7 @@
 
 use super::element::{
     Ctx, Element, ElementChoice, ElementRow, Kind, Quantity, Signal, closed, positive,
+    volume_compliance_slope,
 };
 use super::load::{Load, ShaftMode};
 use crate::params::LoadKind;
@@ -344,8 +345,7 @@ impl Element for MotorElement {
         out: &mut dyn FnMut(usize, usize, f64),
     ) {
         if self.volume_m3 > 0.0 {
-            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[0]);
-            out(0, 0, -self.volume_m3 * slope / (e * e));
+            out(0, 0, volume_compliance_slope(ctx, self.volume_m3, p[0]));
         }
     }
 

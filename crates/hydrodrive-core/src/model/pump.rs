@@ -19,7 +19,7 @@
 //! its own volume (V1 + V10)/2 compressed at its outlet: with the paper's coefficients
 //! (CL = (C11 + C12)·kL) it is eqs. (2)/(4) above.
 
-use super::element::{Ctx, Element, ElementRow, Kind, closed, positive};
+use super::element::{Ctx, Element, ElementRow, Kind, closed, positive, volume_compliance_slope};
 use super::feed::FeedRipple;
 use crate::params::units::{CM3, LITRE_PER_MIN, LPM_PER_MPA, NUMBER, RAD_PER_S, SECOND};
 
@@ -236,8 +236,7 @@ impl Element for PumpElement {
         out: &mut dyn FnMut(usize, usize, f64),
     ) {
         if self.volume_m3 > 0.0 {
-            let (e, slope) = ctx.fluid.bulk_modulus_and_slope(p[1]);
-            out(1, 1, -self.volume_m3 * slope / (e * e));
+            out(1, 1, volume_compliance_slope(ctx, self.volume_m3, p[1]));
         }
     }
 
