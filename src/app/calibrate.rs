@@ -3,15 +3,17 @@
 //! that knob), and fitting to a measured recording (drawn over the trace plots; Fit runs in the
 //! background with progress and cancel, then sets the knobs and shows the intervals).
 
-use super::job::Job;
+use super::job::{Job, Runs};
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Bar, BarChart, GridMark, Legend, Plot, PlotTransform};
 use hydrodrive_core::fit::{self, FitError, FitOptions, FitResult, Measured};
 use hydrodrive_core::params::Params;
 use hydrodrive_core::params::table::{Group, Origin, ROWS, row};
 use hydrodrive_core::sensitivity::{self, Figure, Sensitivity, SensitivityError};
+use hydrodrive_core::sim::SimError;
+use hydrodrive_core::summary::Summary;
 use std::collections::BTreeSet;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Where the knob a click asked for is kept (egui's temporary memory): the knobs panel opens its
 /// group and marks it.
@@ -74,9 +76,7 @@ impl SensitivityPanel {
             old.cancel.store(true, Ordering::Relaxed);
         }
         let p = params.clone();
-        let job = Job::spawn(move |done, cancel| {
-            sensitivity::compute(&p, &|n, _| done.store(n, Ordering::Relaxed), cancel)
-        });
+        let job = Job::spawn(move |runs, done, cancel| sensitivity_work(runs, &p, done, cancel));
         self.job = Some((params.clone(), job));
     }
 
@@ -110,8 +110,6 @@ impl SensitivityPanel {
                         ui.selectable_value(&mut self.figure, f, f.label());
                     }
                 });
-            #[cfg(target_arch = "wasm32")]
-            ui.label(RichText::new(super::job::RUNS_IN_ONE_GO).weak());
             if let Some((_, job)) = &self.job {
                 let total = 1 + 2 * sensitivity::parameters(params).len();
                 ui.spinner();
@@ -119,8 +117,7 @@ impl SensitivityPanel {
                     "recomputing: {} of {total} runs",
                     job.done.load(Ordering::Relaxed)
                 ));
-                ui.ctx()
-                    .request_repaint_after(std::time::Duration::from_millis(100));
+                super::job::repaint_while_running(ui.ctx(), std::time::Duration::from_millis(100));
             }
         });
         if let Some(e) = &self.error {
@@ -230,6 +227,55 @@ impl SensitivityPanel {
     }
 }
 
+/// The sensitivity table of `p` as a job's work (`job.rs`), each run through `runs`; a run not
+/// made in this pass (a browser's slice is spent) stops the pass.
+fn sensitivity_work(
+    runs: &Runs<Result<Summary, SimError>>,
+    p: &Params,
+    done: &AtomicUsize,
+    cancel: &AtomicBool,
+) -> Result<Sensitivity, SensitivityError> {
+    let summary = |q: Params| -> Result<Summary, SensitivityError> {
+        let key = format!("{q:?}");
+        match runs.get(|| key, || sensitivity::summary_of(q)) {
+            Some(outcome) => Ok(outcome?),
+            None => Err(SensitivityError::Cancelled),
+        }
+    };
+    sensitivity::compute_rows_with(
+        p,
+        &sensitivity::parameters(p),
+        &summary,
+        &|n, _| done.store(n, Ordering::Relaxed),
+        cancel,
+    )
+}
+
+/// The fit of `opts.free` of `base` to `data` as a job's work (`job.rs`), each run through
+/// `runs`; a run not made in this pass reads as a failed solve, which ends the pass (its
+/// outcome is not used).
+fn fit_work(
+    runs: &Runs<Option<Vec<Vec<f64>>>>,
+    base: &Params,
+    data: &Measured,
+    opts: &FitOptions,
+    done: &AtomicUsize,
+    cancel: &AtomicBool,
+) -> Result<FitResult, FitError> {
+    let model = |p: &Params, d: &Measured| {
+        runs.get(|| format!("{p:?}"), || fit::model_at(p, d))
+            .flatten()
+    };
+    fit::fit_with(
+        base,
+        data,
+        opts,
+        &model,
+        &|n| done.store(n, Ordering::Relaxed),
+        cancel,
+    )
+}
+
 /// Fitting to a measured recording.
 #[derive(Default)]
 pub struct FitPanel {
@@ -248,8 +294,37 @@ impl FitPanel {
     pub fn load(&mut self, path: &str) -> Result<(), String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("{path}: cannot read the file: {e}"))?;
-        let m = Measured::parse(&text, path).map_err(|e| e.to_string())?;
-        self.measured = Some((path.to_owned(), m));
+        self.load_text(path, &text)
+    }
+
+    /// What a test of the web page reads of the fit (`probe.rs`).
+    pub fn probe(&self) {
+        use super::probe;
+        probe::text("fit.measured", || {
+            self.measured.as_ref().map_or_else(String::new, |(n, m)| {
+                format!("{n} ({} samples)", m.t_s.len())
+            })
+        });
+        probe::number("fit.running", f64::from(u8::from(self.running())));
+        if let Some(job) = &self.job {
+            probe::number("fit.runs", job.done.load(Ordering::Relaxed) as f64);
+        }
+        if let Some(r) = &self.result {
+            probe::number("fit.converged", f64::from(u8::from(r.converged)));
+            probe::number("fit.solves", r.solves as f64);
+            for f in &r.fitted {
+                probe::number(&format!("fit.value:{}", f.key), f.value);
+            }
+        }
+        if let Some(e) = &self.error {
+            probe::text("fit.error", || e.clone());
+        }
+    }
+
+    /// Reads a recording from its text, `name` naming it (a file the browser read).
+    pub fn load_text(&mut self, name: &str, text: &str) -> Result<(), String> {
+        let m = Measured::parse(text, name).map_err(|e| e.to_string())?;
+        self.measured = Some((name.to_owned(), m));
         self.result = None;
         self.error = None;
         Ok(())
@@ -286,14 +361,8 @@ impl FitPanel {
             ..FitOptions::default()
         };
         self.error = None;
-        self.job = Some(Job::spawn(move |done, cancel| {
-            fit::fit(
-                &base,
-                &data,
-                &opts,
-                &|n| done.store(n, Ordering::Relaxed),
-                cancel,
-            )
+        self.job = Some(Job::spawn(move |runs, done, cancel| {
+            fit_work(runs, &base, &data, &opts, done, cancel)
         }));
     }
 
@@ -378,11 +447,15 @@ impl FitPanel {
                                 .show(ui, |ui| {
                                     for r in rows {
                                         let mut on = self.free.contains(r.key);
-                                        if ui
+                                        let tick = ui
                                             .checkbox(&mut on, format!("{} {}", r.symbol, r.name))
-                                            .on_hover_text(r.key)
-                                            .changed()
-                                        {
+                                            .on_hover_text(r.key);
+                                        super::probe::widget(
+                                            ui.ctx(),
+                                            || format!("free:{}", r.key),
+                                            tick.rect,
+                                        );
+                                        if tick.changed() {
                                             self.set_free(r.key, on);
                                         }
                                     }
@@ -392,8 +465,7 @@ impl FitPanel {
                 ui.horizontal(|ui| {
                     let can = !self.free.is_empty() && self.measured.is_some() && !self.running();
                     let fit = ui.add_enabled(can, egui::Button::new("Fit"));
-                    #[cfg(target_arch = "wasm32")]
-                    let fit = fit.on_hover_text(super::job::RUNS_IN_ONE_GO);
+                    super::probe::widget(ui.ctx(), || "button:Fit".to_owned(), fit.rect);
                     if fit.clicked() {
                         self.start(params);
                     }
@@ -403,7 +475,10 @@ impl FitPanel {
                         if ui.button("Cancel").clicked() {
                             job.cancel.store(true, Ordering::Relaxed);
                         }
-                        ctx.request_repaint_after(std::time::Duration::from_millis(100));
+                        super::job::repaint_while_running(
+                            ctx,
+                            std::time::Duration::from_millis(100),
+                        );
                     }
                 });
                 if let Some(e) = &self.error {
@@ -466,4 +541,73 @@ fn result_ui(ui: &mut egui::Ui, r: &FitResult) {
         .map(|(c, v)| format!("{c} {v:.3} {}", unit(c)))
         .collect();
     ui.label(format!("residual RMS: {}", rms.join(", ")));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::job::pass;
+    use hydrodrive_core::params::PresetSource;
+    use hydrodrive_core::signals::Signal;
+    use std::time::Duration;
+
+    /// Makes `work` in passes of one new run each (a zero slice): its result, after checking
+    /// that each pass made exactly one run and that there were several.
+    fn in_passes<T, V: Clone>(work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T) -> T {
+        let (runs, done, cancel) = (Runs::sliced(), AtomicUsize::new(0), AtomicBool::new(false));
+        for passes in 1..=1000 {
+            let out = pass(&work, &runs, &done, &cancel, Duration::ZERO);
+            assert_eq!(runs.remembered(), passes, "one new run per pass");
+            if let Some(out) = out {
+                assert!(passes > 2, "the work was spread over {passes} passes");
+                return out;
+            }
+        }
+        panic!("no result in 1000 passes");
+    }
+
+    #[test]
+    fn a_fit_in_passes_is_the_fit_in_one_go() {
+        let source = PresetSource::find("paper-160-ideal").expect("shipped");
+        let base = source.resolve(&[]).expect("valid");
+        let truth = source
+            .resolve(&[("fluid.air_content_pct".to_owned(), "1.5".to_owned())])
+            .expect("valid");
+        let mut data = Measured {
+            t_s: (0..=300).map(|i| f64::from(i) * 5e-3).collect(),
+            columns: vec![(Signal::P1, Vec::new()), (Signal::N2, Vec::new())],
+        };
+        let values = fit::model_at(&truth, &data).expect("solves");
+        for ((_, col), v) in data.columns.iter_mut().zip(values) {
+            *col = v;
+        }
+        let opts = FitOptions {
+            free: vec!["fluid.air_content_pct".to_owned()],
+            ..FitOptions::default()
+        };
+        let one_go = fit::fit(&base, &data, &opts, &|_| {}, &AtomicBool::new(false)).expect("fits");
+        assert!(
+            (one_go.fitted[0].value - 1.5).abs() < 1e-3,
+            "the fit recovers the air: {:?}",
+            one_go.fitted[0]
+        );
+        let sliced =
+            in_passes(|runs, done, cancel| fit_work(runs, &base, &data, &opts, done, cancel))
+                .expect("fits in passes");
+        assert_eq!(
+            sliced.fitted, one_go.fitted,
+            "the same values and intervals, bit for bit"
+        );
+        assert_eq!(sliced.solves, one_go.solves);
+    }
+
+    #[test]
+    fn a_sensitivity_table_in_passes_is_the_table_in_one_go() {
+        let p = Params::shipped("paper-160-ideal")
+            .and_then(Result::ok)
+            .expect("shipped");
+        let one_go = sensitivity::compute(&p, &|_, _| {}, &AtomicBool::new(false)).expect("table");
+        let sliced = in_passes(|runs, done, cancel| sensitivity_work(runs, &p, done, cancel));
+        assert_eq!(sliced.expect("table in passes"), one_go);
+    }
 }

@@ -514,11 +514,48 @@ fn buffer_id(id: egui::Id) -> egui::Id {
     id.with("image buffer")
 }
 
+/// Whether the egui texture of the plot `id` holds the picture `key` names ([`show`]): never
+/// where the window has its own canvas ([`GpuCanvas`]), which takes a new image every frame.
+pub fn texture_holds(ctx: &egui::Context, id: egui::Id, key: u64) -> bool {
+    #[cfg(not(target_arch = "wasm32"))]
+    if GpuCanvas::installed(ctx) {
+        return false;
+    }
+    ctx.data(|d| {
+        d.get_temp::<u64>(id.with("texture holds")) == Some(key)
+            && d.get_temp::<egui::TextureHandle>(id).is_some()
+    })
+}
+
+/// Puts the texture of the plot `id`, as it is, over `rect` at `slot` ([`texture_holds`]).
+pub fn show_held(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rect) {
+    if let Some(handle) = ui.ctx().data(|d| d.get_temp::<egui::TextureHandle>(id)) {
+        ui.painter().set(slot, texture_shape(&handle, rect));
+    }
+}
+
+/// The shape of the whole texture `handle` over `rect`.
+fn texture_shape(handle: &egui::TextureHandle, rect: Rect) -> egui::Shape {
+    egui::Shape::image(
+        handle.id(),
+        rect,
+        Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+        Color32::WHITE,
+    )
+}
+
 /// Puts `image` on the screen over `rect`, as the shape at `slot` (reserved before the plot
 /// drew, so that the grid, legend and hover marks come on top): through [`GpuCanvas`] when the
-/// window has one (a BGRA image), otherwise as an egui texture kept under `id`. The image's
-/// memory is kept for the plot's next frame ([`target`]).
-pub fn show(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rect, image: Image) {
+/// window has one (a BGRA image), otherwise as an egui texture kept under `id`, noted as holding
+/// the picture `key` names. The image's memory is kept for the plot's next frame ([`target`]).
+pub fn show(
+    ui: &egui::Ui,
+    slot: egui::layers::ShapeIdx,
+    id: egui::Id,
+    rect: Rect,
+    image: Image,
+    key: u64,
+) {
     let size = [image.width, image.height];
     #[cfg(not(target_arch = "wasm32"))]
     if image.order == Order::Bgra {
@@ -560,13 +597,11 @@ pub fn show(ui: &egui::Ui, slot: egui::layers::ShapeIdx, id: egui::Id, rect: Rec
             h
         }
     };
-    let shape = egui::Shape::image(
-        handle.id(),
-        rect,
-        Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-        Color32::WHITE,
-    );
-    ui.ctx().data_mut(|d| d.insert_temp(buffer_id(id), bytes));
+    let shape = texture_shape(&handle, rect);
+    ui.ctx().data_mut(|d| {
+        d.insert_temp(buffer_id(id), bytes);
+        d.insert_temp(id.with("texture holds"), key);
+    });
     ui.painter().set(slot, shape);
 }
 

@@ -63,13 +63,13 @@ fn knob_as(ui: &mut egui::Ui, p: &mut Params, row: &Row, label: &str, hover: &st
     if !row.unit.symbol.is_empty() {
         slider = slider.suffix(row.unit.suffix());
     }
-    let changed = ui
-        .add(slider)
-        .labelled_by(label.id)
-        .on_hover_text(hover)
-        .changed();
+    let slider = ui.add(slider).labelled_by(label.id).on_hover_text(hover);
+    if super::probe::on() {
+        super::probe::widget(ui.ctx(), || format!("knob:{}", row.key), slider.rect);
+        super::probe::number(&format!("knob:{}", row.key), row.value(p));
+    }
     ui.end_row();
-    changed
+    slider.changed()
 }
 
 /// The knob of `row` as the table describes it.

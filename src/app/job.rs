@@ -1,29 +1,148 @@
-//! A computation on its own thread, with a counter of the runs done and a cancel flag: the
-//! explorer's background work (sweeps, sensitivity tables, fits). The UI thread polls it and
-//! never waits on it.
+//! The explorer's background work (sweeps, sensitivity tables, fits), with a counter of the runs
+//! done and a cancel flag. The UI polls it and never waits on it.
 //!
-//! In a browser (wasm32) there are no threads: the work runs to its end where it is started,
-//! inside the frame that asked for it, and the page waits for it ([`RUNS_IN_ONE_GO`]).
+//! The work is written once for both targets, as a function of [`Runs`]: every run it makes
+//! (one solve of the model) goes through [`Runs::get`], under a key that names it.
+//!
+//! - On the desktop the work runs on its own thread, and [`Runs`] only makes each run.
+//! - In a browser (wasm32) there are no threads, so the work is spread over frames: each frame
+//!   that polls the job makes one *pass*, the work replayed from its start, the runs made in
+//!   earlier passes answered from [`Runs`]' memory and new ones made until the pass's slice
+//!   ([`SLICE_S`]) is spent (at least one per pass). Once it is spent, every later run of the pass
+//!   is refused (`None`), the work falls through to an outcome that is thrown away, and the next
+//!   frame goes on. The first pass that needed no refused run is the result. This holds because
+//!   the work is deterministic: the same runs are asked for in the same order each pass. A frame
+//!   is then held for the slice or one run, whichever is longer, and the replayed steps (the
+//!   fit's linear algebra, the table's bookkeeping) cost microseconds beside a run.
 
-use std::sync::Arc;
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
-/// What the views say beside a job's progress in a browser, where a job holds the page until it
-/// is done.
-pub const RUNS_IN_ONE_GO: &str =
-    "In a browser this runs in one go (no threads there): the page waits until it is done.";
+/// How long a pass in a browser may go on making new runs [s]: most of a 60 Hz frame, leaving
+/// the rest to drawing.
+pub const SLICE_S: f64 = 0.010;
 
 /// Why a job gave no result: its thread panicked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct JobFailed;
 
+/// The runs a job makes, each through [`Runs::get`]: made at once on the desktop; in a browser
+/// remembered across passes and made within the pass's slice.
+pub struct Runs<V> {
+    /// In a browser: the runs made so far, by key, and the pass's budget.
+    sliced: Option<Mutex<Sliced<V>>>,
+}
+
+/// A browser's memory of runs and the current pass's budget.
+struct Sliced<V> {
+    made: HashMap<String, V>,
+    /// When the pass's slice ends (`web_time` in a browser, `std::time` under tests).
+    deadline: super::clock::Instant,
+    /// New runs made in this pass.
+    new_in_pass: usize,
+    /// A run of this pass was refused: the pass's outcome is to be thrown away.
+    refused: bool,
+}
+
+impl<V: Clone> Runs<V> {
+    /// Runs that are made at once (a thread's).
+    pub fn at_once() -> Self {
+        Self { sliced: None }
+    }
+
+    /// Runs remembered across passes, each pass's new ones within a slice.
+    #[cfg(any(test, target_arch = "wasm32"))]
+    pub fn sliced() -> Self {
+        Self {
+            sliced: Some(Mutex::new(Sliced {
+                made: HashMap::new(),
+                deadline: super::clock::Instant::now(),
+                new_in_pass: 0,
+                refused: false,
+            })),
+        }
+    }
+
+    /// The run named by `key` (called only where runs are remembered): from memory, or made by
+    /// `make` while the pass's slice lasts (and always the pass's first new one); `None` once the
+    /// slice is spent.
+    pub fn get(&self, key: impl FnOnce() -> String, make: impl FnOnce() -> V) -> Option<V> {
+        let Some(sliced) = &self.sliced else {
+            return Some(make());
+        };
+        let key = key();
+        {
+            let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some(v) = s.made.get(&key) {
+                return Some(v.clone());
+            }
+            if s.refused || (s.new_in_pass > 0 && super::clock::Instant::now() >= s.deadline) {
+                s.refused = true;
+                return None;
+            }
+            s.new_in_pass += 1;
+        }
+        let v = make();
+        let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
+        s.made.insert(key, v.clone());
+        Some(v)
+    }
+
+    /// Starts a pass whose new runs may go on for `slice`.
+    #[cfg(any(test, target_arch = "wasm32"))]
+    fn start_pass(&self, slice: Duration) {
+        if let Some(sliced) = &self.sliced {
+            let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
+            s.deadline = super::clock::Instant::now() + slice;
+            s.new_in_pass = 0;
+            s.refused = false;
+        }
+    }
+
+    /// Whether the pass just made had a run refused (its outcome does not count).
+    #[cfg(any(test, target_arch = "wasm32"))]
+    fn refused(&self) -> bool {
+        self.sliced
+            .as_ref()
+            .is_some_and(|s| s.lock().unwrap_or_else(|e| e.into_inner()).refused)
+    }
+
+    /// How many runs are remembered.
+    #[cfg(any(test, target_arch = "wasm32"))]
+    pub fn remembered(&self) -> usize {
+        self.sliced.as_ref().map_or(0, |s| {
+            s.lock().unwrap_or_else(|e| e.into_inner()).made.len()
+        })
+    }
+}
+
+#[cfg(any(test, target_arch = "wasm32"))]
+/// One pass of a job's work over its runs, with the counter and the cancel flag; `None` if a run
+/// was refused.
+pub(crate) fn pass<T, V: Clone>(
+    work: &impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T,
+    runs: &Runs<V>,
+    done: &AtomicUsize,
+    cancel: &AtomicBool,
+    slice: Duration,
+) -> Option<T> {
+    runs.start_pass(slice);
+    done.store(0, std::sync::atomic::Ordering::Relaxed);
+    let out = work(runs, done, cancel);
+    (!runs.refused()).then_some(out)
+}
+
 /// Work started by [`Job::spawn`], with its counter and cancel flag.
 pub struct Job<T> {
     #[cfg(not(target_arch = "wasm32"))]
     handle: std::thread::JoinHandle<T>,
-    /// The result, there from the start: the work ran when it was started.
+    /// The passes still to make, until one gives the result.
     #[cfg(target_arch = "wasm32")]
-    result: T,
+    next_pass: std::cell::RefCell<Option<Box<dyn FnMut(&AtomicUsize, &AtomicBool) -> Option<T>>>>,
+    #[cfg(target_arch = "wasm32")]
+    result: std::cell::RefCell<Option<T>>,
     /// Runs done so far, as the work counts them.
     pub done: Arc<AtomicUsize>,
     /// Set to ask the work to stop between runs.
@@ -32,13 +151,15 @@ pub struct Job<T> {
 
 #[cfg(not(target_arch = "wasm32"))]
 impl<T: Send + 'static> Job<T> {
-    /// Starts `f` on a thread with the counter and the cancel flag.
-    pub fn spawn(f: impl FnOnce(&AtomicUsize, &AtomicBool) -> T + Send + 'static) -> Self {
+    /// Starts `work` on a thread, its runs made at once.
+    pub fn spawn<V: Clone + 'static>(
+        work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T + Send + 'static,
+    ) -> Self {
         let done = Arc::new(AtomicUsize::new(0));
         let cancel = Arc::new(AtomicBool::new(false));
         let (d, c) = (done.clone(), cancel.clone());
         Self {
-            handle: std::thread::spawn(move || f(&d, &c)),
+            handle: std::thread::spawn(move || work(&Runs::at_once(), &d, &c)),
             done,
             cancel,
         }
@@ -56,25 +177,118 @@ impl<T: Send + 'static> Job<T> {
 }
 
 #[cfg(target_arch = "wasm32")]
-impl<T> Job<T> {
-    /// Runs `f` here, to its end, with the counter and the cancel flag.
-    pub fn spawn(f: impl FnOnce(&AtomicUsize, &AtomicBool) -> T) -> Self {
-        let done = Arc::new(AtomicUsize::new(0));
-        let cancel = Arc::new(AtomicBool::new(false));
+impl<T: 'static> Job<T> {
+    /// Readies `work` to be made in passes, one per [`Job::finished`] (see the module's notes).
+    pub fn spawn<V: Clone + 'static>(
+        work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T + 'static,
+    ) -> Self {
+        let runs = Runs::sliced();
+        let slice = Duration::from_secs_f64(SLICE_S);
         Self {
-            result: f(&done, &cancel),
-            done,
-            cancel,
+            next_pass: std::cell::RefCell::new(Some(Box::new(move |done, cancel| {
+                pass(&work, &runs, done, cancel, slice)
+            }))),
+            result: std::cell::RefCell::new(None),
+            done: Arc::new(AtomicUsize::new(0)),
+            cancel: Arc::new(AtomicBool::new(false)),
         }
     }
 
-    /// Whether the work has ended: always, it ran when it was started.
+    /// Whether the work has ended; if not, makes its next pass first.
     pub fn finished(&self) -> bool {
-        true
+        if self.result.borrow().is_some() {
+            return true;
+        }
+        let mut next = self.next_pass.borrow_mut();
+        if let Some(pass) = next.as_mut()
+            && let Some(out) = pass(&self.done, &self.cancel)
+        {
+            *next = None;
+            *self.result.borrow_mut() = Some(out);
+        }
+        self.result.borrow().is_some()
     }
 
-    /// The work's result.
+    /// The work's result (made to its end if it has not ended).
     pub fn join(self) -> Result<T, JobFailed> {
-        Ok(self.result)
+        while !self.finished() {}
+        self.result.into_inner().ok_or(JobFailed)
+    }
+}
+
+/// Asks for the next frame while a job runs: soon enough for its progress on the desktop; at
+/// once in a browser, where each frame makes a pass of the work.
+pub fn repaint_while_running(ctx: &eframe::egui::Context, desktop_after: Duration) {
+    if cfg!(target_arch = "wasm32") {
+        ctx.request_repaint();
+    } else {
+        ctx.request_repaint_after(desktop_after);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::Ordering;
+
+    /// Work of 12 runs whose result depends on every run, the runs counted as they are made.
+    fn work(made: &AtomicUsize) -> impl Fn(&Runs<u64>, &AtomicUsize, &AtomicBool) -> u64 + '_ {
+        move |runs, done, _| {
+            let mut sum = 0u64;
+            let mut x = 1u64;
+            for i in 0..12u64 {
+                // Each run's input is the previous runs' outcome, as in a fit.
+                let Some(v) = runs.get(
+                    || format!("{i}:{x}"),
+                    || {
+                        made.fetch_add(1, Ordering::Relaxed);
+                        x * 3 + i
+                    },
+                ) else {
+                    return u64::MAX; // a refused run: the caller throws this away
+                };
+                done.fetch_add(1, Ordering::Relaxed);
+                x = v % 1000;
+                sum += v;
+            }
+            sum
+        }
+    }
+
+    #[test]
+    fn sliced_passes_give_the_one_go_result_each_run_made_once() {
+        let made_at_once = AtomicUsize::new(0);
+        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+        let one_go = work(&made_at_once)(&Runs::at_once(), &done, &cancel);
+        assert_eq!(made_at_once.load(Ordering::Relaxed), 12);
+
+        // A zero slice: one new run per pass, so 11 refused passes and a 12th that makes the last
+        // run and finishes.
+        let made = AtomicUsize::new(0);
+        let w = work(&made);
+        let runs = Runs::sliced();
+        let mut passes = 0;
+        let result = loop {
+            passes += 1;
+            assert!(passes <= 12, "a pass must make at least one new run");
+            if let Some(r) = pass(&w, &runs, &done, &cancel, Duration::ZERO) {
+                break r;
+            }
+        };
+        assert_eq!(result, one_go);
+        assert_eq!(passes, 12);
+        assert_eq!(made.load(Ordering::Relaxed), 12, "no run made twice");
+        assert_eq!(runs.remembered(), 12);
+        assert_eq!(done.load(Ordering::Relaxed), 12);
+    }
+
+    #[test]
+    fn a_long_slice_finishes_in_one_pass() {
+        let made = AtomicUsize::new(0);
+        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+        let runs = Runs::sliced();
+        let r = pass(&work(&made), &runs, &done, &cancel, Duration::from_secs(60));
+        assert!(r.is_some_and(|r| r != u64::MAX));
+        assert_eq!(made.load(Ordering::Relaxed), 12);
     }
 }

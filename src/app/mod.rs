@@ -7,10 +7,14 @@
 //!
 //! The same app is a web page (wasm32, `web.rs`). What a browser cannot do is left out there and
 //! says why where it would be: the engine runs inline (no threads), Stream to Rerun is off
-//! ([`NO_RERUN_IN_BROWSER`]), Open…/Save as…/Open measured… are off ([`NO_FILES_IN_BROWSER`]),
-//! and sweeps, sensitivity tables and fits run in one go ([`job::RUNS_IN_ONE_GO`]). The knobs
-//! are kept in the browser's local storage, through eframe's, as the desktop keeps them on disk.
+//! ([`NO_RERUN_IN_BROWSER`]), Open… and Open measured… use the browser's file picker and Save
+//! as… and Save CSV… its downloads (`browser_files.rs`), and sweeps, sensitivity tables and fits
+//! run in slices across frames (`job.rs`). The knobs are kept in the browser's local storage,
+//! through eframe's, as the desktop keeps them on disk. A test of the page finds widgets through
+//! `probe.rs`.
 
+#[cfg(target_arch = "wasm32")]
+pub mod browser_files;
 pub mod calibrate;
 pub mod canvas;
 pub mod clock;
@@ -20,6 +24,7 @@ pub mod job;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod painter;
 pub mod plots;
+pub mod probe;
 pub mod schematic;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod stream;
@@ -49,8 +54,6 @@ const STREAM_SETTLE: Duration = Duration::from_millis(300);
 
 /// Why Stream to Rerun is off in the web page.
 pub const NO_RERUN_IN_BROWSER: &str = "Not in a browser: the Rerun SDK does not log from a browser. Stream from the desktop explorer, or write a recording with `hydrodrive run --rrd`.";
-/// Why Open…, Save as… and Open measured… are off in the web page.
-pub const NO_FILES_IN_BROWSER: &str = "Not in a browser yet: the page reads no files from disk and writes none (the browser's file picker and downloads are still to come). Use the preset list, or the desktop explorer.";
 /// Simulated time the web page's inline engine advances in its first frame at 1× [s]; then
 /// the time since the last frame (`web.rs`).
 #[cfg(target_arch = "wasm32")]
@@ -95,6 +98,19 @@ enum DialogKind {
     OpenPreset,
     SavePreset,
     OpenMeasured,
+    /// The run as CSV: in a browser only (a download; the desktop has `run --csv`).
+    #[cfg(target_arch = "wasm32")]
+    SaveCsv,
+}
+
+#[cfg(target_arch = "wasm32")]
+impl DialogKind {
+    const ALL: [Self; 4] = [
+        Self::OpenPreset,
+        Self::SavePreset,
+        Self::OpenMeasured,
+        Self::SaveCsv,
+    ];
 }
 
 /// The Open…/Save as…/Open measured… dialog.
@@ -123,6 +139,8 @@ pub struct ExplorerApp {
     status: Status,
     pins: Vec<Pin>,
     dialog: Option<FileDialog>,
+    /// Why a file the browser picked could not be opened (shown until dismissed).
+    file_error: Option<String>,
     /// Pins made so far, for labels.
     pins_made: usize,
     /// Where "Stream to Rerun" sends to, and the stream when it is on.
@@ -252,6 +270,7 @@ impl ExplorerApp {
             status: Status::default(),
             pins: Vec::new(),
             dialog: None,
+            file_error: None,
             pins_made: 0,
             #[cfg(not(target_arch = "wasm32"))]
             stream_url: rerun::DEFAULT_CONNECT_URL.to_owned(),
@@ -353,6 +372,123 @@ impl ExplorerApp {
         self.base = p.clone();
         self.apply_params(p);
         Ok(())
+    }
+
+    /// Loads a preset from its text, `label` naming it (a file the browser read).
+    pub fn load_preset_text(&mut self, label: &str, text: String) -> Result<(), ParamsError> {
+        let p = PresetSource {
+            label: label.to_owned(),
+            text,
+        }
+        .resolve(&[])?;
+        self.preset = label.to_owned();
+        self.base = p.clone();
+        self.apply_params(p);
+        Ok(())
+    }
+
+    /// The run on screen as `run --csv` writes it (the stage column from its summary; all 1 for
+    /// a live run, which is no start-up).
+    #[cfg(target_arch = "wasm32")]
+    fn trace_csv(&self) -> std::io::Result<Vec<u8>> {
+        let mut out = Vec::new();
+        crate::record::csv::write_trace(&mut out, &self.trace, &self.stages.unwrap_or_default())?;
+        Ok(out)
+    }
+
+    /// What a file button does: on the desktop its path dialog opens; in a browser the file
+    /// picker opens, or the file goes to the downloads.
+    fn file_action(&mut self, kind: DialogKind, ctx: &egui::Context) {
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let _ = ctx;
+            let path = match kind {
+                DialogKind::SavePreset => format!("{}.toml", self.params.name),
+                DialogKind::OpenPreset | DialogKind::OpenMeasured => String::new(),
+            };
+            self.dialog = Some(FileDialog {
+                kind,
+                path,
+                error: None,
+            });
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            let done = match kind {
+                DialogKind::OpenPreset => browser_files::pick(kind as u8, ".toml", ctx),
+                DialogKind::OpenMeasured => browser_files::pick(kind as u8, ".csv", ctx),
+                DialogKind::SavePreset => browser_files::download(
+                    &format!("{}.toml", self.params.name),
+                    "application/toml",
+                    self.params.to_toml().as_bytes(),
+                ),
+                DialogKind::SaveCsv => {
+                    self.trace_csv().map_err(|e| e.to_string()).and_then(|csv| {
+                        browser_files::download(
+                            &format!("{}.csv", self.params.name),
+                            "text/csv",
+                            &csv,
+                        )
+                    })
+                }
+            };
+            if let Err(e) = done {
+                self.file_error = Some(e);
+            }
+        }
+    }
+
+    /// Opens the files the browser has read since the last frame.
+    #[cfg(target_arch = "wasm32")]
+    fn open_picked_files(&mut self) {
+        for picked in browser_files::take() {
+            let kind = DialogKind::ALL
+                .into_iter()
+                .find(|k| *k as u8 == picked.kind);
+            let opened = picked.text.and_then(|text| match kind {
+                Some(DialogKind::OpenPreset) => self
+                    .load_preset_text(&picked.name, text)
+                    .map_err(|e| e.to_string()),
+                Some(DialogKind::OpenMeasured) => self.fit.load_text(&picked.name, &text),
+                _ => Ok(()),
+            });
+            self.file_error = opened.err();
+        }
+    }
+
+    /// What a test of the web page reads of the app (`probe.rs`).
+    fn probe_values(&self) {
+        probe::text("preset", || self.preset.clone());
+        probe::text("run_mode", || format!("{:?}", self.run_mode));
+        probe::number("pins", self.pins.len() as f64);
+        probe::number("trace.samples", self.trace.len() as f64);
+        probe::number("busy", f64::from(u8::from(self.backend.has_pending_work())));
+        if let Some(s) = &self.summary {
+            probe::number("summary.peak_p1_mpa", s.peak_p1_mpa);
+            probe::text("summary.preset", || s.preset.clone());
+        }
+        if let Some(e) = &self.file_error {
+            probe::text("file_error", || e.clone());
+        }
+        self.fit.probe();
+    }
+
+    /// Why a picked file was refused, in a window until dismissed.
+    fn file_error_ui(&mut self, ctx: &egui::Context) {
+        let Some(e) = &self.file_error else {
+            return;
+        };
+        let mut dismissed = false;
+        egui::Window::new("The file was not opened")
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
+                dismissed = ui.button("OK").clicked();
+            });
+        if dismissed {
+            self.file_error = None;
+        }
     }
 
     pub fn set_run_mode(&mut self, m: RunMode) {
@@ -522,39 +658,53 @@ impl ExplorerApp {
             ui.label(RichText::new("hydrodrive").strong().size(16.0));
             ui.separator();
             let mut chosen = None;
-            egui::ComboBox::from_label("Preset").selected_text(self.preset.clone()).width(170.0).show_ui(ui, |ui| {
+            let combo = egui::ComboBox::from_label("Preset").selected_text(self.preset.clone()).width(170.0).show_ui(ui, |ui| {
                 for (name, _) in SHIPPED_PRESETS {
-                    if ui.selectable_label(self.preset == *name, *name).clicked() {
+                    let item = ui.selectable_label(self.preset == *name, *name);
+                    // Only where it can be clicked: the list scrolls.
+                    let shown = item.rect.intersect(ui.clip_rect());
+                    if shown.height() >= 0.5 * item.rect.height() {
+                        probe::widget(ui.ctx(), || format!("preset:{name}"), shown);
+                    }
+                    if item.clicked() {
                         chosen = Some((*name).to_owned());
                     }
                 }
             });
+            probe::widget(ui.ctx(), || "preset".to_owned(), combo.response.rect);
             if let Some(name) = chosen
                 && let Err(e) = self.load_preset(&name)
             {
                 self.problem = Some(controls::Problem::from(&e));
             }
+            let ctx = ui.ctx().clone();
             if file_button(ui, "Open…", "Load a preset TOML file") {
-                self.dialog = Some(FileDialog { kind: DialogKind::OpenPreset, path: String::new(), error: None });
+                self.file_action(DialogKind::OpenPreset, &ctx);
             }
             if file_button(ui, "Save as…", "Write the current parameters as a preset TOML file") {
-                self.dialog = Some(FileDialog { kind: DialogKind::SavePreset, path: format!("{}.toml", self.params.name), error: None });
+                self.file_action(DialogKind::SavePreset, &ctx);
+            }
+            #[cfg(target_arch = "wasm32")]
+            if file_button(ui, "Save CSV…", "Download the run on the plots as CSV (the columns of `hydrodrive run --csv`)") {
+                self.file_action(DialogKind::SaveCsv, &ctx);
             }
             if file_button(ui, "Open measured…", "Draw a recording (CSV: t_s and any of p1_mpa, n2_rpm, …) over the plots, to fit the model to it") {
-                self.dialog = Some(FileDialog { kind: DialogKind::OpenMeasured, path: String::new(), error: None });
+                self.file_action(DialogKind::OpenMeasured, &ctx);
             }
-            if ui.add_enabled(self.fit.measured.is_some(), egui::Button::new("Fit…"))
-                .on_hover_text("Fit free parameters to the measured recording")
-                .clicked()
-            {
+            let fit = ui.add_enabled(self.fit.measured.is_some(), egui::Button::new("Fit…"))
+                .on_hover_text("Fit free parameters to the measured recording");
+            probe::widget(ui.ctx(), || "button:Fit…".to_owned(), fit.rect);
+            if fit.clicked() {
                 self.fit.open = true;
             }
             ui.separator();
             let mut mode = self.run_mode;
-            ui.selectable_value(&mut mode, RunMode::Live, "Live")
+            let live = ui.selectable_value(&mut mode, RunMode::Live, "Live")
                 .on_hover_text("The plant runs in simulated time; a knob acts from the current instant, like on a running machine.");
-            ui.selectable_value(&mut mode, RunMode::Transient, "Transient")
+            probe::widget(ui.ctx(), || "button:Live".to_owned(), live.rect);
+            let transient = ui.selectable_value(&mut mode, RunMode::Transient, "Transient")
                 .on_hover_text("Every change recomputes the whole start-up from t = 0, so dragging a knob sweeps the curves.");
+            probe::widget(ui.ctx(), || "button:Transient".to_owned(), transient.rect);
             if mode != self.run_mode {
                 self.set_run_mode(mode);
             }
@@ -600,7 +750,9 @@ impl ExplorerApp {
                 self.backend.send(Command::Restart);
             }
             ui.separator();
-            if ui.button("Pin").on_hover_text("Keep the current run on the plots for comparison").clicked() {
+            let pin = ui.button("Pin").on_hover_text("Keep the current run on the plots for comparison");
+            probe::widget(ui.ctx(), || "button:Pin".to_owned(), pin.rect);
+            if pin.clicked() {
                 self.pin_current();
             }
             ui.separator();
@@ -754,6 +906,8 @@ impl ExplorerApp {
             DialogKind::SavePreset => "Save parameters as a preset",
             DialogKind::OpenPreset => "Open a preset file",
             DialogKind::OpenMeasured => "Open a measured recording",
+            #[cfg(target_arch = "wasm32")]
+            DialogKind::SaveCsv => "Save the run as CSV",
         };
         egui::Window::new(title)
             .collapsible(false)
@@ -787,6 +941,9 @@ impl ExplorerApp {
                                 self.load_preset(&d.path.clone()).map_err(|e| e.to_string())
                             }
                             DialogKind::OpenMeasured => self.fit.load(&d.path),
+                            // Not a dialog of the desktop's.
+                            #[cfg(target_arch = "wasm32")]
+                            DialogKind::SaveCsv => Ok(()),
                         };
                         match result {
                             Ok(()) => keep = false,
@@ -836,9 +993,14 @@ impl ExplorerApp {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     if !self.params.lesson.is_empty() {
-                        egui::CollapsingHeader::new("Lesson")
+                        let lesson = egui::CollapsingHeader::new("Lesson")
                             .default_open(true)
                             .show(ui, |ui| views::lesson_ui(ui, &self.params.lesson));
+                        probe::widget(
+                            ui.ctx(),
+                            || "lesson".to_owned(),
+                            lesson.header_response.rect,
+                        );
                         ui.separator();
                     }
                     self.pins_ui(ui);
@@ -851,6 +1013,7 @@ impl ExplorerApp {
         egui::CentralPanel::default()
             .frame(bare(egui::Frame::central_panel(&style)))
             .show(ui, |ui| {
+                probe::widget(ui.ctx(), || "view".to_owned(), ui.max_rect());
                 let current_label = self.params.name.clone();
                 let mut runs = vec![plots::Run {
                     label: &current_label,
@@ -916,6 +1079,12 @@ impl ExplorerApp {
                 }
             });
         self.dialog_ui(&ctx);
+        #[cfg(target_arch = "wasm32")]
+        self.open_picked_files();
+        self.file_error_ui(&ctx);
+        if probe::on() {
+            self.probe_values();
+        }
         if let Some(p) = self.fit.window_ui(&ctx, &self.params) {
             self.apply_params(p);
         }
@@ -1044,13 +1213,17 @@ pub fn run_explorer(preset: Option<Params>, live: bool) -> Result<(), ExplorerEr
     .map_err(ExplorerError::from)
 }
 
-/// A toolbar button that reads or writes a file, with `hover` saying what it does; in a browser
-/// it is off and says why ([`NO_FILES_IN_BROWSER`]). Whether it was clicked.
+/// A toolbar button that reads or writes a file, with `hover` saying what it does (in a browser,
+/// through its file picker or downloads). Whether it was clicked.
 fn file_button(ui: &mut egui::Ui, text: &str, hover: &str) -> bool {
-    ui.add_enabled(cfg!(not(target_arch = "wasm32")), egui::Button::new(text))
-        .on_hover_text(hover)
-        .on_disabled_hover_text(NO_FILES_IN_BROWSER)
-        .clicked()
+    let hover = if cfg!(target_arch = "wasm32") {
+        format!("{hover}: in a browser through its file picker, or as a download")
+    } else {
+        hover.to_owned()
+    };
+    let r = ui.button(text).on_hover_text(hover);
+    probe::widget(ui.ctx(), || format!("button:{text}"), r.rect);
+    r.clicked()
 }
 
 /// The look on a software renderer (Mesa's lavapipe on a machine without a GPU): square corners,

@@ -441,15 +441,12 @@ pub fn traces_ui(
     // of each plot is kept while its curves, bounds and size stay (a knob drag), and made once
     // the same key has come twice in a row, so that a moving view (Live) does not pay for it.
     let background = ui.visuals().extreme_bg_color;
-    let targets: Vec<_> = canvases
+    // On an egui texture (the web page, the tests) a plot whose picture is the one its texture
+    // already holds is neither drawn nor uploaded again: a frame that changes no data (a hover,
+    // a job's progress, a spinner) costs the browser no texture upload, its slowest call.
+    let keys: Vec<u64> = canvases
         .iter()
-        .map(|c| {
-            canvas::target(
-                ui.ctx(),
-                c.id,
-                canvas::size_in_pixels(*c.transform.frame(), ppp),
-            )
-        })
+        .map(|c| scene_key(c, background, ppp))
         .collect();
     let kept: Vec<Option<Kept>> = canvases
         .iter()
@@ -458,6 +455,31 @@ pub fn traces_ui(
                 .data(|d| d.get_temp::<Kept>(c.id.with("pinned layer")))
         })
         .collect();
+    // (Not before the pinned runs' layer is made: the picture is then that layer's.)
+    let unchanged: Vec<bool> = canvases
+        .iter()
+        .zip(&keys)
+        .zip(&kept)
+        .map(|((c, key), kept)| {
+            let layer_pending =
+                c.pinned_from < c.curves.len() && !matches!(kept, Some(Kept::Layer(_)));
+            !layer_pending && canvas::texture_holds(ui.ctx(), c.id, *key)
+        })
+        .collect();
+    let targets: Vec<_> = canvases
+        .iter()
+        .zip(&unchanged)
+        .map(|(c, same)| {
+            (!same).then(|| {
+                canvas::target(
+                    ui.ctx(),
+                    c.id,
+                    canvas::size_in_pixels(*c.transform.frame(), ppp),
+                )
+            })
+        })
+        .collect();
+
     // On both cores natively; in a browser, which gives the page one thread, one after another.
     #[cfg(not(target_arch = "wasm32"))]
     let each = canvases.par_iter().zip(targets).zip(kept);
@@ -465,6 +487,9 @@ pub fn traces_ui(
     let each = canvases.iter().zip(targets).zip(kept);
     let drawn_images: Vec<_> = each
         .map(|((c, target), kept)| {
+            let Some(target) = target else {
+                return (None, kept);
+            };
             let frame = *c.transform.frame();
             // The image's first pixel is the one egui_wgpu's viewport starts at (rounded).
             let origin = (frame.min.to_vec2() * ppp).round();
@@ -497,17 +522,44 @@ pub fn traces_ui(
                 Some(layer) => Kept::Layer(layer),
                 None => Kept::Seen(key),
             };
-            (image, kept)
+            (image, Some(kept))
         })
         .collect();
-    for (c, (image, kept)) in canvases.iter().zip(drawn_images) {
-        ui.ctx()
-            .data_mut(|d| d.insert_temp(c.id.with("pinned layer"), kept));
-        if let Some(image) = image {
-            canvas::show(ui, c.slot, c.id, *c.transform.frame(), image);
+    for (((c, (image, kept)), key), same) in
+        canvases.iter().zip(drawn_images).zip(keys).zip(unchanged)
+    {
+        if let Some(kept) = kept {
+            ui.ctx()
+                .data_mut(|d| d.insert_temp(c.id.with("pinned layer"), kept));
+        }
+        if same {
+            canvas::show_held(ui, c.slot, c.id, *c.transform.frame());
+        } else if let Some(image) = image {
+            canvas::show(ui, c.slot, c.id, *c.transform.frame(), image, key);
         }
     }
     drawn
+}
+
+/// What a plot's whole picture depends on: its background, grid, bands and every curve, its
+/// bounds, frame, size in pixels and the pixels per point.
+fn scene_key(c: &Pending, background: Color32, ppp: f32) -> u64 {
+    let size = canvas::size_in_pixels(*c.transform.frame(), ppp);
+    let mut seed = vec![
+        layer_key(&c.transform, &[], size, ppp),
+        u64::from(u32::from_ne_bytes(background.to_array())),
+        c.pinned_from as u64,
+    ];
+    for g in &c.grid {
+        seed.push(u64::from(g.vertical));
+        seed.push(u64::from(g.at_px as u32));
+        seed.push(u64::from(u32::from_ne_bytes(g.colour.to_array())));
+    }
+    for b in &c.bands {
+        seed.extend([b.from.to_bits(), b.to.to_bits()]);
+        seed.push(u64::from(u32::from_ne_bytes(b.fill.to_array())));
+    }
+    canvas::fingerprint(&seed, &c.curves)
 }
 
 /// The items whose id (the one egui_plot gives an item of that name) the legend has not hidden.

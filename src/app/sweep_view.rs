@@ -7,8 +7,10 @@ use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 use hydrodrive_core::params::table::{self, Row};
 use hydrodrive_core::params::{Params, PresetSource};
+use hydrodrive_core::sim::Simulation;
 use hydrodrive_core::summary::Summary;
-use hydrodrive_core::sweep::{Variation, plan, run};
+use hydrodrive_core::sweep::{Variation, plan};
+use rayon::prelude::*;
 use std::sync::LazyLock;
 use std::sync::atomic::Ordering;
 
@@ -64,6 +66,7 @@ impl Metric {
 }
 
 /// One finished point: the two varied values, its parameters and how it went.
+#[derive(Clone)]
 pub struct Point {
     pub x: f64,
     pub series: f64,
@@ -159,22 +162,31 @@ impl SweepPanel {
         };
         let (k1, k2) = (KEYS[self.key].key, self.key2.map(|k| KEYS[k].key));
         let total = planned.len();
-        let job = Job::spawn(move |done, _| {
-            let runs = run(planned, &|| {
-                done.fetch_add(1, Ordering::Relaxed);
-            });
-            runs.into_iter()
-                .map(|r| {
-                    let x = r.params.value(k1).unwrap_or(f64::NAN);
-                    let series = k2.and_then(|k| r.params.value(k)).unwrap_or(0.0);
-                    Point {
-                        x,
-                        series,
-                        summary: r.summary(),
-                        params: r.params,
+        let job = Job::spawn(move |runs, done, _| {
+            // Each point a run (in parallel on the desktop); a run not made in this pass (a
+            // browser's slice is spent) leaves the pass's points short, and they are not used.
+            let points: Vec<Option<Point>> = planned
+                .par_iter()
+                .enumerate()
+                .map(|(i, (_, params))| {
+                    let point = runs.get(
+                        || i.to_string(),
+                        || Point {
+                            x: params.value(k1).unwrap_or(f64::NAN),
+                            series: k2.and_then(|k| params.value(k)).unwrap_or(0.0),
+                            summary: Simulation::run(params.clone())
+                                .ok()
+                                .map(|sim| Summary::of(&sim)),
+                            params: params.clone(),
+                        },
+                    );
+                    if point.is_some() {
+                        done.fetch_add(1, Ordering::Relaxed);
                     }
+                    point
                 })
-                .collect()
+                .collect();
+            points.into_iter().flatten().collect()
         });
         self.points.clear();
         self.job = Some((job, total));
@@ -248,7 +260,7 @@ impl SweepPanel {
             if ui
                 .add_enabled(progress.is_none(), egui::Button::new(format!("Run sweep ({runs} runs)")))
                 .on_hover_text(if cfg!(target_arch = "wasm32") {
-                    super::job::RUNS_IN_ONE_GO
+                    "Runs every combination from the explorer's current parameters, a few runs each frame (a browser has no threads)"
                 } else {
                     "Runs every combination from the explorer's current parameters, on all cores, in the background"
                 })
@@ -263,8 +275,7 @@ impl SweepPanel {
                 egui::ProgressBar::new(done as f32 / total.max(1) as f32)
                     .text(format!("{done} of {total} runs")),
             );
-            ui.ctx()
-                .request_repaint_after(std::time::Duration::from_millis(50));
+            super::job::repaint_while_running(ui.ctx(), std::time::Duration::from_millis(50));
         }
         if let Some(e) = &self.error {
             ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));

@@ -4,7 +4,9 @@
 //! The page (`assets/web/index.html`) holds the canvas [`CANVAS_ID`] and a line [`LOADING_ID`] that
 //! says it is loading; once the first frame is drawn the line goes, and the canvas carries the
 //! time since the page was opened in `data-first-frame-ms` (what the browser test reads). If the
-//! app cannot start, the line says why.
+//! app cannot start, the line says why. Opened with `?probe` in its address, the page also
+//! writes, each frame, where the widgets a test drives are and what it checks to the canvas's
+//! `data-probe` attribute (`probe.rs`).
 
 use super::ExplorerApp;
 use super::engine::Backend;
@@ -22,6 +24,12 @@ pub const LOADING_ID: &str = "loading";
 pub fn start() {
     // Warnings and errors to the browser's console (a second call would fail: ignored).
     let _ = eframe::WebLogger::init(log::LevelFilter::Warn);
+    let asks_probe = web_sys::window()
+        .and_then(|w| w.location().search().ok())
+        .is_some_and(|q| q.trim_start_matches('?').split('&').any(|kv| kv == "probe"));
+    if asks_probe {
+        super::probe::enable();
+    }
     wasm_bindgen_futures::spawn_local(async {
         if let Err(why) = run().await {
             log::error!("hydrodrive: {why}");
@@ -40,6 +48,7 @@ async fn run() -> Result<(), String> {
         .ok_or_else(|| format!("the page has no element with id \"{CANVAS_ID}\""))?
         .dyn_into::<web_sys::HtmlCanvasElement>()
         .map_err(|_| format!("the element \"{CANVAS_ID}\" is not a <canvas>"))?;
+    without_multisampling(&canvas);
     eframe::WebRunner::new()
         .start(
             canvas,
@@ -48,6 +57,7 @@ async fn run() -> Result<(), String> {
                 Ok(Box::new(WebApp {
                     app: ExplorerApp::new(cc, None, false),
                     first_frame_marked: false,
+                    frames: 0,
                 }))
             }),
         )
@@ -62,6 +72,8 @@ async fn run() -> Result<(), String> {
 struct WebApp {
     app: ExplorerApp,
     first_frame_marked: bool,
+    /// Frames drawn so far (the page's `data-frames`, what a test counts the app's frames by).
+    frames: u64,
 }
 
 impl eframe::App for WebApp {
@@ -74,7 +86,20 @@ impl eframe::App for WebApp {
         {
             *sim_dt_per_frame = f64::from(ui.ctx().input(|i| i.unstable_dt).clamp(0.0, 0.1));
         }
+        let began = super::clock::Instant::now();
         self.app.ui(ui, frame);
+        let ui_ms = began.elapsed().as_secs_f64() * 1e3;
+        self.frames += 1;
+        if let Some(canvas) = web_sys::window()
+            .and_then(|w| w.document())
+            .and_then(|d| d.get_element_by_id(CANVAS_ID))
+        {
+            let _ = canvas.set_attribute("data-frames", &self.frames.to_string());
+            let _ = canvas.set_attribute("data-ui-ms", &format!("{ui_ms:.1}"));
+            if let Some(json) = super::probe::take_json() {
+                let _ = canvas.set_attribute("data-probe", &json);
+            }
+        }
         if !self.first_frame_marked {
             self.first_frame_marked = true;
             mark_first_frame();
@@ -87,6 +112,24 @@ impl eframe::App for WebApp {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.app.save(storage);
+    }
+}
+
+/// Makes the canvas's WebGL2 context without multisampling, before eframe asks for it (a
+/// canvas has one context of a kind; eframe's later `getContext("webgl2")` gets this one). The
+/// browser's default is 4× multisampling, which egui does not need (it feathers its edges, the
+/// plots are images) and which, on a software renderer (SwiftShader), cost the page nearly half
+/// its frame rate while a knob is dragged (bench/README.md).
+fn without_multisampling(canvas: &web_sys::HtmlCanvasElement) {
+    let options = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&options, &"antialias".into(), &false.into());
+    if canvas
+        .get_context_with_context_options("webgl2", &options)
+        .ok()
+        .flatten()
+        .is_none()
+    {
+        log::warn!("hydrodrive: no WebGL2 context without multisampling; eframe chooses");
     }
 }
 

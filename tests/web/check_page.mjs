@@ -1,30 +1,70 @@
 // The web page in a real browser: serves the folder `cargo xtask web` wrote on 127.0.0.1, opens
 // it in headless Chromium (SwiftShader gives it WebGL2 without a GPU) over the DevTools protocol
-// and checks that the page loads with nothing in the console's errors, that the app's first
-// frame comes, and that the canvas is drawn (a screenshot with the window's many colours, not a
-// blank or a loading line).
+// and uses it as a student would, with real waiting between steps:
+//
+//  1. the page loads with nothing in the console's errors, its first frame comes, the canvas is
+//     drawn (a screenshot with the window's many colours, not a blank or a loading line);
+//  2. a drag on the air-content knob changes the plotted p1 (the plot area's pixels change) and
+//     the summary's peak p1, and that peak is the desktop's for the same value (`hydrodrive run
+//     --set fluid.air_content_pct=… --json`, when the command line is given);
+//  3. a lesson preset opens from the preset list (its lesson shown, its run made);
+//  4. files: a preset opened through the browser's file picker, Save as… and Save CSV… as
+//     downloads (the CSV has the run's samples);
+//  5. the fit runs to convergence on the shipped recording, opened through the file picker,
+//     without holding the page for more than MAX_STALL_MS at a time (the page's own
+//     requestAnimationFrame timestamps);
+//  6. the frame rate while a knob is dragged in Transient with three pins, over FPS_SECONDS.
 //
 //   npm install --prefix tests/web        (playwright-core only: no browser download)
-//   node tests/web/check_page.mjs target/web [screenshot.png]
+//   node tests/web/check_page.mjs target/web [--shot screenshots/web.png] [--cli target/debug/hydrodrive]
+//        [--recording assets/recordings/paper-160-ideal-bench.csv] [--fps-seconds 20]
 //
+// The app writes where its widgets are and what it shows to the canvas's `data-probe` attribute
+// when the page is opened with `?probe` (src/app/probe.rs); that is how this finds the knob.
 // CHROMIUM names the browser (default /usr/bin/chromium, Debian's `chromium`). Prints one line
 // of JSON with what it measured; exits 1 if a check fails.
 
 import { createServer } from "node:http";
 import { readFile, writeFile } from "node:fs/promises";
+import { execFileSync } from "node:child_process";
 import { extname, join, normalize } from "node:path";
 import { inflateSync } from "node:zlib";
 import { chromium } from "playwright-core";
 
-const [dir, shot] = process.argv.slice(2);
-if (!dir) {
-  console.error("usage: node tests/web/check_page.mjs WEB_DIR [SCREENSHOT.png]");
+const args = process.argv.slice(2);
+const dir = args[0];
+const option = (name, fallback) => {
+  const i = args.indexOf(name);
+  return i > 0 && i + 1 < args.length ? args[i + 1] : fallback;
+};
+if (!dir || dir.startsWith("--")) {
+  console.error(
+    "usage: node tests/web/check_page.mjs WEB_DIR [--shot PNG] [--cli HYDRODRIVE] [--recording CSV] [--fps-seconds S]",
+  );
   process.exit(2);
 }
+const shot = option("--shot");
+const cli = option("--cli");
+const recording = option("--recording", "assets/recordings/paper-160-ideal-bench.csv");
+const fpsSeconds = Number(option("--fps-seconds", "20"));
+// How Chromium puts the page's frames on its (headless) screen: "software", or "gpu" through
+// SwiftShader as WebGL is. With "gpu", every frame presented costs Chromium's GPU process
+// ~90 ms in SkiaOutputSurfaceImplOnGpu::SwapBuffers on 2 cores whatever the page drew (a
+// trace of it, bench/README.md): the page's frames then measure that swap, not the page.
+const compositing = option("--compositing", "software");
+
 /** How long the app may take to draw its first frame before the check gives up [ms]. */
 const FIRST_FRAME_TIMEOUT_MS = 60000;
 /** How long the page runs after its first frame before the screenshot [ms]. */
 const SETTLE_MS = 3000;
+/** The longest the fit may hold the page between two of its frames [ms]. */
+const MAX_STALL_MS = 100;
+/** How long a run or a fit may take in this browser before the check gives up [ms]. */
+const RUN_TIMEOUT_MS = 60000;
+const FIT_TIMEOUT_MS = 600000;
+/** Peak p1 of the page against the desktop's for the same knob value: the same solver, the
+ * same parameters, another compiler and floating-point library (wasm's libm) [relative]. */
+const PEAK_AGREEMENT = 1e-6;
 
 const types = {
   ".html": "text/html; charset=utf-8",
@@ -45,7 +85,7 @@ const server = createServer(async (req, res) => {
   }
 });
 await new Promise((ok) => server.listen(0, "127.0.0.1", ok));
-const url = `http://127.0.0.1:${server.address().port}/`;
+const url = `http://127.0.0.1:${server.address().port}/?probe`;
 
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
@@ -60,64 +100,341 @@ const browser = await chromium.launch({
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    ...(compositing === "software" ? ["--disable-gpu-compositing"] : []),
   ],
 });
 const failures = [];
 const errors = [];
-let result = {};
+const result = {};
+const check = (ok, why) => {
+  if (!ok) failures.push(why);
+  return ok;
+};
+let page;
 try {
   // The desktop's screenshots are of egui's dark look; the page follows the browser's scheme.
-  const page = await browser.newPage({ viewport: { width: 1400, height: 900 }, colorScheme: "dark" });
+  page = await browser.newPage({
+    viewport: { width: 1400, height: 900 },
+    colorScheme: "dark",
+    acceptDownloads: true,
+  });
   page.on("console", (m) => {
     if (m.type() === "error") errors.push(m.text());
   });
   page.on("pageerror", (e) => errors.push(String(e)));
+
+  // 1. The page loads and draws.
+  result.compositing = compositing;
   const opened = Date.now();
   await page.goto(url);
   const canvas = page.locator("#hydrodrive[data-first-frame-ms]");
   await canvas.waitFor({ state: "attached", timeout: FIRST_FRAME_TIMEOUT_MS });
-  const firstFrameMs = Number(await canvas.getAttribute("data-first-frame-ms"));
-  const waitedMs = Date.now() - opened;
+  result.first_frame_ms = Number(await canvas.getAttribute("data-first-frame-ms"));
+  result.first_frame_seen_after_ms = Date.now() - opened;
   await page.waitForTimeout(SETTLE_MS);
+  const start = await settled();
   const png = await page.screenshot();
   if (shot) await writeFile(shot, png);
-  const { colours, notBackground } = pictureOf(png);
-  const renderer = await page.evaluate(() => {
-    const gl = document.createElement("canvas").getContext("webgl2");
-    const info = gl?.getExtension("WEBGL_debug_renderer_info");
-    return {
-      webgl2: Boolean(gl),
-      webgpu: "gpu" in navigator,
-      gl_renderer: info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : null,
-    };
-  });
-  const loadingLeft = await page.locator("#loading").count();
-  result = {
-    first_frame_ms: firstFrameMs,
-    first_frame_seen_after_ms: waitedMs,
-    colours,
-    not_background: Number(notBackground.toFixed(3)),
-    loading_line_left: loadingLeft > 0,
-    ...renderer,
-    console_errors: errors,
-  };
-  if (errors.length) failures.push(`${errors.length} errors in the console`);
-  if (loadingLeft) failures.push("the loading line is still there");
+  const picture = pictureOf(decodePng(png));
+  Object.assign(result, picture, await renderer());
+  result.loading_line_left = (await page.locator("#loading").count()) > 0;
+  check(!result.loading_line_left, "the loading line is still there");
   // The explorer's window has text, plots in several colours and a dark background: thousands
   // of colours over a good part of the picture. A blank canvas has one.
-  if (colours < 200 || notBackground < 0.05) failures.push("the canvas looks blank");
+  check(picture.colours >= 200 && picture.not_background >= 0.05, "the canvas looks blank");
+
+  // 2. A drag on the air knob.
+  const knob = "knob:fluid.air_content_pct";
+  check(start.widgets[knob], `no ${knob} on the page`);
+  const before = {
+    air: start.values[knob],
+    peak: start.values["summary.peak_p1_mpa"],
+    plot: await page.screenshot({ clip: clip(start.widgets.view) }),
+  };
+  const [x, y, w, h] = start.widgets[knob];
+  await drag(x + 0.15 * Math.min(w, 100), x + 0.7 * Math.min(w, 100), y + h / 2, 12);
+  const after = await settled((p) => p.values[knob] !== before.air);
+  const plotAfter = await page.screenshot({ clip: clip(start.widgets.view) });
+  const changed = differingShare(decodePng(before.plot), decodePng(plotAfter));
+  result.drag = {
+    air_before_pct: before.air,
+    air_after_pct: after.values[knob],
+    peak_p1_before_mpa: before.peak,
+    peak_p1_after_mpa: after.values["summary.peak_p1_mpa"],
+    plot_pixels_changed: Number(changed.toFixed(4)),
+  };
+  check(after.values[knob] !== before.air, "the drag did not move the air knob");
+  check(changed > 0.002, "the plot area did not change with the knob");
+  check(
+    after.values["summary.peak_p1_mpa"] !== before.peak,
+    "the summary's peak p1 did not move with the knob",
+  );
+  if (cli) {
+    const desktop = JSON.parse(
+      execFileSync(cli, [
+        "run",
+        "--preset",
+        after.values.preset,
+        "--set",
+        `fluid.air_content_pct=${after.values[knob]}`,
+        "--json",
+      ]).toString(),
+    );
+    const peak = desktop.summary?.peak_p1_mpa ?? desktop.peak_p1_mpa;
+    result.drag.desktop_peak_p1_mpa = peak;
+    const off = Math.abs(after.values["summary.peak_p1_mpa"] - peak) / Math.abs(peak);
+    result.drag.relative_difference = off;
+    check(off <= PEAK_AGREEMENT, `peak p1 ${after.values["summary.peak_p1_mpa"]} MPa, the desktop's ${peak} MPa`);
+  }
+
+  // 3. A lesson preset from the list.
+  const lesson = "lesson-overshoot-and-valve-lag";
+  await choosePreset(lesson);
+  const inLesson = await settled((p) => p.values["summary.preset"] === lesson);
+  result.lesson = { preset: inLesson.values.preset, lesson_shown: Boolean(inLesson.widgets.lesson) };
+  check(inLesson.widgets.lesson, "the lesson's text is not shown");
+
+  // 4. Files: Open… through the picker, Save as… and Save CSV… as downloads.
+  const presetFile = "presets/lesson-air-and-stiffness.toml";
+  await pickFile("button:Open…", presetFile);
+  const openedFile = await settled((p) => p.values["summary.preset"] === "lesson-air-and-stiffness");
+  check(openedFile.values.preset === "lesson-air-and-stiffness.toml", "Open… did not load the picked preset");
+  const toml = await downloaded("button:Save as…");
+  check(/^name = "lesson-air-and-stiffness"$/m.test(toml.text), "Save as… did not give the preset");
+  const csv = await downloaded("button:Save CSV…");
+  const lines = csv.text.trim().split("\n");
+  result.files = {
+    opened: openedFile.values.preset,
+    saved_preset: toml.name,
+    saved_csv: csv.name,
+    csv_rows: lines.length - 1,
+    trace_samples: openedFile.values["trace.samples"],
+  };
+  check(lines[0].startsWith("t_s,p1_mpa,"), "the CSV's header is not run --csv's");
+  check(lines.length - 1 === openedFile.values["trace.samples"], "the CSV lacks samples of the run");
+
+  // 5. The fit, on the shipped recording.
+  await choosePreset("paper-160-ideal");
+  await settled((p) => p.values["summary.preset"] === "paper-160-ideal");
+  await pickFile("button:Open measured…", recording);
+  await waitProbe((p) => p.values["fit.measured"], RUN_TIMEOUT_MS);
+  await click("button:Fit…");
+  const free = "free:fluid.air_content_pct";
+  await click(free);
+  await waitProbe((p) => p.widgets["button:Fit"], RUN_TIMEOUT_MS);
+  await startFrameClock();
+  const fitStarted = Date.now();
+  await click("button:Fit");
+  const fitted = await waitProbe(
+    (p) => p.values["fit.converged"] !== undefined || p.values["fit.error"],
+    FIT_TIMEOUT_MS,
+  );
+  const frames = await stopFrameClock();
+  result.fit = {
+    recording,
+    seconds: (Date.now() - fitStarted) / 1000,
+    converged: fitted.values["fit.converged"] === 1,
+    solves: fitted.values["fit.solves"],
+    air_pct: fitted.values[`fit.value:fluid.air_content_pct`],
+    error: fitted.values["fit.error"],
+    page_frames: frames.count,
+    longest_frame_gap_ms: Number(frames.longest.toFixed(1)),
+    gaps: frames.gaps,
+  };
+  check(result.fit.converged, `the fit did not converge (${fitted.values["fit.error"] ?? "no result"})`);
+  check(
+    Math.abs(result.fit.air_pct - 1.5) < 0.05,
+    `the fit gave ${result.fit.air_pct} % air; the recording was made with 1.5 %`,
+  );
+  check(frames.longest <= MAX_STALL_MS, `the fit held the page for ${frames.longest.toFixed(0)} ms`);
+
+  // 6. The frame rate while a knob is dragged in Transient with three pins.
+  if (fpsSeconds > 0) {
+    await click("button:Transient");
+    for (let i = 0; i < 3; i++) {
+      await click("button:Pin");
+      await page.waitForTimeout(300);
+    }
+    const pinned = await settled((p) => p.values.pins === 3);
+    check(pinned.values.pins === 3, "three pins were not made");
+    const [kx, ky, kw, kh] = pinned.widgets[knob];
+    const appFrames0 = Number(await canvas.getAttribute("data-frames"));
+    await startFrameClock();
+    const t0 = Date.now();
+    const rail = Math.min(kw, 100);
+    await page.mouse.move(kx + 0.2 * rail, ky + kh / 2);
+    await page.mouse.down();
+    for (let i = 0; Date.now() - t0 < fpsSeconds * 1000; i++) {
+      // Back and forth over the rail, a step every 16 ms of real time.
+      const phase = (i % 60) / 60;
+      const f = 0.2 + 0.6 * (phase < 0.5 ? 2 * phase : 2 - 2 * phase);
+      await page.mouse.move(kx + f * rail, ky + kh / 2);
+      await page.waitForTimeout(16);
+    }
+    await page.mouse.up();
+    const seconds = (Date.now() - t0) / 1000;
+    const clock = await stopFrameClock();
+    const appFrames = Number(await canvas.getAttribute("data-frames")) - appFrames0;
+    result.drag_fps = {
+      seconds: Number(seconds.toFixed(1)),
+      app_frames_per_s: Number((appFrames / seconds).toFixed(1)),
+      page_frames_per_s: Number((clock.count / seconds).toFixed(1)),
+      longest_frame_gap_ms: Number(clock.longest.toFixed(1)),
+    };
+  }
 } catch (e) {
-  failures.push(String(e));
-  result.console_errors = errors;
+  failures.push(String(e?.stack ?? e));
 } finally {
+  result.console_errors = errors;
+  if (errors.length) failures.push(`${errors.length} errors in the console`);
   await browser.close();
   server.close();
 }
 console.log(JSON.stringify({ ...result, failures }));
 process.exit(failures.length ? 1 : 0);
 
-/** The distinct colours of an 8-bit RGB(A) PNG, and the share of pixels unlike its top-left one. */
-function pictureOf(png) {
+// --- driving the page ------------------------------------------------------------------------
+
+/** The app's probe: `{widgets: {name: [x, y, w, h]}, values: {name: value}}`. */
+async function probe() {
+  const text = await page.locator("#hydrodrive").getAttribute("data-probe");
+  return text ? JSON.parse(text) : { widgets: {}, values: {} };
+}
+
+/** Waits (really: the page runs meanwhile) until `ok(probe)` holds; its probe. */
+async function waitProbe(ok, timeout = RUN_TIMEOUT_MS) {
+  const until = Date.now() + timeout;
+  for (;;) {
+    const p = await probe();
+    if (ok(p)) return p;
+    if (Date.now() > until) {
+      throw new Error(`timed out waiting for the page (${ok}); it shows ${JSON.stringify(p.values)}`);
+    }
+    await page.waitForTimeout(50);
+  }
+}
+
+/** Waits until `ok(probe)` holds and the engine has nothing left to compute. */
+async function settled(ok = () => true) {
+  return waitProbe((p) => ok(p) && p.values.busy === 0 && p.values["summary.peak_p1_mpa"] !== undefined);
+}
+
+/** Clicks the middle of the widget `name`, once the app has drawn it. */
+async function click(name) {
+  const p = await waitProbe((q) => q.widgets[name]);
+  const [x, y, w, h] = p.widgets[name];
+  // As a hand does it: onto the widget, press, release, a frame or more apart.
+  await page.mouse.move(x + Math.min(w / 2, 40), y + h / 2);
+  await page.waitForTimeout(50);
+  await page.mouse.down();
+  await page.waitForTimeout(50);
+  await page.mouse.up();
+  await page.waitForTimeout(200);
+}
+
+/** Picks `name` in the preset list, scrolling the list until it shows. */
+async function choosePreset(name) {
+  await click("preset");
+  const item = `preset:${name}`;
+  const shown = (q) => Object.keys(q.widgets).filter((k) => k.startsWith("preset:"));
+  // Up to its top, then down, until the item shows.
+  for (let i = 0; i < 60; i++) {
+    const p = await waitProbe((q) => shown(q).length > 0);
+    if (p.widgets[item]) break;
+    // Over the list (an item of it that shows), the wheel scrolls it.
+    const [x, y, w, h] = p.widgets[shown(p)[0]];
+    await page.mouse.move(x + w / 2, y + h / 2);
+    await page.mouse.wheel(0, i < 20 ? -60 : 60);
+    await page.waitForTimeout(100);
+  }
+  // egui scrolls smoothly: wait for the item to stop moving before pressing it.
+  let last = "";
+  for (let i = 0; i < 50; i++) {
+    const at = JSON.stringify((await probe()).widgets[item]);
+    if (at === last) break;
+    last = at;
+    await page.waitForTimeout(150);
+  }
+  await click(item);
+}
+
+/** Presses at x0, moves to x1 in `steps` with a frame's wait each, releases. */
+async function drag(x0, x1, y, steps) {
+  await page.mouse.move(x0, y);
+  await page.mouse.down();
+  for (let i = 1; i <= steps; i++) {
+    await page.mouse.move(x0 + ((x1 - x0) * i) / steps, y);
+    await page.waitForTimeout(30);
+  }
+  await page.mouse.up();
+}
+
+/** Clicks the file button `name` and gives the browser's file picker `file`. */
+async function pickFile(name, file) {
+  const chooser = page.waitForEvent("filechooser", { timeout: RUN_TIMEOUT_MS });
+  await click(name);
+  await (await chooser).setFiles(file);
+}
+
+/** Clicks the button `name` and reads the download it starts: its name and text. */
+async function downloaded(name) {
+  const download = page.waitForEvent("download", { timeout: RUN_TIMEOUT_MS });
+  await click(name);
+  const d = await download;
+  return { name: d.suggestedFilename(), text: (await readFile(await d.path())).toString() };
+}
+
+/** Starts counting the page's frames (requestAnimationFrame's timestamps). */
+async function startFrameClock() {
+  await page.evaluate(() => {
+    const clock = { last: null, count: 0, longest: 0, on: true, gaps: [] };
+    window.__frameClock = clock;
+    const canvas = document.getElementById("hydrodrive");
+    const tick = (t) => {
+      if (!clock.on) return;
+      if (clock.last !== null) {
+        clock.longest = Math.max(clock.longest, t - clock.last);
+        // The gap, and how long the app's last frame took in its own code [ms].
+        clock.gaps.push([Math.round(t - clock.last), Number(canvas.getAttribute("data-ui-ms"))]);
+      }
+      clock.last = t;
+      clock.count++;
+      requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  });
+}
+
+/** Stops the frame clock: frames counted and the longest gap between two [ms]. */
+async function stopFrameClock() {
+  return page.evaluate(() => {
+    const c = window.__frameClock;
+    c.on = false;
+    return { count: c.count, longest: c.longest, gaps: c.gaps };
+  });
+}
+
+/** The clip of a probe rectangle. */
+function clip([x, y, width, height]) {
+  return { x, y, width, height };
+}
+
+/** The browser's WebGL2 renderer. */
+async function renderer() {
+  return page.evaluate(() => {
+    const gl = document.createElement("canvas").getContext("webgl2");
+    const info = gl?.getExtension("WEBGL_debug_renderer_info");
+    return {
+      webgl2: Boolean(gl),
+      gl_renderer: info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : null,
+    };
+  });
+}
+
+// --- pictures --------------------------------------------------------------------------------
+
+/** An 8-bit RGB(A), non-interlaced PNG's pixels: `{width, height, channels, px}`. */
+function decodePng(png) {
   let pos = 8;
   let width = 0;
   let height = 0;
@@ -155,6 +472,11 @@ function pictureOf(png) {
       px[y * stride + x] = (v + predictor) & 0xff;
     }
   }
+  return { width, height, channels, px };
+}
+
+/** The distinct colours of a picture, and the share of pixels unlike its top-left one. */
+function pictureOf({ width, height, channels, px }) {
   const seen = new Set();
   let differ = 0;
   const bg = px.readUIntBE(0, 3);
@@ -163,5 +485,15 @@ function pictureOf(png) {
     seen.add(rgb);
     if (rgb !== bg) differ++;
   }
-  return { colours: seen.size, notBackground: differ / (width * height) };
+  return { colours: seen.size, not_background: Number((differ / (width * height)).toFixed(3)) };
+}
+
+/** The share of pixels that differ between two pictures of one size. */
+function differingShare(a, b) {
+  if (a.width !== b.width || a.height !== b.height) return 1;
+  let differ = 0;
+  for (let i = 0; i < a.px.length; i += a.channels) {
+    if (a.px.readUIntBE(i, 3) !== b.px.readUIntBE(i, 3)) differ++;
+  }
+  return differ / (a.width * a.height);
 }

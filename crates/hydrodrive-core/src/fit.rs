@@ -363,6 +363,7 @@ struct Problem<'a> {
     max_solves: usize,
     progress: &'a dyn Fn(usize),
     cancel: &'a AtomicBool,
+    model: &'a ModelFn<'a>,
     cache: RefCell<Option<(DVector<f64>, DVector<f64>)>>,
 }
 
@@ -389,7 +390,7 @@ impl Problem<'_> {
         {
             return Some(r.clone());
         }
-        let model = model_at(&self.params_at(x), self.data);
+        let model = (self.model)(&self.params_at(x), self.data);
         self.solves.set(self.solves.get() + 1);
         (self.progress)(self.solves.get());
         let model = model?;
@@ -436,11 +437,29 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 }
 
+/// How a fit solves the model at a point: [`model_at`], or a stand-in that answers from its
+/// memory of earlier runs (what lets a caller spread one fit over several calls, each redoing
+/// the cheap steps and solving only the points not yet solved: the web page's fit, sliced
+/// across frames). It must give the same answer for the same point every time.
+pub type ModelFn<'a> = dyn Fn(&Params, &Measured) -> Option<Vec<Vec<f64>>> + 'a;
+
 /// Fits `opts.free` of `base` to `data`; `progress` is called with the runs made so far.
 pub fn fit(
     base: &Params,
     data: &Measured,
     opts: &FitOptions,
+    progress: &dyn Fn(usize),
+    cancel: &AtomicBool,
+) -> Result<FitResult, FitError> {
+    fit_with(base, data, opts, &model_at, progress, cancel)
+}
+
+/// [`fit`] with the model solved by `model` (see [`ModelFn`]).
+pub fn fit_with(
+    base: &Params,
+    data: &Measured,
+    opts: &FitOptions,
+    model: &ModelFn<'_>,
     progress: &dyn Fn(usize),
     cancel: &AtomicBool,
 ) -> Result<FitResult, FitError> {
@@ -530,6 +549,7 @@ pub fn fit(
         max_solves: opts.max_solves.unwrap_or(MAX_SOLVES),
         progress,
         cancel,
+        model,
         cache: RefCell::new(None),
     };
     if problem.residuals_at(&x0).is_none() {

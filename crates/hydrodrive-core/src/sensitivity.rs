@@ -214,9 +214,17 @@ fn with_value(base: &Params, row: &Row, x: f64) -> Option<Params> {
     p.validate("sensitivity").is_ok().then_some(p)
 }
 
-fn summary_of(p: Params) -> Option<Summary> {
-    Simulation::run(p).ok().map(|sim| Summary::of(&sim))
+/// A run's summary, solved: how [`compute_rows`] makes its runs.
+pub fn summary_of(p: Params) -> Result<Summary, SimError> {
+    Simulation::run(p).map(|sim| Summary::of(&sim))
 }
+
+/// How a sensitivity table makes a run's summary: [`summary_of`], or a stand-in that answers
+/// from its memory of earlier runs (so that a caller can spread one table over several calls,
+/// solving only the runs not yet made: the web page's table, sliced across frames). It must
+/// give the same answer for the same parameters every time; a run it does not make is
+/// [`SensitivityError::Cancelled`].
+pub type SummaryFn<'a> = dyn Fn(Params) -> Result<Summary, SensitivityError> + Sync + 'a;
 
 /// The sensitivity table of `base` (solved at [`SENSITIVITY_REL_TOL`]) on all cores; `progress`
 /// is called with (done, total) after each run; `cancel` stops it between runs.
@@ -235,6 +243,17 @@ pub fn compute_rows(
     progress: &(dyn Fn(usize, usize) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Sensitivity, SensitivityError> {
+    compute_rows_with(base, rows, &|p| Ok(summary_of(p)?), progress, cancel)
+}
+
+/// [`compute_rows`] with each run's summary made by `summary` (see [`SummaryFn`]).
+pub fn compute_rows_with(
+    base: &Params,
+    rows: &[&'static Row],
+    summary: &SummaryFn<'_>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Sensitivity, SensitivityError> {
     let mut tight = base.clone();
     tight.run.rel_tol = base.run.rel_tol.min(SENSITIVITY_REL_TOL);
     let figures: Vec<Figure> = Figure::ALL
@@ -244,7 +263,7 @@ pub fn compute_rows(
     let total = 1 + 2 * rows.len();
     let done = AtomicUsize::new(0);
     let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-    let centre = Summary::of(&Simulation::run(tight.clone())?);
+    let centre = summary(tight.clone())?;
     tick();
     type Side = Option<(f64, Summary)>;
     let sides: Vec<(Side, Side, bool)> = rows
@@ -257,7 +276,7 @@ pub fn compute_rows(
                     return None;
                 }
                 let s = with_value(&tight, row, xs)
-                    .and_then(summary_of)
+                    .and_then(|p| summary(p).ok())
                     .map(|s| (xs, s));
                 tick();
                 s

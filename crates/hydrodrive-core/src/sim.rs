@@ -29,7 +29,7 @@ macro_rules! with_integrator {
 }
 
 /// Why a simulation could not go on.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, thiserror::Error)]
 pub enum SimError {
     /// The parameters failed validation.
     #[error(transparent)]

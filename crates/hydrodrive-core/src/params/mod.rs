@@ -670,7 +670,7 @@ fn line_of<'t>(
 
 /// Why a preset or an override was refused. Each error names its source (the preset's name or
 /// file), and, where it is about one key, the key: see [`ParamsError::key`].
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, thiserror::Error)]
 pub enum ParamsError {
     /// The text is not valid TOML, or a key in it is unknown or of the wrong type.
     #[error("{source_name}: {message}")]
