@@ -65,6 +65,10 @@ pub fn pick(kind: u8, accept: &str, ctx: &egui::Context) -> Result<(), String> {
         });
     });
     input.set_onchange(Some(on_change.unchecked_ref()));
+    // Picking nothing fires `cancel`, not `change`: the input goes then too.
+    let cancelled = input.clone();
+    let on_cancel = Closure::once_into_js(move || cancelled.remove());
+    let _ = input.add_event_listener_with_callback("cancel", on_cancel.unchecked_ref());
     input.click();
     Ok(())
 }

@@ -235,21 +235,23 @@ fn sensitivity_work(
     done: &AtomicUsize,
     cancel: &AtomicBool,
 ) -> Result<Sensitivity, SensitivityError> {
+    // Runs counted as they are answered (from memory or made), not refused ones.
     let summary = |q: Params| -> Result<Summary, SensitivityError> {
         let key = format!("{q:?}");
         match runs.get(|| key, || sensitivity::summary_of(q)) {
-            Some(outcome) => Ok(outcome?),
+            Some(outcome) => {
+                done.fetch_add(1, Ordering::Relaxed);
+                Ok(outcome?)
+            }
             None => Err(SensitivityError::Cancelled),
         }
     };
-    sensitivity::compute_rows_with(
-        p,
-        &sensitivity::parameters(p),
-        &summary,
-        &|n, _| done.store(n, Ordering::Relaxed),
-        cancel,
-    )
+    sensitivity::compute_rows_with(p, &sensitivity::parameters(p), &summary, &|_, _| {}, cancel)
 }
+
+/// How many of a recording's instants a step of a fit's run solves (of 751 in the shipped
+/// recording: a fraction of a millisecond in a browser).
+const MODEL_STEP_INSTANTS: usize = 16;
 
 /// The fit of `opts.free` of `base` to `data` as a job's work (`job.rs`), each run through
 /// `runs`; a run not made in this pass reads as a failed solve, which ends the pass (its
@@ -262,18 +264,18 @@ fn fit_work(
     done: &AtomicUsize,
     cancel: &AtomicBool,
 ) -> Result<FitResult, FitError> {
+    // A run of the model is made a few instants at a time, so that in a browser one run need
+    // not hold a frame; runs counted as they are answered (from memory or made).
     let model = |p: &Params, d: &Measured| {
-        runs.get(|| format!("{p:?}"), || fit::model_at(p, d))
-            .flatten()
+        let answer = runs.get_in_steps(
+            || format!("{p:?}"),
+            || fit::ModelRun::new(p, d).ok_or(None),
+            |run| run.step(d, MODEL_STEP_INSTANTS),
+        )?;
+        done.fetch_add(1, Ordering::Relaxed);
+        answer
     };
-    fit::fit_with(
-        base,
-        data,
-        opts,
-        &model,
-        &|n| done.store(n, Ordering::Relaxed),
-        cancel,
-    )
+    fit::fit_with(base, data, opts, &model, &|_| {}, cancel)
 }
 
 /// Fitting to a measured recording.
@@ -405,6 +407,10 @@ impl FitPanel {
     /// The Fit window; returns the fitted parameters when a fit has just finished.
     pub fn window_ui(&mut self, ctx: &egui::Context, params: &Params) -> Option<Params> {
         let fitted = self.poll(params);
+        if self.job.is_some() {
+            // The fit goes on with its window closed (in a browser, a pass per frame).
+            super::job::repaint_while_running(ctx, std::time::Duration::from_millis(100));
+        }
         if !self.open {
             return fitted;
         }
@@ -551,19 +557,21 @@ mod tests {
     use hydrodrive_core::signals::Signal;
     use std::time::Duration;
 
-    /// Makes `work` in passes of one new run each (a zero slice): its result, after checking
-    /// that each pass made exactly one run and that there were several.
-    fn in_passes<T, V: Clone>(work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T) -> T {
+    /// Makes `work` in passes with no time for new runs (a zero slice: one new run, or one
+    /// step of a run made in steps, per pass): its result, the passes and the runs made.
+    fn in_passes<T, V: Clone>(
+        work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T,
+    ) -> (T, usize, usize) {
         let (runs, done, cancel) = (Runs::sliced(), AtomicUsize::new(0), AtomicBool::new(false));
-        for passes in 1..=1000 {
-            let out = pass(&work, &runs, &done, &cancel, Duration::ZERO);
-            assert_eq!(runs.remembered(), passes, "one new run per pass");
+        for passes in 1..=100_000 {
+            crate::app::job::start_frame(Duration::ZERO);
+            let out = pass(&work, &runs, &done, &cancel);
+            assert!(runs.remembered() <= passes, "at most one new run per pass");
             if let Some(out) = out {
-                assert!(passes > 2, "the work was spread over {passes} passes");
-                return out;
+                return (out, passes, runs.remembered());
             }
         }
-        panic!("no result in 1000 passes");
+        panic!("no result in 100000 passes");
     }
 
     #[test]
@@ -591,14 +599,17 @@ mod tests {
             "the fit recovers the air: {:?}",
             one_go.fitted[0]
         );
-        let sliced =
-            in_passes(|runs, done, cancel| fit_work(runs, &base, &data, &opts, done, cancel))
-                .expect("fits in passes");
+        let (sliced, passes, runs) =
+            in_passes(|runs, done, cancel| fit_work(runs, &base, &data, &opts, done, cancel));
+        let sliced = sliced.expect("fits in passes");
         assert_eq!(
             sliced.fitted, one_go.fitted,
             "the same values and intervals, bit for bit"
         );
         assert_eq!(sliced.solves, one_go.solves);
+        // Each run of 301 instants made in steps of MODEL_STEP_INSTANTS, a step a pass.
+        let steps = 301_usize.div_ceil(MODEL_STEP_INSTANTS);
+        assert!(passes >= runs * steps, "{passes} passes for {runs} runs");
     }
 
     #[test]
@@ -607,7 +618,9 @@ mod tests {
             .and_then(Result::ok)
             .expect("shipped");
         let one_go = sensitivity::compute(&p, &|_, _| {}, &AtomicBool::new(false)).expect("table");
-        let sliced = in_passes(|runs, done, cancel| sensitivity_work(runs, &p, done, cancel));
+        let (sliced, passes, runs) =
+            in_passes(|runs, done, cancel| sensitivity_work(runs, &p, done, cancel));
         assert_eq!(sliced.expect("table in passes"), one_go);
+        assert_eq!(passes, runs, "a run a pass");
     }
 }

@@ -7,10 +7,10 @@
 //! - On the desktop the work runs on its own thread, and [`Runs`] only makes each run.
 //! - In a browser (wasm32) there are no threads, so the work is spread over frames: each frame
 //!   that polls the job makes one *pass*, the work replayed from its start, the runs made in
-//!   earlier passes answered from [`Runs`]' memory and new ones made until the pass's slice
-//!   ([`SLICE_S`]) is spent (at least one per pass). Once it is spent, every later run of the pass
-//!   is refused (`None`), the work falls through to an outcome that is thrown away, and the next
-//!   frame goes on. The first pass that needed no refused run is the result. This holds because
+//!   earlier passes answered from [`Runs`]' memory and new ones made until the frame's slice
+//!   ([`SLICE_S`], shared by every job polled in the frame, [`start_frame`]) is spent (at least
+//!   one new run per frame). Once it is spent, every later run of the pass is refused (`None`),
+//!   the work falls through to an outcome that is thrown away, and the next frame goes on. The first pass that needed no refused run is the result. This holds because
 //!   the work is deterministic: the same runs are asked for in the same order each pass. A frame
 //!   is then held for the slice or one run, whichever is longer, and the replayed steps (the
 //!   fit's linear algebra, the table's bookkeeping) cost microseconds beside a run.
@@ -24,6 +24,36 @@ use std::time::Duration;
 /// the rest to drawing.
 pub const SLICE_S: f64 = 0.010;
 
+/// A frame's slice for new runs, shared by the jobs polled in it: when it ends, and the new runs
+/// made in it so far (`None` before the first frame).
+type Frame = Arc<Mutex<Option<(super::clock::Instant, usize)>>>;
+
+thread_local! {
+    /// The UI thread's frame slice; a job's [`Runs`] keep the one of the thread that made them
+    /// (its work may run on others: rayon's, in tests).
+    static FRAME: Frame = Arc::new(Mutex::new(None));
+}
+
+/// Starts a frame's slice: the jobs' passes in this frame may make new runs for `slice` (and
+/// always one). The web page calls it before each frame.
+pub fn start_frame(slice: Duration) {
+    FRAME.with(|f| {
+        *f.lock().unwrap_or_else(|e| e.into_inner()) =
+            Some((super::clock::Instant::now() + slice, 0))
+    });
+}
+
+/// Whether `frame` allows a new run, counting it if so.
+fn frame_allows_a_run(frame: &Frame) -> bool {
+    let mut f = frame.lock().unwrap_or_else(|e| e.into_inner());
+    let (deadline, made) = f.unwrap_or_else(|| (super::clock::Instant::now(), 0));
+    let allowed = made == 0 || super::clock::Instant::now() < deadline;
+    if allowed {
+        *f = Some((deadline, made + 1));
+    }
+    allowed
+}
+
 /// Why a job gave no result: its thread panicked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct JobFailed;
@@ -35,13 +65,13 @@ pub struct Runs<V> {
     sliced: Option<Mutex<Sliced<V>>>,
 }
 
-/// A browser's memory of runs and the current pass's budget.
+/// A browser's memory of runs, and whether the current pass had one refused.
 struct Sliced<V> {
     made: HashMap<String, V>,
-    /// When the pass's slice ends (`web_time` in a browser, `std::time` under tests).
-    deadline: super::clock::Instant,
-    /// New runs made in this pass.
-    new_in_pass: usize,
+    /// Runs begun and not finished ([`Runs::get_in_steps`]), by key.
+    begun: HashMap<String, Box<dyn std::any::Any + Send>>,
+    /// The slice of the frames the passes are made in.
+    frame: Frame,
     /// A run of this pass was refused: the pass's outcome is to be thrown away.
     refused: bool,
 }
@@ -52,22 +82,21 @@ impl<V: Clone> Runs<V> {
         Self { sliced: None }
     }
 
-    /// Runs remembered across passes, each pass's new ones within a slice.
+    /// Runs remembered across passes, each frame's new ones within its slice.
     #[cfg(any(test, target_arch = "wasm32"))]
     pub fn sliced() -> Self {
         Self {
             sliced: Some(Mutex::new(Sliced {
                 made: HashMap::new(),
-                deadline: super::clock::Instant::now(),
-                new_in_pass: 0,
+                begun: HashMap::new(),
+                frame: FRAME.with(Arc::clone),
                 refused: false,
             })),
         }
     }
 
-    /// The run named by `key` (called only where runs are remembered): from memory, or made by
-    /// `make` while the pass's slice lasts (and always the pass's first new one); `None` once the
-    /// slice is spent.
+    /// The run named by `key` (where runs are remembered): from memory, or made by `make` while
+    /// the frame's slice lasts (and always the frame's first new run); `None` once it is spent.
     pub fn get(&self, key: impl FnOnce() -> String, make: impl FnOnce() -> V) -> Option<V> {
         let Some(sliced) = &self.sliced else {
             return Some(make());
@@ -78,11 +107,10 @@ impl<V: Clone> Runs<V> {
             if let Some(v) = s.made.get(&key) {
                 return Some(v.clone());
             }
-            if s.refused || (s.new_in_pass > 0 && super::clock::Instant::now() >= s.deadline) {
+            if s.refused || !frame_allows_a_run(&s.frame) {
                 s.refused = true;
                 return None;
             }
-            s.new_in_pass += 1;
         }
         let v = make();
         let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
@@ -90,14 +118,80 @@ impl<V: Clone> Runs<V> {
         Some(v)
     }
 
-    /// Starts a pass whose new runs may go on for `slice`.
-    #[cfg(any(test, target_arch = "wasm32"))]
-    fn start_pass(&self, slice: Duration) {
-        if let Some(sliced) = &self.sliced {
+    /// [`Runs::get`] for a run made in steps: `begin` starts it (or gives its outcome at once,
+    /// `Err`), `step` takes it on a little and gives its outcome once it is done. In a browser a
+    /// run may be left between two steps when the frame's slice is spent and taken on in the
+    /// next frame's pass, so that one long run does not hold a frame; it is `None` meanwhile.
+    pub fn get_in_steps<S: Send + 'static>(
+        &self,
+        key: impl FnOnce() -> String,
+        begin: impl FnOnce() -> Result<S, V>,
+        mut step: impl FnMut(&mut S) -> Option<V>,
+    ) -> Option<V> {
+        let Some(sliced) = &self.sliced else {
+            let mut run = match begin() {
+                Ok(run) => run,
+                Err(v) => return Some(v),
+            };
+            loop {
+                if let Some(v) = step(&mut run) {
+                    return Some(v);
+                }
+            }
+        };
+        let key = key();
+        let (begun, frame) = {
             let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
-            s.deadline = super::clock::Instant::now() + slice;
-            s.new_in_pass = 0;
-            s.refused = false;
+            if let Some(v) = s.made.get(&key) {
+                return Some(v.clone());
+            }
+            if s.refused || !frame_allows_a_run(&s.frame) {
+                s.refused = true;
+                return None;
+            }
+            (s.begun.remove(&key), s.frame.clone())
+        };
+        let mut run = match begun.and_then(|b| b.downcast::<S>().ok()) {
+            Some(run) => *run,
+            None => match begin() {
+                Ok(run) => run,
+                Err(v) => return Some(self.remember(key, v)),
+            },
+        };
+        loop {
+            if let Some(v) = step(&mut run) {
+                return Some(self.remember(key, v));
+            }
+            let spent = frame
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .is_none_or(|(deadline, _)| super::clock::Instant::now() >= deadline);
+            if spent {
+                let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
+                s.begun.insert(key, Box::new(run));
+                s.refused = true;
+                return None;
+            }
+        }
+    }
+
+    /// Keeps `v` as the run `key`'s outcome, and gives it back.
+    fn remember(&self, key: String, v: V) -> V {
+        if let Some(sliced) = &self.sliced {
+            sliced
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .made
+                .insert(key, v.clone());
+        }
+        v
+    }
+
+    /// Starts a pass.
+    #[cfg(any(test, target_arch = "wasm32"))]
+    fn start_pass(&self) {
+        if let Some(sliced) = &self.sliced {
+            sliced.lock().unwrap_or_else(|e| e.into_inner()).refused = false;
         }
     }
 
@@ -126,9 +220,8 @@ pub(crate) fn pass<T, V: Clone>(
     runs: &Runs<V>,
     done: &AtomicUsize,
     cancel: &AtomicBool,
-    slice: Duration,
 ) -> Option<T> {
-    runs.start_pass(slice);
+    runs.start_pass();
     done.store(0, std::sync::atomic::Ordering::Relaxed);
     let out = work(runs, done, cancel);
     (!runs.refused()).then_some(out)
@@ -183,10 +276,9 @@ impl<T: 'static> Job<T> {
         work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T + 'static,
     ) -> Self {
         let runs = Runs::sliced();
-        let slice = Duration::from_secs_f64(SLICE_S);
         Self {
             next_pass: std::cell::RefCell::new(Some(Box::new(move |done, cancel| {
-                pass(&work, &runs, done, cancel, slice)
+                pass(&work, &runs, done, cancel)
             }))),
             result: std::cell::RefCell::new(None),
             done: Arc::new(AtomicUsize::new(0)),
@@ -271,7 +363,8 @@ mod tests {
         let result = loop {
             passes += 1;
             assert!(passes <= 12, "a pass must make at least one new run");
-            if let Some(r) = pass(&w, &runs, &done, &cancel, Duration::ZERO) {
+            start_frame(Duration::ZERO);
+            if let Some(r) = pass(&w, &runs, &done, &cancel) {
                 break r;
             }
         };
@@ -287,7 +380,8 @@ mod tests {
         let made = AtomicUsize::new(0);
         let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
         let runs = Runs::sliced();
-        let r = pass(&work(&made), &runs, &done, &cancel, Duration::from_secs(60));
+        start_frame(Duration::from_secs(60));
+        let r = pass(&work(&made), &runs, &done, &cancel);
         assert!(r.is_some_and(|r| r != u64::MAX));
         assert_eq!(made.load(Ordering::Relaxed), 12);
     }

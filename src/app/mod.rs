@@ -452,7 +452,9 @@ impl ExplorerApp {
                 Some(DialogKind::OpenMeasured) => self.fit.load_text(&picked.name, &text),
                 _ => Ok(()),
             });
-            self.file_error = opened.err();
+            if let Err(e) = opened {
+                self.file_error = Some(e);
+            }
         }
     }
 
@@ -966,6 +968,13 @@ impl ExplorerApp {
         let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
         self.frame_dt_s = smoothed_frame_interval(self.frame_dt_s, dt);
         let ctx = ui.ctx().clone();
+        // In a browser a job advances only when it is polled (`job.rs`): a sweep goes on while
+        // another view is shown, as its thread does on the desktop.
+        #[cfg(target_arch = "wasm32")]
+        if self.view != views::View::Sweep && self.sweep.running() {
+            let _ = self.sweep.poll();
+            ctx.request_repaint();
+        }
         // One coat for the whole window: the panels are not filled, the window is cleared to
         // the plots' colour ([`eframe::App::clear_color`]), and in a test harness, which
         // clears to transparent, one rectangle stands in for the clear.

@@ -525,9 +525,14 @@ pub fn traces_ui(
             (image, Some(kept))
         })
         .collect();
-    for (((c, (image, kept)), key), same) in
-        canvases.iter().zip(drawn_images).zip(keys).zip(unchanged)
+    for (k, (((c, (image, kept)), key), same)) in canvases
+        .iter()
+        .zip(drawn_images)
+        .zip(keys)
+        .zip(unchanged)
+        .enumerate()
     {
+        super::probe::widget(ui.ctx(), || format!("plot:{k}"), *c.transform.frame());
         if let Some(kept) = kept {
             ui.ctx()
                 .data_mut(|d| d.insert_temp(c.id.with("pinned layer"), kept));

@@ -26,7 +26,11 @@ pub fn start() {
     let _ = eframe::WebLogger::init(log::LevelFilter::Warn);
     let asks_probe = web_sys::window()
         .and_then(|w| w.location().search().ok())
-        .is_some_and(|q| q.trim_start_matches('?').split('&').any(|kv| kv == "probe"));
+        .is_some_and(|q| {
+            q.trim_start_matches('?')
+                .split('&')
+                .any(|kv| kv == "probe" || kv.starts_with("probe="))
+        });
     if asks_probe {
         super::probe::enable();
     }
@@ -86,6 +90,8 @@ impl eframe::App for WebApp {
         {
             *sim_dt_per_frame = f64::from(ui.ctx().input(|i| i.unstable_dt).clamp(0.0, 0.1));
         }
+        // The jobs polled in this frame share one slice of new runs (`job.rs`).
+        super::job::start_frame(std::time::Duration::from_secs_f64(super::job::SLICE_S));
         let began = super::clock::Instant::now();
         self.app.ui(ui, frame);
         let ui_ms = began.elapsed().as_secs_f64() * 1e3;

@@ -48,9 +48,9 @@ const cli = option("--cli");
 const recording = option("--recording", "assets/recordings/paper-160-ideal-bench.csv");
 const fpsSeconds = Number(option("--fps-seconds", "20"));
 // How Chromium puts the page's frames on its (headless) screen: "software", or "gpu" through
-// SwiftShader as WebGL is. With "gpu", every frame presented costs Chromium's GPU process
-// ~90 ms in SkiaOutputSurfaceImplOnGpu::SwapBuffers on 2 cores whatever the page drew (a
-// trace of it, bench/README.md): the page's frames then measure that swap, not the page.
+// SwiftShader as WebGL is. With "gpu", a trace had Chromium's GPU process busy 1.46 s of 2 s in
+// SkiaOutputSurfaceImplOnGpu::SwapBuffers while the page's main thread idled (bench/README.md):
+// the page's frames then measure that swap more than the page.
 const compositing = option("--compositing", "software");
 
 /** How long the app may take to draw its first frame before the check gives up [ms]. */
@@ -65,6 +65,8 @@ const FIT_TIMEOUT_MS = 600000;
 /** Peak p1 of the page against the desktop's for the same knob value: the same solver, the
  * same parameters, another compiler and floating-point library (wasm's libm) [relative]. */
 const PEAK_AGREEMENT = 1e-6;
+/** The fewest frames a second the page may draw while a knob is dragged (the aim is 30). */
+const MIN_DRAG_FPS = 8;
 
 const types = {
   ".html": "text/html; charset=utf-8",
@@ -149,12 +151,13 @@ try {
   const before = {
     air: start.values[knob],
     peak: start.values["summary.peak_p1_mpa"],
-    plot: await page.screenshot({ clip: clip(start.widgets.view) }),
+    // Inside the p1 plot's frame: the curve's own pixels, not the axes' labels.
+    plot: await page.screenshot({ clip: clip(start.widgets["plot:0"]) }),
   };
   const [x, y, w, h] = start.widgets[knob];
   await drag(x + 0.15 * Math.min(w, 100), x + 0.7 * Math.min(w, 100), y + h / 2, 12);
   const after = await settled((p) => p.values[knob] !== before.air);
-  const plotAfter = await page.screenshot({ clip: clip(start.widgets.view) });
+  const plotAfter = await page.screenshot({ clip: clip(start.widgets["plot:0"]) });
   const changed = differingShare(decodePng(before.plot), decodePng(plotAfter));
   result.drag = {
     air_before_pct: before.air,
@@ -163,8 +166,7 @@ try {
     peak_p1_after_mpa: after.values["summary.peak_p1_mpa"],
     plot_pixels_changed: Number(changed.toFixed(4)),
   };
-  check(after.values[knob] !== before.air, "the drag did not move the air knob");
-  check(changed > 0.002, "the plot area did not change with the knob");
+  check(changed > 0.002, "the p1 plot did not change with the knob");
   check(
     after.values["summary.peak_p1_mpa"] !== before.peak,
     "the summary's peak p1 did not move with the knob",
@@ -225,6 +227,8 @@ try {
   await startFrameClock();
   const fitStarted = Date.now();
   await click("button:Fit");
+  // It starts (a missed tick would leave the button off, and the wait below would be long).
+  await waitProbe((p) => p.values["fit.running"] === 1 || p.values["fit.converged"] !== undefined, 10000);
   const fitted = await waitProbe(
     (p) => p.values["fit.converged"] !== undefined || p.values["fit.error"],
     FIT_TIMEOUT_MS,
@@ -256,7 +260,6 @@ try {
       await page.waitForTimeout(300);
     }
     const pinned = await settled((p) => p.values.pins === 3);
-    check(pinned.values.pins === 3, "three pins were not made");
     const [kx, ky, kw, kh] = pinned.widgets[knob];
     const appFrames0 = Number(await canvas.getAttribute("data-frames"));
     await startFrameClock();
@@ -281,6 +284,8 @@ try {
       page_frames_per_s: Number((clock.count / seconds).toFixed(1)),
       longest_frame_gap_ms: Number(clock.longest.toFixed(1)),
     };
+    // The aim is 30 (bench/README.md); below this the page would not follow a hand at all.
+    check(result.drag_fps.app_frames_per_s >= MIN_DRAG_FPS, `the page drew ${result.drag_fps.app_frames_per_s} frames a second while dragged`);
   }
 } catch (e) {
   failures.push(String(e?.stack ?? e));

@@ -328,26 +328,67 @@ pub enum FitError {
 
 /// The model's columns at the recording's instants, solved for `p`; `None` if it fails.
 pub fn model_at(p: &Params, data: &Measured) -> Option<Vec<Vec<f64>>> {
-    let t_last = data.t_s.last().copied().unwrap_or(0.0);
-    let mut p = p.clone();
-    if p.run.t_end_s < t_last {
-        p.run.t_end_s = t_last;
-    }
-    let mut sim = Simulation::new(p).ok()?;
-    sim.set_keep_trace(false);
-    let mut out: Vec<Vec<f64>> = data
-        .columns
-        .iter()
-        .map(|_| Vec::with_capacity(data.t_s.len()))
-        .collect();
-    for &t in &data.t_s {
-        sim.advance_past(t, t_last).ok()?;
-        let o: Outputs = sim.outputs_at(t)?;
-        for ((s, _), col) in data.columns.iter().zip(out.iter_mut()) {
-            col.push(s.of(&o));
+    let mut run = ModelRun::new(p, data)?;
+    loop {
+        if let Some(columns) = run.step(data, usize::MAX) {
+            return columns;
         }
     }
-    Some(out)
+}
+
+/// [`model_at`] in steps, a few of the recording's instants at a time, for a caller that
+/// spreads one run over several calls (the web page's fit, across frames): the same solves, so
+/// the same columns to the bit.
+pub struct ModelRun {
+    sim: Simulation,
+    /// The recording's last instant [s].
+    t_last: f64,
+    out: Vec<Vec<f64>>,
+    /// The next instant to solve to (an index into the recording's times).
+    next: usize,
+}
+
+impl ModelRun {
+    /// A run of the model for `data` from `p` (run for at least the recording's length);
+    /// `None` if `p` does not make a simulation.
+    pub fn new(p: &Params, data: &Measured) -> Option<Self> {
+        let t_last = data.t_s.last().copied().unwrap_or(0.0);
+        let mut p = p.clone();
+        if p.run.t_end_s < t_last {
+            p.run.t_end_s = t_last;
+        }
+        let mut sim = Simulation::new(p).ok()?;
+        sim.set_keep_trace(false);
+        Some(Self {
+            sim,
+            t_last,
+            out: data
+                .columns
+                .iter()
+                .map(|_| Vec::with_capacity(data.t_s.len()))
+                .collect(),
+            next: 0,
+        })
+    }
+
+    /// Solves on through up to `instants` more of `data`'s instants: `None` while some remain,
+    /// then the columns, `Some(None)` if the solve failed.
+    pub fn step(&mut self, data: &Measured, instants: usize) -> Option<Option<Vec<Vec<f64>>>> {
+        let end = self.next.saturating_add(instants).min(data.t_s.len());
+        for &t in &data.t_s[self.next..end] {
+            if self.sim.advance_past(t, self.t_last).is_err() {
+                return Some(None);
+            }
+            let Some(o): Option<Outputs> = self.sim.outputs_at(t) else {
+                return Some(None);
+            };
+            for ((s, _), col) in data.columns.iter().zip(self.out.iter_mut()) {
+                col.push(s.of(&o));
+            }
+        }
+        self.next = end;
+        (end == data.t_s.len()).then(|| Some(std::mem::take(&mut self.out)))
+    }
 }
 
 /// The least-squares problem: parameters scaled to their start values.
