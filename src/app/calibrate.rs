@@ -112,7 +112,7 @@ impl SensitivityPanel {
                 });
             if let Some((_, job)) = &self.job {
                 let total = 1 + 2 * sensitivity::parameters(params).len();
-                ui.spinner();
+                super::job::busy(ui);
                 ui.label(format!(
                     "recomputing: {} of {total} runs",
                     job.done.load(Ordering::Relaxed)
@@ -408,7 +408,7 @@ impl FitPanel {
     pub fn window_ui(&mut self, ctx: &egui::Context, params: &Params) -> Option<Params> {
         let fitted = self.poll(params);
         if self.job.is_some() {
-            // The fit goes on with its window closed (in a browser, a pass per frame).
+            // The fit goes on with its window closed.
             super::job::repaint_while_running(ctx, std::time::Duration::from_millis(100));
         }
         if !self.open {
@@ -476,7 +476,7 @@ impl FitPanel {
                         self.start(params);
                     }
                     if let Some(job) = &self.job {
-                        ui.spinner();
+                        super::job::busy(ui);
                         ui.label(format!("{} runs", job.done.load(Ordering::Relaxed)));
                         if ui.button("Cancel").clicked() {
                             job.cancel.store(true, Ordering::Relaxed);

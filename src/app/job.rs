@@ -5,12 +5,13 @@
 //! (one solve of the model) goes through [`Runs::get`], under a key that names it.
 //!
 //! - On the desktop the work runs on its own thread, and [`Runs`] only makes each run.
-//! - In a browser (wasm32) there are no threads, so the work is spread over frames: each frame
-//!   that polls the job makes one *pass*, the work replayed from its start, the runs made in
-//!   earlier passes answered from [`Runs`]' memory and new ones made until the frame's slice
-//!   ([`SLICE_S`], shared by every job polled in the frame, [`start_frame`]) is spent (at least
-//!   one new run per frame). Once it is spent, every later run of the pass is refused (`None`),
-//!   the work falls through to an outcome that is thrown away, and the next frame goes on. The first pass that needed no refused run is the result. This holds because
+//! - In a browser (wasm32) there are no threads, so the work is spread over tasks between the
+//!   page's frames ([`pump`]): each task makes one *pass* of each job, the work replayed from
+//!   its start, the runs made in earlier passes answered from [`Runs`]' memory and new ones made
+//!   until the task's slice ([`SLICE_S`], shared by the jobs, [`start_frame`]) is spent (at
+//!   least one new run, or one step of a run made in steps, per task). Once it is spent, every
+//!   later run of the pass is refused (`None`), the work falls through to an outcome that is
+//!   thrown away, and the next task goes on. The first pass that needed no refused run is the result. This holds because
 //!   the work is deterministic: the same runs are asked for in the same order each pass. A frame
 //!   is then held for the slice or one run, whichever is longer, and the replayed steps (the
 //!   fit's linear algebra, the table's bookkeeping) cost microseconds beside a run.
@@ -20,11 +21,11 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-/// How long a pass in a browser may go on making new runs [s]: most of a 60 Hz frame, leaving
-/// the rest to drawing.
-pub const SLICE_S: f64 = 0.010;
+/// How long a browser's task of passes may go on making new runs [s]: short beside a 60 Hz
+/// frame, which the page's drawing needs most of.
+pub const SLICE_S: f64 = 0.005;
 
-/// A frame's slice for new runs, shared by the jobs polled in it: when it ends, and the new runs
+/// A slice for new runs (a browser's task of passes, [`pump`]), shared by the jobs in it: when it ends, and the new runs
 /// made in it so far (`None` before the first frame).
 type Frame = Arc<Mutex<Option<(super::clock::Instant, usize)>>>;
 
@@ -34,8 +35,8 @@ thread_local! {
     static FRAME: Frame = Arc::new(Mutex::new(None));
 }
 
-/// Starts a frame's slice: the jobs' passes in this frame may make new runs for `slice` (and
-/// always one). The web page calls it before each frame.
+/// Starts a slice: the jobs' passes made until the next may make new runs for `slice` (and
+/// always one). The browser's pump calls it before each task.
 pub fn start_frame(slice: Duration) {
     FRAME.with(|f| {
         *f.lock().unwrap_or_else(|e| e.into_inner()) =
@@ -82,7 +83,7 @@ impl<V: Clone> Runs<V> {
         Self { sliced: None }
     }
 
-    /// Runs remembered across passes, each frame's new ones within its slice.
+    /// Runs remembered across passes, each task's new ones within its slice.
     #[cfg(any(test, target_arch = "wasm32"))]
     pub fn sliced() -> Self {
         Self {
@@ -96,7 +97,7 @@ impl<V: Clone> Runs<V> {
     }
 
     /// The run named by `key` (where runs are remembered): from memory, or made by `make` while
-    /// the frame's slice lasts (and always the frame's first new run); `None` once it is spent.
+    /// the slice lasts (and always the slice's first new run); `None` once it is spent.
     pub fn get(&self, key: impl FnOnce() -> String, make: impl FnOnce() -> V) -> Option<V> {
         let Some(sliced) = &self.sliced else {
             return Some(make());
@@ -120,8 +121,8 @@ impl<V: Clone> Runs<V> {
 
     /// [`Runs::get`] for a run made in steps: `begin` starts it (or gives its outcome at once,
     /// `Err`), `step` takes it on a little and gives its outcome once it is done. In a browser a
-    /// run may be left between two steps when the frame's slice is spent and taken on in the
-    /// next frame's pass, so that one long run does not hold a frame; it is `None` meanwhile.
+    /// run may be left between two steps when the slice is spent and taken on in the
+    /// next task's pass, so that one long run does not hold the page; it is `None` meanwhile.
     pub fn get_in_steps<S: Send + 'static>(
         &self,
         key: impl FnOnce() -> String,
@@ -231,11 +232,9 @@ pub(crate) fn pass<T, V: Clone>(
 pub struct Job<T> {
     #[cfg(not(target_arch = "wasm32"))]
     handle: std::thread::JoinHandle<T>,
-    /// The passes still to make, until one gives the result.
+    /// The passes still to make and the result, shared with the page's pump ([`pump`]).
     #[cfg(target_arch = "wasm32")]
-    next_pass: std::cell::RefCell<Option<Box<dyn FnMut(&AtomicUsize, &AtomicBool) -> Option<T>>>>,
-    #[cfg(target_arch = "wasm32")]
-    result: std::cell::RefCell<Option<T>>,
+    inner: std::rc::Rc<Passes<T>>,
     /// Runs done so far, as the work counts them.
     pub done: Arc<AtomicUsize>,
     /// Set to ask the work to stop between runs.
@@ -269,50 +268,185 @@ impl<T: Send + 'static> Job<T> {
     }
 }
 
+/// A browser job's passes still to make, until one gives the result.
 #[cfg(target_arch = "wasm32")]
-impl<T: 'static> Job<T> {
-    /// Readies `work` to be made in passes, one per [`Job::finished`] (see the module's notes).
-    pub fn spawn<V: Clone + 'static>(
-        work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T + 'static,
-    ) -> Self {
-        let runs = Runs::sliced();
-        Self {
-            next_pass: std::cell::RefCell::new(Some(Box::new(move |done, cancel| {
-                pass(&work, &runs, done, cancel)
-            }))),
-            result: std::cell::RefCell::new(None),
-            done: Arc::new(AtomicUsize::new(0)),
-            cancel: Arc::new(AtomicBool::new(false)),
-        }
-    }
+struct Passes<T> {
+    next: std::cell::RefCell<Option<Box<dyn FnMut() -> Option<T>>>>,
+    result: std::cell::RefCell<Option<T>>,
+}
 
-    /// Whether the work has ended; if not, makes its next pass first.
-    pub fn finished(&self) -> bool {
+#[cfg(target_arch = "wasm32")]
+impl<T> Passes<T> {
+    /// Makes the next pass; whether the work has ended.
+    fn pass(&self) -> bool {
         if self.result.borrow().is_some() {
             return true;
         }
-        let mut next = self.next_pass.borrow_mut();
+        let mut next = self.next.borrow_mut();
         if let Some(pass) = next.as_mut()
-            && let Some(out) = pass(&self.done, &self.cancel)
+            && let Some(out) = pass()
         {
             *next = None;
             *self.result.borrow_mut() = Some(out);
         }
         self.result.borrow().is_some()
     }
+}
 
-    /// The work's result (made to its end if it has not ended).
-    pub fn join(self) -> Result<T, JobFailed> {
-        while !self.finished() {}
-        self.result.into_inner().ok_or(JobFailed)
+#[cfg(target_arch = "wasm32")]
+impl<T: 'static> pump::Pass for Passes<T> {
+    fn pass(&self) -> bool {
+        Passes::pass(self)
     }
 }
 
-/// Asks for the next frame while a job runs: soon enough for its progress on the desktop; at
-/// once in a browser, where each frame makes a pass of the work.
+#[cfg(target_arch = "wasm32")]
+impl<T: 'static> Job<T> {
+    /// Readies `work` to be made in passes by the page's pump, between frames (see the
+    /// module's notes and [`pump`]).
+    pub fn spawn<V: Clone + 'static>(
+        work: impl Fn(&Runs<V>, &AtomicUsize, &AtomicBool) -> T + 'static,
+    ) -> Self {
+        let runs = Runs::sliced();
+        let done = Arc::new(AtomicUsize::new(0));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (d, c) = (done.clone(), cancel.clone());
+        let inner = std::rc::Rc::new(Passes {
+            next: std::cell::RefCell::new(Some(Box::new(move || pass(&work, &runs, &d, &c)))),
+            result: std::cell::RefCell::new(None),
+        });
+        let weak: std::rc::Weak<dyn pump::Pass> = std::rc::Rc::downgrade(&inner) as _;
+        pump::add(weak);
+        Self {
+            inner,
+            done,
+            cancel,
+        }
+    }
+
+    /// Whether the work has ended (the pump makes its passes).
+    pub fn finished(&self) -> bool {
+        self.inner.result.borrow().is_some()
+    }
+
+    /// The work's result (its passes made here to its end if it has not ended).
+    pub fn join(self) -> Result<T, JobFailed> {
+        while !self.inner.pass() {
+            start_frame(Duration::from_secs_f64(SLICE_S));
+        }
+        self.inner.result.borrow_mut().take().ok_or(JobFailed)
+    }
+}
+
+/// In a browser: the jobs' passes made in tasks of their own between the page's frames
+/// (`setTimeout`), one pass of each job per task within one slice ([`SLICE_S`]), so that a
+/// frame the page draws holds none of the jobs' work, and the window draws only as often as a
+/// job's progress needs ([`repaint_while_running`]). A job dropped (cancelled, replaced) drops
+/// out; the window is woken when one ends.
+#[cfg(target_arch = "wasm32")]
+pub mod pump {
+    use super::{SLICE_S, start_frame};
+    use std::cell::RefCell;
+    use std::rc::Weak;
+    use std::time::Duration;
+    use wasm_bindgen::JsCast;
+
+    /// A job the pump makes passes of.
+    pub trait Pass {
+        /// Makes its next pass; whether it has ended.
+        fn pass(&self) -> bool;
+    }
+
+    thread_local! {
+        /// The jobs not yet ended, and whether a task is scheduled.
+        static JOBS: RefCell<(Vec<Weak<dyn Pass>>, bool)> = RefCell::new((Vec::new(), false));
+        /// The window to wake when a job ends.
+        static WAKE: RefCell<Option<eframe::egui::Context>> = const { RefCell::new(None) };
+    }
+
+    /// Names the window to wake when a job ends (the page's, once).
+    pub fn wake(ctx: &eframe::egui::Context) {
+        WAKE.with(|w| *w.borrow_mut() = Some(ctx.clone()));
+    }
+
+    /// Adds a job, scheduling a task if none is.
+    pub fn add(job: Weak<dyn Pass>) {
+        let schedule = JOBS.with(|j| {
+            let mut j = j.borrow_mut();
+            j.0.push(job);
+            !std::mem::replace(&mut j.1, true)
+        });
+        if schedule {
+            next_task();
+        }
+    }
+
+    fn next_task() {
+        let task = wasm_bindgen::closure::Closure::once_into_js(run_task);
+        let scheduled = web_sys::window().is_some_and(|w| {
+            w.set_timeout_with_callback_and_timeout_and_arguments_0(task.unchecked_ref(), 0)
+                .is_ok()
+        });
+        if !scheduled {
+            JOBS.with(|j| j.borrow_mut().1 = false);
+        }
+    }
+
+    /// One task: a pass of each live job within one slice; again while any is left.
+    fn run_task() {
+        start_frame(Duration::from_secs_f64(SLICE_S));
+        let jobs: Vec<Weak<dyn Pass>> = JOBS.with(|j| j.borrow().0.clone());
+        let mut ended = false;
+        let mut left = Vec::new();
+        for weak in jobs {
+            if let Some(job) = weak.upgrade() {
+                if job.pass() {
+                    ended = true;
+                } else {
+                    left.push(weak);
+                }
+            }
+        }
+        let again = JOBS.with(|j| {
+            let mut j = j.borrow_mut();
+            // Jobs added during the task came after the ones it made passes of.
+            let added: Vec<_> =
+                j.0.drain(..)
+                    .filter(|w| !left.iter().any(|l| l.ptr_eq(w)))
+                    .filter(|w| w.strong_count() > 0)
+                    .collect();
+            left.extend(added);
+            j.0 = left;
+            j.1 = !j.0.is_empty();
+            j.1
+        });
+        if ended {
+            WAKE.with(|w| {
+                if let Some(ctx) = w.borrow().as_ref() {
+                    ctx.request_repaint();
+                }
+            });
+        }
+        if again {
+            next_task();
+        }
+    }
+}
+
+/// Shows that a job is running: egui's spinner on the desktop; in a browser nothing, since a
+/// spinner repaints the window every frame and the page's frames are what the jobs' tasks
+/// share the page's one thread with (the progress beside it says enough).
+pub fn busy(ui: &mut eframe::egui::Ui) {
+    if !cfg!(target_arch = "wasm32") {
+        ui.spinner();
+    }
+}
+
+/// Asks for the next frame while a job runs, soon enough for its progress (`desktop_after`;
+/// in a browser every 200 ms, the pump making the passes between frames).
 pub fn repaint_while_running(ctx: &eframe::egui::Context, desktop_after: Duration) {
     if cfg!(target_arch = "wasm32") {
-        ctx.request_repaint();
+        ctx.request_repaint_after(Duration::from_millis(200));
     } else {
         ctx.request_repaint_after(desktop_after);
     }

@@ -968,13 +968,6 @@ impl ExplorerApp {
         let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
         self.frame_dt_s = smoothed_frame_interval(self.frame_dt_s, dt);
         let ctx = ui.ctx().clone();
-        // In a browser a job advances only when it is polled (`job.rs`): a sweep goes on while
-        // another view is shown, as its thread does on the desktop.
-        #[cfg(target_arch = "wasm32")]
-        if self.view != views::View::Sweep && self.sweep.running() {
-            let _ = self.sweep.poll();
-            ctx.request_repaint();
-        }
         // One coat for the whole window: the panels are not filled, the window is cleared to
         // the plots' colour ([`eframe::App::clear_color`]), and in a test harness, which
         // clears to transparent, one rectangle stands in for the clear.

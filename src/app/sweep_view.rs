@@ -260,7 +260,7 @@ impl SweepPanel {
             if ui
                 .add_enabled(progress.is_none(), egui::Button::new(format!("Run sweep ({runs} runs)")))
                 .on_hover_text(if cfg!(target_arch = "wasm32") {
-                    "Runs every combination from the explorer's current parameters, a few runs each frame (a browser has no threads)"
+                    "Runs every combination from the explorer's current parameters, a few runs at a time between the page's frames (a browser has no threads)"
                 } else {
                     "Runs every combination from the explorer's current parameters, on all cores, in the background"
                 })

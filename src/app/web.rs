@@ -58,6 +58,8 @@ async fn run() -> Result<(), String> {
             canvas,
             eframe::WebOptions::default(),
             Box::new(|cc| {
+                // The jobs' pump wakes the window when a job ends (`job.rs`).
+                super::job::pump::wake(&cc.egui_ctx);
                 Ok(Box::new(WebApp {
                     app: ExplorerApp::new(cc, None, false),
                     first_frame_marked: false,
@@ -90,8 +92,6 @@ impl eframe::App for WebApp {
         {
             *sim_dt_per_frame = f64::from(ui.ctx().input(|i| i.unstable_dt).clamp(0.0, 0.1));
         }
-        // The jobs polled in this frame share one slice of new runs (`job.rs`).
-        super::job::start_frame(std::time::Duration::from_secs_f64(super::job::SLICE_S));
         let began = super::clock::Instant::now();
         self.app.ui(ui, frame);
         let ui_ms = began.elapsed().as_secs_f64() * 1e3;
