@@ -473,6 +473,17 @@ impl ExplorerApp {
             probe::text("file_error", || e.clone());
         }
         self.fit.probe();
+        probe::number(
+            "sensitivity.running",
+            f64::from(u8::from(self.sensitivity.running())),
+        );
+        if let Some((p, table)) = &self.sensitivity.result {
+            probe::number(
+                "sensitivity.current",
+                f64::from(u8::from(*p == self.params)),
+            );
+            probe::number("sensitivity.figures", table.figures.len() as f64);
+        }
     }
 
     /// Why a picked file was refused, in a window until dismissed.
@@ -736,7 +747,8 @@ impl ExplorerApp {
                     .on_hover_text("The first 60 ms: the pressure overshoot while the valve's spool still covers its port");
             }
             ui.separator();
-            ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
+            let traces = ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
+            probe::widget(ui.ctx(), || "button:Traces".to_owned(), traces.rect);
             ui.selectable_value(&mut self.view, views::View::Schematic, "Schematic")
                 .on_hover_text("The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning");
             ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
@@ -745,8 +757,9 @@ impl ExplorerApp {
                 .on_hover_text("Vary one or two parameters over ranges, in the background, and compare the runs");
             ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
                 .on_hover_text("Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked");
-            ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
+            let sensitivity = ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
                 .on_hover_text("Which parameter matters: each key figure's sensitivity to every parameter, recomputed as the knobs move");
+            probe::widget(ui.ctx(), || "button:Sensitivity".to_owned(), sensitivity.rect);
             ui.separator();
             if ui.button("Restart").on_hover_text("Back to t = 0 with the current knobs").clicked() {
                 self.backend.send(Command::Restart);

@@ -11,8 +11,8 @@
 //  4. files: a preset opened through the browser's file picker, Save as… and Save CSV… as
 //     downloads (the CSV has the run's samples);
 //  5. the fit runs to convergence on the shipped recording, opened through the file picker,
-//     without holding the page for more than MAX_STALL_MS at a time (the page's own
-//     requestAnimationFrame timestamps);
+//     and the Sensitivity view makes its table, neither holding the page for more than
+//     MAX_STALL_MS at a time (the page's own requestAnimationFrame timestamps);
 //  6. the frame rate while a knob is dragged in Transient with three pins, over FPS_SECONDS.
 //
 //   npm install --prefix tests/web        (playwright-core only: no browser download)
@@ -251,6 +251,27 @@ try {
     `the fit gave ${result.fit.air_pct} % air; the recording was made with 1.5 %`,
   );
   check(frames.longest <= MAX_STALL_MS, `the fit held the page for ${frames.longest.toFixed(0)} ms`);
+
+  // 5b. The Sensitivity view's table, made in slices too.
+  await startFrameClock();
+  const tableStarted = Date.now();
+  await click("button:Sensitivity");
+  const table = await waitProbe(
+    (p) => p.values["sensitivity.current"] === 1 && p.values["sensitivity.running"] === 0,
+    FIT_TIMEOUT_MS,
+  );
+  const tableFrames = await stopFrameClock();
+  result.sensitivity = {
+    seconds: (Date.now() - tableStarted) / 1000,
+    figures: table.values["sensitivity.figures"],
+    longest_frame_gap_ms: Number(tableFrames.longest.toFixed(1)),
+  };
+  check(table.values["sensitivity.figures"] > 0, "the sensitivity table is empty");
+  check(
+    tableFrames.longest <= MAX_STALL_MS,
+    `the sensitivity table held the page for ${tableFrames.longest.toFixed(0)} ms`,
+  );
+  await click("button:Traces");
 
   // 6. The frame rate while a knob is dragged in Transient with three pins.
   if (fpsSeconds > 0) {
