@@ -99,24 +99,8 @@ impl<V: Clone> Runs<V> {
     /// The run named by `key` (where runs are remembered): from memory, or made by `make` while
     /// the slice lasts (and always the slice's first new run); `None` once it is spent.
     pub fn get(&self, key: impl FnOnce() -> String, make: impl FnOnce() -> V) -> Option<V> {
-        let Some(sliced) = &self.sliced else {
-            return Some(make());
-        };
-        let key = key();
-        {
-            let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(v) = s.made.get(&key) {
-                return Some(v.clone());
-            }
-            if s.refused || !frame_allows_a_run(&s.frame) {
-                s.refused = true;
-                return None;
-            }
-        }
-        let v = make();
-        let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
-        s.made.insert(key, v.clone());
-        Some(v)
+        // A run of one step: its outcome comes at its beginning.
+        self.get_in_steps(key, || Err(make()), |_: &mut ()| None)
     }
 
     /// [`Runs::get`] for a run made in steps: `begin` starts it (or gives its outcome at once,
