@@ -11,23 +11,25 @@ use std::cell::RefCell;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::Closure;
 
+use super::DialogKind;
+
 /// A file the user picked, read: what it was picked for, its name, its text or why it could not
 /// be read.
-pub struct Picked<K> {
-    pub kind: K,
-    pub name: String,
-    pub text: Result<String, String>,
+pub(super) struct Picked {
+    pub(super) kind: DialogKind,
+    pub(super) name: String,
+    pub(super) text: Result<String, String>,
 }
 
 thread_local! {
-    /// Files read and not yet taken, with what they were picked for (`DialogKind` as a number).
-    static INBOX: RefCell<Vec<Picked<u8>>> = const { RefCell::new(Vec::new()) };
+    /// Files read and not yet taken, with what they were picked for.
+    static INBOX: RefCell<Vec<Picked>> = const { RefCell::new(Vec::new()) };
 }
 
 /// Opens the browser's file picker for one file of the types `accept` names (`.toml`); once the
 /// user has picked one its text is read and handed out by [`take`] with `kind`, and `ctx` wakes.
 /// Picking nothing hands out nothing.
-pub fn pick(kind: u8, accept: &str, ctx: &egui::Context) -> Result<(), String> {
+pub(super) fn pick(kind: DialogKind, accept: &str, ctx: &egui::Context) -> Result<(), String> {
     let document = web_sys::window()
         .and_then(|w| w.document())
         .ok_or("the page has no document")?;
@@ -74,12 +76,12 @@ pub fn pick(kind: u8, accept: &str, ctx: &egui::Context) -> Result<(), String> {
 }
 
 /// The files read since the last call.
-pub fn take() -> Vec<Picked<u8>> {
+pub(super) fn take() -> Vec<Picked> {
     INBOX.with(|i| std::mem::take(&mut *i.borrow_mut()))
 }
 
 /// Offers `bytes` as a download named `name` of the MIME type `mime`.
-pub fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
+pub(super) fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
     let document = web_sys::window()
         .and_then(|w| w.document())
         .ok_or("the page has no document")?;

@@ -238,7 +238,7 @@ fn sensitivity_work(
     // Runs counted as they are answered (from memory or made), not refused ones.
     let summary = |q: Params| -> Result<Summary, SensitivityError> {
         let key = format!("{q:?}");
-        match runs.get(|| key, || sensitivity::summary_of(q)) {
+        match runs.get(|| key, || Summary::run(q)) {
             Some(outcome) => {
                 done.fetch_add(1, Ordering::Relaxed);
                 Ok(outcome?)
@@ -564,7 +564,7 @@ mod tests {
     ) -> (T, usize, usize) {
         let (runs, done, cancel) = (Runs::sliced(), AtomicUsize::new(0), AtomicBool::new(false));
         for passes in 1..=100_000 {
-            crate::app::job::start_frame(Duration::ZERO);
+            crate::app::job::start_slice(Duration::ZERO);
             let out = pass(&work, &runs, &done, &cancel);
             assert!(runs.remembered() <= passes, "at most one new run per pass");
             if let Some(out) = out {

@@ -514,13 +514,20 @@ fn buffer_id(id: egui::Id) -> egui::Id {
     id.with("image buffer")
 }
 
-/// Whether the egui texture of the plot `id` holds the picture `key` names ([`show`]): never
-/// where the window has its own canvas ([`GpuCanvas`]), which takes a new image every frame.
-pub fn texture_holds(ctx: &egui::Context, id: egui::Id, key: u64) -> bool {
+/// Whether the plots' images go up as egui textures ([`show`]): not where the window has its
+/// own canvas ([`GpuCanvas`]), which takes a new image every frame.
+pub fn on_textures(ctx: &egui::Context) -> bool {
     #[cfg(not(target_arch = "wasm32"))]
-    if GpuCanvas::installed(ctx) {
-        return false;
+    return !GpuCanvas::installed(ctx);
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = ctx;
+        true
     }
+}
+
+/// Whether the egui texture of the plot `id` holds the picture `key` names ([`show`]).
+pub fn texture_holds(ctx: &egui::Context, id: egui::Id, key: u64) -> bool {
     ctx.data(|d| {
         d.get_temp::<u64>(id.with("texture holds")) == Some(key)
             && d.get_temp::<egui::TextureHandle>(id).is_some()
@@ -547,14 +554,14 @@ fn texture_shape(handle: &egui::TextureHandle, rect: Rect) -> egui::Shape {
 /// Puts `image` on the screen over `rect`, as the shape at `slot` (reserved before the plot
 /// drew, so that the grid, legend and hover marks come on top): through [`GpuCanvas`] when the
 /// window has one (a BGRA image), otherwise as an egui texture kept under `id`, noted as holding
-/// the picture `key` names. The image's memory is kept for the plot's next frame ([`target`]).
+/// the picture `key` names ([`on_textures`]: then it has one). The image's memory is kept for the plot's next frame ([`target`]).
 pub fn show(
     ui: &egui::Ui,
     slot: egui::layers::ShapeIdx,
     id: egui::Id,
     rect: Rect,
     image: Image,
-    key: u64,
+    key: Option<u64>,
 ) {
     let size = [image.width, image.height];
     #[cfg(not(target_arch = "wasm32"))]
@@ -600,7 +607,14 @@ pub fn show(
     let shape = texture_shape(&handle, rect);
     ui.ctx().data_mut(|d| {
         d.insert_temp(buffer_id(id), bytes);
-        d.insert_temp(id.with("texture holds"), key);
+        match key {
+            Some(key) => {
+                d.insert_temp(id.with("texture holds"), key);
+            }
+            None => {
+                d.remove_temp::<u64>(id.with("texture holds"));
+            }
+        }
     });
     ui.painter().set(slot, shape);
 }

@@ -8,13 +8,14 @@
 //! - In a browser (wasm32) there are no threads, so the work is spread over tasks between the
 //!   page's frames ([`pump`]): each task makes one *pass* of each job, the work replayed from
 //!   its start, the runs made in earlier passes answered from [`Runs`]' memory and new ones made
-//!   until the task's slice ([`SLICE_S`], shared by the jobs, [`start_frame`]) is spent (at
+//!   until the task's slice ([`SLICE_S`], shared by the jobs, [`start_slice`]) is spent (at
 //!   least one new run, or one step of a run made in steps, per task). Once it is spent, every
 //!   later run of the pass is refused (`None`), the work falls through to an outcome that is
-//!   thrown away, and the next task goes on. The first pass that needed no refused run is the result. This holds because
-//!   the work is deterministic: the same runs are asked for in the same order each pass. A frame
-//!   is then held for the slice or one run, whichever is longer, and the replayed steps (the
-//!   fit's linear algebra, the table's bookkeeping) cost microseconds beside a run.
+//!   thrown away, and the next task goes on. The first pass that needed no refused run is the
+//!   result. This holds because the work is deterministic: the same runs are asked for in the
+//!   same order each pass. A task holds the page for its slice or one run (one step of a fit's
+//!   run), whichever is longer; the replayed steps (the fit's linear algebra, the table's
+//!   bookkeeping) cost microseconds beside a run.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -25,28 +26,28 @@ use std::time::Duration;
 /// frame, which the page's drawing needs most of.
 pub const SLICE_S: f64 = 0.005;
 
-/// A slice for new runs (a browser's task of passes, [`pump`]), shared by the jobs in it: when it ends, and the new runs
-/// made in it so far (`None` before the first frame).
-type Frame = Arc<Mutex<Option<(super::clock::Instant, usize)>>>;
+/// A slice of time for new runs (a browser's task of passes, [`pump`]), shared by the jobs in
+/// it: when it ends, and the new runs made in it so far (`None` before the first).
+type Slice = Arc<Mutex<Option<(super::clock::Instant, usize)>>>;
 
 thread_local! {
-    /// The UI thread's frame slice; a job's [`Runs`] keep the one of the thread that made them
-    /// (its work may run on others: rayon's, in tests).
-    static FRAME: Frame = Arc::new(Mutex::new(None));
+    /// The UI thread's slice; a job's [`Runs`] keep the one of the thread that made them (its
+    /// work may run on others: rayon's, in tests).
+    static SLICE: Slice = Arc::new(Mutex::new(None));
 }
 
 /// Starts a slice: the jobs' passes made until the next may make new runs for `slice` (and
 /// always one). The browser's pump calls it before each task.
-pub fn start_frame(slice: Duration) {
-    FRAME.with(|f| {
+pub fn start_slice(slice: Duration) {
+    SLICE.with(|f| {
         *f.lock().unwrap_or_else(|e| e.into_inner()) =
             Some((super::clock::Instant::now() + slice, 0))
     });
 }
 
-/// Whether `frame` allows a new run, counting it if so.
-fn frame_allows_a_run(frame: &Frame) -> bool {
-    let mut f = frame.lock().unwrap_or_else(|e| e.into_inner());
+/// Whether `slice` allows a new run, counting it if so.
+fn slice_allows_a_run(slice: &Slice) -> bool {
+    let mut f = slice.lock().unwrap_or_else(|e| e.into_inner());
     let (deadline, made) = f.unwrap_or_else(|| (super::clock::Instant::now(), 0));
     let allowed = made == 0 || super::clock::Instant::now() < deadline;
     if allowed {
@@ -71,8 +72,8 @@ struct Sliced<V> {
     made: HashMap<String, V>,
     /// Runs begun and not finished ([`Runs::get_in_steps`]), by key.
     begun: HashMap<String, Box<dyn std::any::Any + Send>>,
-    /// The slice of the frames the passes are made in.
-    frame: Frame,
+    /// The slice the passes are made in.
+    slice: Slice,
     /// A run of this pass was refused: the pass's outcome is to be thrown away.
     refused: bool,
 }
@@ -90,7 +91,7 @@ impl<V: Clone> Runs<V> {
             sliced: Some(Mutex::new(Sliced {
                 made: HashMap::new(),
                 begun: HashMap::new(),
-                frame: FRAME.with(Arc::clone),
+                slice: SLICE.with(Arc::clone),
                 refused: false,
             })),
         }
@@ -125,16 +126,16 @@ impl<V: Clone> Runs<V> {
             }
         };
         let key = key();
-        let (begun, frame) = {
+        let (begun, slice) = {
             let mut s = sliced.lock().unwrap_or_else(|e| e.into_inner());
             if let Some(v) = s.made.get(&key) {
                 return Some(v.clone());
             }
-            if s.refused || !frame_allows_a_run(&s.frame) {
+            if s.refused || !slice_allows_a_run(&s.slice) {
                 s.refused = true;
                 return None;
             }
-            (s.begun.remove(&key), s.frame.clone())
+            (s.begun.remove(&key), s.slice.clone())
         };
         let mut run = match begun.and_then(|b| b.downcast::<S>().ok()) {
             Some(run) => *run,
@@ -147,7 +148,7 @@ impl<V: Clone> Runs<V> {
             if let Some(v) = step(&mut run) {
                 return Some(self.remember(key, v));
             }
-            let spent = frame
+            let spent = slice
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())
                 .is_none_or(|(deadline, _)| super::clock::Instant::now() >= deadline);
@@ -260,8 +261,7 @@ struct Passes<T> {
 }
 
 #[cfg(target_arch = "wasm32")]
-impl<T> Passes<T> {
-    /// Makes the next pass; whether the work has ended.
+impl<T> pump::Pass for Passes<T> {
     fn pass(&self) -> bool {
         if self.result.borrow().is_some() {
             return true;
@@ -274,13 +274,6 @@ impl<T> Passes<T> {
             *self.result.borrow_mut() = Some(out);
         }
         self.result.borrow().is_some()
-    }
-}
-
-#[cfg(target_arch = "wasm32")]
-impl<T: 'static> pump::Pass for Passes<T> {
-    fn pass(&self) -> bool {
-        Passes::pass(self)
     }
 }
 
@@ -315,8 +308,8 @@ impl<T: 'static> Job<T> {
 
     /// The work's result (its passes made here to its end if it has not ended).
     pub fn join(self) -> Result<T, JobFailed> {
-        while !self.inner.pass() {
-            start_frame(Duration::from_secs_f64(SLICE_S));
+        while !pump::Pass::pass(&*self.inner) {
+            start_slice(Duration::from_secs_f64(SLICE_S));
         }
         self.inner.result.borrow_mut().take().ok_or(JobFailed)
     }
@@ -329,7 +322,7 @@ impl<T: 'static> Job<T> {
 /// out; the window is woken when one ends.
 #[cfg(target_arch = "wasm32")]
 pub mod pump {
-    use super::{SLICE_S, start_frame};
+    use super::{SLICE_S, start_slice};
     use std::cell::RefCell;
     use std::rc::Weak;
     use std::time::Duration;
@@ -378,8 +371,9 @@ pub mod pump {
 
     /// One task: a pass of each live job within one slice; again while any is left.
     fn run_task() {
-        start_frame(Duration::from_secs_f64(SLICE_S));
+        start_slice(Duration::from_secs_f64(SLICE_S));
         let jobs: Vec<Weak<dyn Pass>> = JOBS.with(|j| j.borrow().0.clone());
+        let seen = jobs.len();
         let mut ended = false;
         let mut left = Vec::new();
         for weak in jobs {
@@ -393,13 +387,8 @@ pub mod pump {
         }
         let again = JOBS.with(|j| {
             let mut j = j.borrow_mut();
-            // Jobs added during the task came after the ones it made passes of.
-            let added: Vec<_> =
-                j.0.drain(..)
-                    .filter(|w| !left.iter().any(|l| l.ptr_eq(w)))
-                    .filter(|w| w.strong_count() > 0)
-                    .collect();
-            left.extend(added);
+            // Jobs added during the task came after the `seen` it made passes of.
+            left.extend(j.0.drain(seen..));
             j.0 = left;
             j.1 = !j.0.is_empty();
             j.1
@@ -481,7 +470,7 @@ mod tests {
         let result = loop {
             passes += 1;
             assert!(passes <= 12, "a pass must make at least one new run");
-            start_frame(Duration::ZERO);
+            start_slice(Duration::ZERO);
             if let Some(r) = pass(&w, &runs, &done, &cancel) {
                 break r;
             }
@@ -498,7 +487,7 @@ mod tests {
         let made = AtomicUsize::new(0);
         let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
         let runs = Runs::sliced();
-        start_frame(Duration::from_secs(60));
+        start_slice(Duration::from_secs(60));
         let r = pass(&work(&made), &runs, &done, &cancel);
         assert!(r.is_some_and(|r| r != u64::MAX));
         assert_eq!(made.load(Ordering::Relaxed), 12);

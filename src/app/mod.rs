@@ -103,16 +103,6 @@ enum DialogKind {
     SaveCsv,
 }
 
-#[cfg(target_arch = "wasm32")]
-impl DialogKind {
-    const ALL: [Self; 4] = [
-        Self::OpenPreset,
-        Self::SavePreset,
-        Self::OpenMeasured,
-        Self::SaveCsv,
-    ];
-}
-
 /// The Open…/Save as…/Open measured… dialog.
 struct FileDialog {
     kind: DialogKind,
@@ -415,8 +405,8 @@ impl ExplorerApp {
         #[cfg(target_arch = "wasm32")]
         {
             let done = match kind {
-                DialogKind::OpenPreset => browser_files::pick(kind as u8, ".toml", ctx),
-                DialogKind::OpenMeasured => browser_files::pick(kind as u8, ".csv", ctx),
+                DialogKind::OpenPreset => browser_files::pick(kind, ".toml", ctx),
+                DialogKind::OpenMeasured => browser_files::pick(kind, ".csv", ctx),
                 DialogKind::SavePreset => browser_files::download(
                     &format!("{}.toml", self.params.name),
                     "application/toml",
@@ -442,15 +432,12 @@ impl ExplorerApp {
     #[cfg(target_arch = "wasm32")]
     fn open_picked_files(&mut self) {
         for picked in browser_files::take() {
-            let kind = DialogKind::ALL
-                .into_iter()
-                .find(|k| *k as u8 == picked.kind);
-            let opened = picked.text.and_then(|text| match kind {
-                Some(DialogKind::OpenPreset) => self
+            let opened = picked.text.and_then(|text| match picked.kind {
+                DialogKind::OpenPreset => self
                     .load_preset_text(&picked.name, text)
                     .map_err(|e| e.to_string()),
-                Some(DialogKind::OpenMeasured) => self.fit.load_text(&picked.name, &text),
-                _ => Ok(()),
+                DialogKind::OpenMeasured => self.fit.load_text(&picked.name, &text),
+                DialogKind::SavePreset | DialogKind::SaveCsv => Ok(()),
             });
             if let Err(e) = opened {
                 self.file_error = Some(e);

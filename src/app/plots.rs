@@ -443,10 +443,12 @@ pub fn traces_ui(
     let background = ui.visuals().extreme_bg_color;
     // On an egui texture (the web page, the tests) a plot whose picture is the one its texture
     // already holds is neither drawn nor uploaded again: a frame that changes no data (a hover,
-    // a job's progress, a spinner) costs the browser no texture upload, its slowest call.
-    let keys: Vec<u64> = canvases
+    // a job's progress) costs the browser no texture upload, its slowest call. (The window's
+    // own canvas takes a new image every frame: no key is made for it.)
+    let on_textures = canvas::on_textures(ui.ctx());
+    let keys: Vec<Option<u64>> = canvases
         .iter()
-        .map(|c| scene_key(c, background, ppp))
+        .map(|c| on_textures.then(|| scene_key(c, background, ppp)))
         .collect();
     let kept: Vec<Option<Kept>> = canvases
         .iter()
@@ -463,7 +465,7 @@ pub fn traces_ui(
         .map(|((c, key), kept)| {
             let layer_pending =
                 c.pinned_from < c.curves.len() && !matches!(kept, Some(Kept::Layer(_)));
-            !layer_pending && canvas::texture_holds(ui.ctx(), c.id, *key)
+            !layer_pending && key.is_some_and(|key| canvas::texture_holds(ui.ctx(), c.id, key))
         })
         .collect();
     let targets: Vec<_> = canvases

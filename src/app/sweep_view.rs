@@ -7,7 +7,6 @@ use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 use hydrodrive_core::params::table::{self, Row};
 use hydrodrive_core::params::{Params, PresetSource};
-use hydrodrive_core::sim::Simulation;
 use hydrodrive_core::summary::Summary;
 use hydrodrive_core::sweep::{Variation, plan};
 use rayon::prelude::*;
@@ -174,9 +173,7 @@ impl SweepPanel {
                         || Point {
                             x: params.value(k1).unwrap_or(f64::NAN),
                             series: k2.and_then(|k| params.value(k)).unwrap_or(0.0),
-                            summary: Simulation::run(params.clone())
-                                .ok()
-                                .map(|sim| Summary::of(&sim)),
+                            summary: Summary::run(params.clone()).ok(),
                             params: params.clone(),
                         },
                     );

@@ -12,7 +12,7 @@
 
 use crate::params::table::{Origin, ROWS, Row};
 use crate::params::{Params, ValveKind};
-use crate::sim::{SimError, Simulation};
+use crate::sim::SimError;
 use crate::summary::Summary;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -214,12 +214,7 @@ fn with_value(base: &Params, row: &Row, x: f64) -> Option<Params> {
     p.validate("sensitivity").is_ok().then_some(p)
 }
 
-/// A run's summary, solved: how [`compute_rows`] makes its runs.
-pub fn summary_of(p: Params) -> Result<Summary, SimError> {
-    Simulation::run(p).map(|sim| Summary::of(&sim))
-}
-
-/// How a sensitivity table makes a run's summary: [`summary_of`], or a stand-in that answers
+/// How a sensitivity table makes a run's summary: [`Summary::run`], or a stand-in that answers
 /// from its memory of earlier runs (so that a caller can spread one table over several calls,
 /// solving only the runs not yet made: the web page's table, sliced across frames). It must
 /// give the same answer for the same parameters every time; a run it does not make is
@@ -243,7 +238,7 @@ pub fn compute_rows(
     progress: &(dyn Fn(usize, usize) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Sensitivity, SensitivityError> {
-    compute_rows_with(base, rows, &|p| Ok(summary_of(p)?), progress, cancel)
+    compute_rows_with(base, rows, &|p| Ok(Summary::run(p)?), progress, cancel)
 }
 
 /// [`compute_rows`] with each run's summary made by `summary` (see [`SummaryFn`]).

@@ -1,7 +1,8 @@
 //! The key figures of a run, in engineering units: what `hydrodrive run` prints, what
 //! `--json` writes and what the reproduction table compares with the paper.
 
-use crate::sim::Simulation;
+use crate::params::Params;
+use crate::sim::{SimError, Simulation};
 use crate::solver::Stats;
 use crate::stages::Stages;
 use crate::trace::{M3_S_TO_LPM, STEADY_WINDOW_FRACTION, Trace};
@@ -137,6 +138,11 @@ fn steady(rows: Range<usize>, value: impl Fn(usize) -> f64) -> Steady {
 }
 
 impl Summary {
+    /// The summary of a whole run of `p`, solved (the run itself is not kept).
+    pub fn run(p: Params) -> Result<Self, SimError> {
+        Simulation::run(p).map(|sim| Self::of(&sim))
+    }
+
     /// The summary of `sim` where it stands: its trace, books and stages, and the drive linearised
     /// at its last state; `wall_time_s` is left 0.
     pub fn of(sim: &Simulation) -> Self {
