@@ -1154,14 +1154,14 @@ fn a_knob_of_each_element_kind_changes_the_circuits_run() {
             .rows
             .iter()
             .enumerate()
-            .find(|(_, r)| r.knob.is_some())
+            .find(|(_, r)| r.knob().is_some())
             .expect("every kind has a knob");
-        let knob = row.knob.expect("knob");
+        let knob = row.knob().expect("knob");
         // The element groups are open and the fluid's closed: the sliders come in element
         // order, each element's in its rows' order.
         let before: usize = preset.elements[..at]
             .iter()
-            .map(|e| e.kind.rows.iter().filter(|r| r.knob.is_some()).count())
+            .map(|e| e.kind.rows.iter().filter(|r| r.knob().is_some()).count())
             .sum();
         let mut h = circuit_harness(name);
         let old_trace = h
@@ -1187,12 +1187,12 @@ fn a_knob_of_each_element_kind_changes_the_circuits_run() {
             format!("{} {}", row.symbol, row.label).trim(),
             "{kind}: the slider of {}.{}",
             e.id,
-            row.field
+            row.field()
         );
         slider.set_value_accesskit(new);
         h.run_steps(4);
         let panel = h.state().circuit().expect("open");
-        let key = format!("{}.{}", e.id, row.field);
+        let key = format!("{}.{}", e.id, row.field());
         let set = panel.preset.value(&key).expect("a key of the circuit");
         assert!(
             (set - new).abs() <= 1e-9 * new.abs().max(1.0),
@@ -1271,7 +1271,7 @@ fn a_pinned_circuit_run_stays_on_the_plots_and_another_circuit_shows_what_it_sha
         .kind
         .rows
         .iter()
-        .position(|r| r.field == "length_m")
+        .position(|r| r.field() == "length_m")
         .expect("a length");
     p.elements[pipe].numbers[length] = 20.0;
     h.state_mut().circuit_mut().expect("open").apply(p);

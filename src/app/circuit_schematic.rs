@@ -103,7 +103,7 @@ pub fn circuit_schematic_ui(
                 e.kind
                     .rows
                     .iter()
-                    .position(|r| r.field == field)
+                    .position(|r| r.field() == field)
                     .and_then(|k| s.numbers.get(k).copied())
             })
         };

@@ -13,8 +13,8 @@ use eframe::egui::{self, Color32, RichText};
 use hydrodrive_core::circuit::preset::VISCOSITY;
 use hydrodrive_core::circuit::sim::{CircuitSimulation, CircuitSummary, ModeChange};
 use hydrodrive_core::circuit::{Circuit, CircuitPreset, Column};
-use hydrodrive_core::model::element::{ElementRow, Quantity};
-use hydrodrive_core::params::table::{self, Range, Scale};
+use hydrodrive_core::model::element::Quantity;
+use hydrodrive_core::params::table::{self, Range, Row, Scale};
 use std::collections::BTreeSet;
 
 /// The quantity families, a plot each, in the order they are stacked.
@@ -952,9 +952,9 @@ struct KnobSpec {
 }
 
 impl KnobSpec {
-    fn element(id: &str, row: &ElementRow) -> Self {
+    fn element(id: &str, row: &Row) -> Self {
         Self {
-            key: format!("{id}.{}", row.field),
+            key: format!("{id}.{}", row.field()),
             label: if row.label.is_empty() {
                 row.symbol.to_owned()
             } else {
@@ -963,7 +963,7 @@ impl KnobSpec {
             help: row.help,
             unit: row.unit.suffix(),
             range: row.range,
-            slider: row.knob.map(|k| (k.min, k.max, k.scale)),
+            slider: row.knob().map(|k| (k.min, k.max, k.scale)),
         }
     }
 }

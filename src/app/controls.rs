@@ -37,6 +37,11 @@ fn knob_as(ui: &mut egui::Ui, p: &mut Params, row: &Row, label: &str, hover: &st
     let Some(knob) = row.knob() else {
         return false;
     };
+    // A knob of the paper's drive: its row has a place in `p` (an element kind's has none).
+    let mut value = row.value(p);
+    if value.is_nan() {
+        return false;
+    }
     let focused = focus(ui.ctx()) == Some(row.key);
     let text = if focused {
         RichText::new(format!("» {label}"))
@@ -57,13 +62,14 @@ fn knob_as(ui: &mut egui::Ui, p: &mut Params, row: &Row, label: &str, hover: &st
         ui.ctx()
             .data_mut(|d| d.remove::<bool>(egui::Id::unique(FOCUS_OPEN_ID)));
     }
-    let mut slider = egui::Slider::new(row.value_mut(p), knob.min..=knob.max)
+    let mut slider = egui::Slider::new(&mut value, knob.min..=knob.max)
         .clamping(egui::SliderClamping::Always)
         .logarithmic(knob.scale == Scale::Log);
     if !row.unit.symbol.is_empty() {
         slider = slider.suffix(row.unit.suffix());
     }
     let slider = ui.add(slider).labelled_by(label.id).on_hover_text(hover);
+    row.set(p, value);
     if super::probe::on() {
         super::probe::widget(ui.ctx(), || format!("knob:{}", row.key), slider.rect);
         super::probe::number(&format!("knob:{}", row.key), row.value(p));
@@ -89,7 +95,7 @@ fn knobs(ui: &mut egui::Ui, p: &mut Params, group: Group, keep: impl Fn(&Row) ->
 /// Puts every key of `group` back to its value in `base`.
 fn reset_group(p: &mut Params, base: &Params, group: Group) {
     for row in table::group_rows(group) {
-        *row.value_mut(p) = row.value(base);
+        row.set(p, row.value(base));
     }
 }
 

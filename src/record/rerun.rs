@@ -455,7 +455,7 @@ pub fn circuit_document(circuit: &Circuit) -> String {
                 r.symbol,
                 r.unit.suffix(),
                 e.id,
-                r.field,
+                r.field(),
                 cell(r.help)
             );
         }

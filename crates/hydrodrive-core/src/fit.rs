@@ -417,7 +417,7 @@ impl Problem<'_> {
             let margin = 1e-9 * (r.max - r.min).abs().max(1e-300);
             let lo = if r.min_open { r.min + margin } else { r.min };
             let hi = if r.max_open { r.max - margin } else { r.max };
-            *row.value_mut(&mut p) = (s * xi).clamp(lo, hi);
+            row.set(&mut p, (s * xi).clamp(lo, hi));
         }
         p
     }

@@ -232,7 +232,7 @@ fn step_in(x: f64, span: Option<(f64, f64)>, range: Range) -> (f64, bool) {
 
 fn with_value(base: &Params, row: &Row, x: f64) -> Option<Params> {
     let mut p = base.clone();
-    *row.value_mut(&mut p) = x;
+    row.set(&mut p, x);
     p.validate("sensitivity").is_ok().then_some(p)
 }
 

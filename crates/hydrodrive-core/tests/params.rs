@@ -164,7 +164,7 @@ fn every_unit_is_the_one_its_key_names() {
 fn every_row_reads_and_writes_its_own_field() {
     let mut p = Params::default();
     for (i, row) in ROWS.iter().enumerate() {
-        *row.value_mut(&mut p) = 1000.0 + i as f64;
+        row.set(&mut p, 1000.0 + i as f64);
     }
     for (i, row) in ROWS.iter().enumerate() {
         assert_eq!(

@@ -19,14 +19,14 @@
 //! element's parameters (`hose.length_m`) and word choices (`valve.centre`).
 
 use super::{DEFAULT_NODE_VOLUME_L, TANK};
-use crate::model::element::{ElementRow, KINDS, Kind, kind};
+use crate::model::element::{KINDS, Kind, kind};
 use crate::params::table::{self, Range, Row};
 use crate::params::units::{self, Unit};
 use crate::params::{ParamsError, PresetSource};
 use std::fmt::Write as _;
 
 /// The fluid's viscosity, a key of a circuit's `[fluid]` (the drive's model has no friction).
-pub static VISCOSITY: ElementRow = ElementRow::new(
+pub static VISCOSITY: Row = Row::element(
     "viscosity_mm2_s",
     units::MM2_PER_S,
     46.0,
@@ -37,8 +37,8 @@ pub static VISCOSITY: ElementRow = ElementRow::new(
 );
 
 /// A node's keys: `node.<name>.volume_l`, `node.<name>.p0_mpa`.
-pub(crate) static NODE_ROWS: [ElementRow; 2] = [
-    ElementRow::new(
+pub(crate) static NODE_ROWS: [Row; 2] = [
+    Row::element(
         "volume_l",
         units::LITRE,
         DEFAULT_NODE_VOLUME_L,
@@ -47,7 +47,7 @@ pub(crate) static NODE_ROWS: [ElementRow; 2] = [
         "volume",
         "Volume of the node's passages and fittings, compressed at its pressure.",
     ),
-    ElementRow::new(
+    Row::element(
         "p0_mpa",
         units::MPA,
         0.0,
@@ -416,7 +416,7 @@ impl CircuitPreset {
                 let fields: Vec<&str> = rows
                     .iter()
                     .map(|r| r.field())
-                    .chain([VISCOSITY.field])
+                    .chain([VISCOSITY.field()])
                     .collect();
                 let i = fields
                     .iter()
@@ -426,7 +426,7 @@ impl CircuitPreset {
                 self.fluid[i] = number(value).ok_or_else(|| bad_type(&unit_text(unit)))?;
             }
             ["node", name, field] => {
-                let fields: Vec<&str> = NODE_ROWS.iter().map(|r| r.field).collect();
+                let fields: Vec<&str> = NODE_ROWS.iter().map(|r| r.field()).collect();
                 let i = fields
                     .iter()
                     .position(|f| f == field)
@@ -451,7 +451,7 @@ impl CircuitPreset {
                         ),
                     });
                 };
-                if let Some(i) = e.kind.rows.iter().position(|r| r.field == *field) {
+                if let Some(i) = e.kind.rows.iter().position(|r| r.field() == *field) {
                     e.numbers[i] =
                         number(value).ok_or_else(|| bad_type(&unit_text(e.kind.rows[i].unit)))?;
                 } else if let Some(i) = e.kind.choices.iter().position(|c| c.field == *field) {
@@ -479,7 +479,7 @@ impl CircuitPreset {
                         .kind
                         .rows
                         .iter()
-                        .map(|r| r.field)
+                        .map(|r| r.field())
                         .chain(e.kind.choices.iter().map(|c| c.field))
                         .collect();
                     return Err(element_error(
@@ -621,7 +621,7 @@ impl CircuitPreset {
             })
             .collect();
         out.push(Field {
-            key: format!("fluid.{}", VISCOSITY.field),
+            key: format!("fluid.{}", VISCOSITY.field()),
             unit: VISCOSITY.unit,
             range: VISCOSITY.range,
             symbol: VISCOSITY.symbol,
@@ -632,7 +632,7 @@ impl CircuitPreset {
         for n in &self.nodes {
             for r in &NODE_ROWS {
                 out.push(Field {
-                    key: format!("node.{}.{}", n.name, r.field),
+                    key: format!("node.{}.{}", n.name, r.field()),
                     unit: r.unit,
                     range: r.range,
                     symbol: r.symbol,
@@ -645,7 +645,7 @@ impl CircuitPreset {
         for e in &self.elements {
             for r in e.kind.rows {
                 out.push(Field {
-                    key: format!("{}.{}", e.id, r.field),
+                    key: format!("{}.{}", e.id, r.field()),
                     unit: r.unit,
                     range: r.range,
                     symbol: r.symbol,
@@ -706,7 +706,7 @@ impl CircuitPreset {
         fluid_rows()
             .iter()
             .map(|r| r.field())
-            .chain([VISCOSITY.field])
+            .chain([VISCOSITY.field()])
             .position(|f| f == field)
             .map_or(f64::NAN, |i| self.fluid[i])
     }
@@ -736,7 +736,7 @@ impl CircuitPreset {
         if let Some(v) = self.fluid.last() {
             line(
                 &mut out,
-                VISCOSITY.field,
+                VISCOSITY.field(),
                 *v,
                 VISCOSITY.symbol,
                 VISCOSITY.unit,
@@ -745,7 +745,7 @@ impl CircuitPreset {
         for n in self.nodes.iter().filter(|n| n.declared) {
             let _ = writeln!(out, "\n[[node]]\nname = {}", text(&n.name));
             for (r, v) in NODE_ROWS.iter().zip(n.values) {
-                line(&mut out, r.field, v, r.symbol, r.unit);
+                line(&mut out, r.field(), v, r.symbol, r.unit);
             }
         }
         for e in &self.elements {
@@ -765,7 +765,7 @@ impl CircuitPreset {
                 let _ = writeln!(out, "{} = {}", c.field, text(w));
             }
             for (r, v) in e.kind.rows.iter().zip(&e.numbers) {
-                line(&mut out, r.field, *v, r.symbol, r.unit);
+                line(&mut out, r.field(), *v, r.symbol, r.unit);
             }
         }
         out

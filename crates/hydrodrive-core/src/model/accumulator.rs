@@ -17,10 +17,11 @@
 //! exchange beyond what n says, no inertia of the fluid in the inlet.
 
 use super::element::{
-    Ctx, EDGE_LAMINAR_DP_PA, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed,
-    orifice_flow, orifice_gain, orifice_slope, positive,
+    Ctx, EDGE_LAMINAR_DP_PA, Element, Kind, Quantity, Signal, circle_area, closed, orifice_flow,
+    orifice_gain, orifice_slope, positive,
 };
 use super::fluid::P_ATM_PA;
+use crate::params::table::Row;
 use crate::params::units::{LITRE, MM, MPA, NUMBER};
 
 /// The kind `accumulator`.
@@ -29,7 +30,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a gas-charged accumulator: precharge, gas volume, polytropic index",
     ports: &["a"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "precharge_mpa",
             MPA,
             5.0,
@@ -38,8 +39,8 @@ pub(crate) static KIND: Kind = Kind {
             "precharge",
             "Gas pressure with no fluid inside: below it the accumulator is empty.",
         )
-        .knob(0.5, 30.0),
-        ElementRow::new(
+        .with_knob(0.5, 30.0),
+        Row::element(
             "volume_l",
             LITRE,
             1.0,
@@ -48,8 +49,8 @@ pub(crate) static KIND: Kind = Kind {
             "gas volume",
             "Gas volume at the precharge pressure.",
         )
-        .knob(0.1, 10.0),
-        ElementRow::new(
+        .with_knob(0.1, 10.0),
+        Row::element(
             "polytropic_index",
             NUMBER,
             1.4,
@@ -58,7 +59,7 @@ pub(crate) static KIND: Kind = Kind {
             "polytropic",
             "Polytropic index of the gas: 1 isothermal (slow), 1.4 adiabatic (fast).",
         ),
-        ElementRow::new(
+        Row::element(
             "inlet_diameter_mm",
             MM,
             12.0,
@@ -67,7 +68,7 @@ pub(crate) static KIND: Kind = Kind {
             "inlet",
             "Diameter of the inlet passage: it sets how fast the accumulator takes fluid.",
         ),
-        ElementRow::new(
+        Row::element(
             "discharge_coeff",
             NUMBER,
             0.7,

@@ -16,9 +16,10 @@
 //! a seated valve passes nothing however high p_b rises (no leakage).
 
 use super::element::{
-    Ctx, EDGE_LAMINAR_DP_PA, Element, ElementRow, Kind, circle_area, closed, orifice_flow,
-    orifice_gain, orifice_slope, positive, through_flow_partials,
+    Ctx, EDGE_LAMINAR_DP_PA, Element, Kind, circle_area, closed, orifice_flow, orifice_gain,
+    orifice_slope, positive, through_flow_partials,
 };
+use crate::params::table::Row;
 use crate::params::units::{MM, MPA, NUMBER};
 
 /// The kind `check_valve`.
@@ -27,7 +28,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a spring-loaded poppet passing from a to b only: cracking and full-open pressures",
     ports: &["a", "b"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "diameter_mm",
             MM,
             10.0,
@@ -36,7 +37,7 @@ pub(crate) static KIND: Kind = Kind {
             "seat",
             "Diameter of the fully open passage.",
         ),
-        ElementRow::new(
+        Row::element(
             "cracking_mpa",
             MPA,
             0.1,
@@ -45,8 +46,8 @@ pub(crate) static KIND: Kind = Kind {
             "cracking",
             "Pressure drop from a to b at which the poppet lifts off its seat.",
         )
-        .knob(0.0, 2.0),
-        ElementRow::new(
+        .with_knob(0.0, 2.0),
+        Row::element(
             "opening_rise_mpa",
             MPA,
             0.2,
@@ -55,8 +56,8 @@ pub(crate) static KIND: Kind = Kind {
             "to full open",
             "How far the pressure drop rises past the cracking pressure before the poppet reaches its stop.",
         )
-        .knob(0.05, 2.0),
-        ElementRow::new(
+        .with_knob(0.05, 2.0),
+        Row::element(
             "discharge_coeff",
             NUMBER,
             0.7,

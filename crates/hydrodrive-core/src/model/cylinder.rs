@@ -22,9 +22,9 @@
 //! `HydraulicCylinderC`.
 
 use super::element::{
-    Ctx, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed, positive,
-    volume_compliance_slope,
+    Ctx, Element, Kind, Quantity, Signal, circle_area, closed, positive, volume_compliance_slope,
 };
+use crate::params::table::Row;
 use crate::params::units::{CM3, KG, LPM_PER_MPA, MM, N_S_PER_M, NEWTON};
 
 /// The velocity over which the Coulomb friction is smoothed [m/s].
@@ -36,7 +36,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a double-acting cylinder: moving mass, friction, load force, end stops with cushions",
     ports: &["a", "b"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "piston_diameter_mm",
             MM,
             63.0,
@@ -45,8 +45,8 @@ pub(crate) static KIND: Kind = Kind {
             "piston",
             "Piston (bore) diameter: the cap side's area.",
         )
-        .knob(20.0, 200.0),
-        ElementRow::new(
+        .with_knob(20.0, 200.0),
+        Row::element(
             "rod_diameter_mm",
             MM,
             36.0,
@@ -55,7 +55,7 @@ pub(crate) static KIND: Kind = Kind {
             "rod",
             "Rod diameter: the rod side's area is the annulus.",
         ),
-        ElementRow::new(
+        Row::element(
             "stroke_mm",
             MM,
             500.0,
@@ -64,8 +64,8 @@ pub(crate) static KIND: Kind = Kind {
             "stroke",
             "Travel between the end stops.",
         )
-        .knob(50.0, 2000.0),
-        ElementRow::new(
+        .with_knob(50.0, 2000.0),
+        Row::element(
             "dead_volume_cm3",
             CM3,
             50.0,
@@ -74,7 +74,7 @@ pub(crate) static KIND: Kind = Kind {
             "dead volume",
             "Fluid in each chamber and its port with the piston at that chamber's end.",
         ),
-        ElementRow::new(
+        Row::element(
             "leakage_lpm_per_mpa",
             LPM_PER_MPA,
             0.0,
@@ -83,7 +83,7 @@ pub(crate) static KIND: Kind = Kind {
             "leakage",
             "Leakage across the piston, from a to b, per MPa of pressure difference.",
         ),
-        ElementRow::new(
+        Row::element(
             "mass_kg",
             KG,
             200.0,
@@ -92,8 +92,8 @@ pub(crate) static KIND: Kind = Kind {
             "mass",
             "Moving mass: piston, rod and what they carry.",
         )
-        .knob(10.0, 5000.0),
-        ElementRow::new(
+        .with_knob(10.0, 5000.0),
+        Row::element(
             "viscous_n_s_per_m",
             N_S_PER_M,
             2000.0,
@@ -102,7 +102,7 @@ pub(crate) static KIND: Kind = Kind {
             "viscous",
             "Viscous friction of seals and guides.",
         ),
-        ElementRow::new(
+        Row::element(
             "coulomb_n",
             NEWTON,
             100.0,
@@ -111,7 +111,7 @@ pub(crate) static KIND: Kind = Kind {
             "Coulomb",
             "Coulomb (dry) friction of the seals.",
         ),
-        ElementRow::new(
+        Row::element(
             "load_n",
             NEWTON,
             0.0,
@@ -120,8 +120,8 @@ pub(crate) static KIND: Kind = Kind {
             "load",
             "Load force against extension (a lifted weight is m·g).",
         )
-        .knob(0.0, 50_000.0),
-        ElementRow::new(
+        .with_knob(0.0, 50_000.0),
+        Row::element(
             "position_mm",
             MM,
             0.0,
@@ -130,7 +130,7 @@ pub(crate) static KIND: Kind = Kind {
             "start",
             "Piston position at t = 0 (0 fully retracted).",
         ),
-        ElementRow::new(
+        Row::element(
             "cushion_mm",
             MM,
             20.0,
@@ -139,7 +139,7 @@ pub(crate) static KIND: Kind = Kind {
             "cushion",
             "Length of the cushion at each end of the stroke.",
         ),
-        ElementRow::new(
+        Row::element(
             "cushion_n_s_per_m",
             N_S_PER_M,
             1e5,

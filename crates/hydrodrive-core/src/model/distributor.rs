@@ -20,9 +20,10 @@
 //! (a closed centre blocks A and B completely).
 
 use super::element::{
-    Ctx, EDGE_LAMINAR_DP_PA, Element, ElementChoice, ElementRow, Kind, Quantity, Signal, closed,
-    orifice_flow, orifice_gain, orifice_slope, positive,
+    Ctx, EDGE_LAMINAR_DP_PA, Element, ElementChoice, Kind, Quantity, Signal, closed, orifice_flow,
+    orifice_gain, orifice_slope, positive,
 };
+use crate::params::table::Row;
 use crate::params::units::{MM, MM2, NUMBER, SECOND};
 
 /// The kind `distributor`.
@@ -31,7 +32,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a 4/3 directional valve (P, T, A, B), closed, open or tandem centre, spool on a time law",
     ports: &["p", "t", "a", "b"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "spool_diameter_mm",
             MM,
             10.0,
@@ -40,7 +41,7 @@ pub(crate) static KIND: Kind = Kind {
             "spool",
             "Spool diameter: each edge opens a full annulus, area π·D·h.",
         ),
-        ElementRow::new(
+        Row::element(
             "stroke_mm",
             MM,
             2.0,
@@ -49,7 +50,7 @@ pub(crate) static KIND: Kind = Kind {
             "stroke",
             "Spool travel from centre to either end.",
         ),
-        ElementRow::new(
+        Row::element(
             "overlap_mm",
             MM,
             0.2,
@@ -58,7 +59,7 @@ pub(crate) static KIND: Kind = Kind {
             "overlap",
             "Travel from centre before an edge starts to open (the centre passages shut over it).",
         ),
-        ElementRow::new(
+        Row::element(
             "centre_area_mm2",
             MM2,
             20.0,
@@ -67,7 +68,7 @@ pub(crate) static KIND: Kind = Kind {
             "centre",
             "Area of each centre passage at centre (open and tandem centres).",
         ),
-        ElementRow::new(
+        Row::element(
             "discharge_coeff",
             NUMBER,
             0.7,
@@ -76,7 +77,7 @@ pub(crate) static KIND: Kind = Kind {
             "discharge",
             "Discharge coefficient of the metering edges.",
         ),
-        ElementRow::new(
+        Row::element(
             "position_from",
             NUMBER,
             1.0,
@@ -85,8 +86,8 @@ pub(crate) static KIND: Kind = Kind {
             "from",
             "Spool position before the switch: 1 P to A, 0 centre, −1 P to B.",
         )
-        .knob(-1.0, 1.0),
-        ElementRow::new(
+        .with_knob(-1.0, 1.0),
+        Row::element(
             "position_to",
             NUMBER,
             0.0,
@@ -95,8 +96,8 @@ pub(crate) static KIND: Kind = Kind {
             "to",
             "Spool position after the switch.",
         )
-        .knob(-1.0, 1.0),
-        ElementRow::new(
+        .with_knob(-1.0, 1.0),
+        Row::element(
             "switch_at_s",
             SECOND,
             1.0,
@@ -105,8 +106,8 @@ pub(crate) static KIND: Kind = Kind {
             "at",
             "When the spool starts to move.",
         )
-        .knob(0.0, 5.0),
-        ElementRow::new(
+        .with_knob(0.0, 5.0),
+        Row::element(
             "switch_time_s",
             SECOND,
             0.005,
@@ -115,7 +116,7 @@ pub(crate) static KIND: Kind = Kind {
             "in",
             "How long the spool takes from one position to the other (0: a step).",
         )
-        .knob(0.0, 0.1),
+        .with_knob(0.0, 0.1),
     ],
     choices: &[ElementChoice {
         field: "centre",

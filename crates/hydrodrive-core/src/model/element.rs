@@ -20,8 +20,7 @@
 //! [`KINDS`].
 
 use super::fluid::Fluid;
-use crate::params::table::{Knob, Range, Scale};
-use crate::params::units::Unit;
+use crate::params::table::{Range, Row};
 
 /// The most ports an element has (the 4/3 distributor's P, T, A, B).
 pub const MAX_PORTS: usize = 4;
@@ -336,75 +335,6 @@ pub trait Element: Send + Sync + std::fmt::Debug {
     }
 }
 
-/// A numeric parameter of an element kind: the key is `<id>.<field>`.
-#[derive(Clone, Copy, Debug)]
-pub struct ElementRow {
-    /// The key's field, with its unit (`length_m`).
-    pub field: &'static str,
-    /// The engineering unit a preset writes it in, and its conversion to SI.
-    pub unit: Unit,
-    /// Its value where a preset does not set it, in `unit`.
-    pub default: f64,
-    /// The physical range: anything outside is refused.
-    pub range: Range,
-    /// The textbook symbol.
-    pub symbol: &'static str,
-    /// A word or two after the symbol on a knob.
-    pub label: &'static str,
-    /// What it does physically: the knob's hover text.
-    pub help: &'static str,
-    /// The explorer's slider, if it has one.
-    pub knob: Option<Knob>,
-    /// The range a sweep over this key starts from.
-    pub sweep: Option<(f64, f64)>,
-    /// Only whole numbers are taken (a line's segments): no derivative is taken to it.
-    pub whole: bool,
-}
-
-impl ElementRow {
-    /// A row without knob or sweep.
-    pub const fn new(
-        field: &'static str,
-        unit: Unit,
-        default: f64,
-        range: Range,
-        symbol: &'static str,
-        label: &'static str,
-        help: &'static str,
-    ) -> Self {
-        Self {
-            field,
-            unit,
-            default,
-            range,
-            symbol,
-            label,
-            help,
-            knob: None,
-            sweep: None,
-            whole: false,
-        }
-    }
-
-    /// Taking whole numbers only: a sensitivity table leaves it out, since a step of a
-    /// thousandth of its value is refused.
-    pub const fn whole(mut self) -> Self {
-        self.whole = true;
-        self
-    }
-
-    /// With a linear slider over `[min, max]`, which is also its sweep range.
-    pub const fn knob(mut self, min: f64, max: f64) -> Self {
-        self.knob = Some(Knob {
-            min,
-            max,
-            scale: Scale::Linear,
-        });
-        self.sweep = Some((min, max));
-        self
-    }
-}
-
 /// A parameter of an element kind whose value is one of a few words.
 #[derive(Clone, Copy, Debug)]
 pub struct ElementChoice {
@@ -435,7 +365,7 @@ impl Values<'_> {
         self.kind
             .rows
             .iter()
-            .position(|r| r.field == field)
+            .position(|r| r.field() == field)
             .map_or(f64::NAN, |i| self.kind.rows[i].unit.to_si(self.numbers[i]))
     }
 
@@ -463,7 +393,7 @@ pub struct Kind {
     /// Its ports, as a preset names them (`a = "p1"`).
     pub ports: &'static [&'static str],
     /// Its numeric parameters, in the order of an element's numbers.
-    pub rows: &'static [ElementRow],
+    pub rows: &'static [Row],
     /// Its parameters that are one of a few words, in the order of an element's words.
     pub choices: &'static [ElementChoice],
     /// Whether it can raise the pressure of a circuit on its own (a pump).
@@ -474,8 +404,8 @@ pub struct Kind {
 
 impl Kind {
     /// The row of `field`.
-    pub fn row(&self, field: &str) -> Option<&'static ElementRow> {
-        self.rows.iter().find(|r| r.field == field)
+    pub fn row(&self, field: &str) -> Option<&'static Row> {
+        self.rows.iter().find(|r| r.field() == field)
     }
 }
 
@@ -572,15 +502,15 @@ mod tests {
     fn every_kind_has_unique_fields_and_defaults_in_range() {
         for k in KINDS {
             for (i, r) in k.rows.iter().enumerate() {
-                assert!(r.range.contains(r.default), "{}.{}", k.name, r.field);
+                assert!(r.range.contains(r.default), "{}.{}", k.name, r.field());
                 assert!(
-                    k.rows[..i].iter().all(|o| o.field != r.field),
+                    k.rows[..i].iter().all(|o| o.field() != r.field()),
                     "{}.{} twice",
                     k.name,
-                    r.field
+                    r.field()
                 );
-                assert!(!k.ports.contains(&r.field), "{}.{}", k.name, r.field);
-                if let Some(knob) = r.knob {
+                assert!(!k.ports.contains(&r.field()), "{}.{}", k.name, r.field());
+                if let Some(knob) = r.knob() {
                     assert!(r.range.contains(knob.min) && r.range.contains(knob.max));
                 }
             }

@@ -29,9 +29,9 @@
 //! with a kink). Switches: none.
 
 use super::element::{
-    Ctx, Element, ElementRow, Kind, Quantity, Signal, circle_area, closed, positive,
-    volume_compliance_slope,
+    Ctx, Element, Kind, Quantity, Signal, circle_area, closed, positive, volume_compliance_slope,
 };
+use crate::params::table::Row;
 use crate::params::units::{HERTZ, METRE, MM, NUMBER};
 
 /// The most segments a line may have.
@@ -46,7 +46,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a pipe or hose as lumped segments: pressure waves at c = √(E/ρ), friction",
     ports: &["a", "b"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "length_m",
             METRE,
             10.0,
@@ -55,8 +55,8 @@ pub(crate) static KIND: Kind = Kind {
             "length",
             "Length of the line: its waves take L/c to run from end to end.",
         )
-        .knob(0.5, 100.0),
-        ElementRow::new(
+        .with_knob(0.5, 100.0),
+        Row::element(
             "diameter_mm",
             MM,
             20.0,
@@ -65,8 +65,8 @@ pub(crate) static KIND: Kind = Kind {
             "bore",
             "Inner diameter of the line.",
         )
-        .knob(4.0, 50.0),
-        ElementRow::new(
+        .with_knob(4.0, 50.0),
+        Row::element(
             "segments",
             NUMBER,
             0.0,
@@ -75,8 +75,8 @@ pub(crate) static KIND: Kind = Kind {
             "segments",
             "Lumped segments of the line; 0 picks them from the highest frequency to resolve.",
         )
-        .whole(),
-        ElementRow::new(
+        .whole_only(),
+        Row::element(
             "max_frequency_hz",
             HERTZ,
             200.0,

@@ -22,11 +22,11 @@
 //! (CL = (C21 + C22)·kL, b on the tank) it is eqs. (2)/(4) and (7) above.
 
 use super::element::{
-    Ctx, Element, ElementChoice, ElementRow, Kind, Quantity, Signal, closed, positive,
-    volume_compliance_slope,
+    Ctx, Element, ElementChoice, Kind, Quantity, Signal, closed, positive, volume_compliance_slope,
 };
 use super::load::{Load, ShaftMode};
 use crate::params::LoadKind;
+use crate::params::table::Row;
 use crate::params::units::{CM3, CM3_PER_REV, HERTZ, KG_M2, LPM_PER_MPA, NM, NUMBER, SECOND};
 
 /// The planetary motor's constants of eqs. (2)/(4) and (7), in SI.
@@ -81,7 +81,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a hydraulic motor with its shaft and load law (eq. 12, reactive or active)",
     ports: &["a", "b"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "displacement_cm3",
             CM3_PER_REV,
             160.0,
@@ -90,8 +90,8 @@ pub(crate) static KIND: Kind = Kind {
             "displacement",
             "Working volume per revolution.",
         )
-        .knob(20.0, 1000.0),
-        ElementRow::new(
+        .with_knob(20.0, 1000.0),
+        Row::element(
             "inertia_kg_m2",
             KG_M2,
             3.6,
@@ -100,8 +100,8 @@ pub(crate) static KIND: Kind = Kind {
             "inertia",
             "Moment of inertia of the shaft and what it drives.",
         )
-        .knob(0.1, 20.0),
-        ElementRow::new(
+        .with_knob(0.1, 20.0),
+        Row::element(
             "mech_efficiency",
             NUMBER,
             0.9,
@@ -110,7 +110,7 @@ pub(crate) static KIND: Kind = Kind {
             "efficiency",
             "Mechanical efficiency: the share of the ideal torque the shaft gives.",
         ),
-        ElementRow::new(
+        Row::element(
             "leakage_lpm_per_mpa",
             LPM_PER_MPA,
             0.05,
@@ -119,7 +119,7 @@ pub(crate) static KIND: Kind = Kind {
             "leakage",
             "Leakage from a to b past the motor per MPa of pressure drop.",
         ),
-        ElementRow::new(
+        Row::element(
             "load_torque_nm",
             NM,
             365.0,
@@ -128,8 +128,8 @@ pub(crate) static KIND: Kind = Kind {
             "load",
             "Steady resistance moment of the load, eq. (12).",
         )
-        .knob(0.0, 3000.0),
-        ElementRow::new(
+        .with_knob(0.0, 3000.0),
+        Row::element(
             "load_rise_s",
             SECOND,
             0.0,
@@ -138,7 +138,7 @@ pub(crate) static KIND: Kind = Kind {
             "rise",
             "Rise time of the load moment (0: a step at t = 0).",
         ),
-        ElementRow::new(
+        Row::element(
             "load_ripple_nm",
             NM,
             0.0,
@@ -147,7 +147,7 @@ pub(crate) static KIND: Kind = Kind {
             "ripple",
             "Amplitude of the load's sinusoidal ripple.",
         ),
-        ElementRow::new(
+        Row::element(
             "load_ripple_hz",
             HERTZ,
             2.0,
@@ -156,7 +156,7 @@ pub(crate) static KIND: Kind = Kind {
             "ripple frequency",
             "Frequency of the load's ripple.",
         ),
-        ElementRow::new(
+        Row::element(
             "compression_cm3",
             CM3,
             0.0,
@@ -165,7 +165,7 @@ pub(crate) static KIND: Kind = Kind {
             "compression",
             "Compression and deformation coefficient: a loss C2·|ω2|/E·Δp, as eq. (4)'s Q24.",
         ),
-        ElementRow::new(
+        Row::element(
             "volume_cm3",
             CM3,
             0.0,

@@ -19,8 +19,9 @@
 //! its own volume (V1 + V10)/2 compressed at its outlet: with the paper's coefficients
 //! (CL = (C11 + C12)·kL) it is eqs. (2)/(4) above.
 
-use super::element::{Ctx, Element, ElementRow, Kind, closed, positive, volume_compliance_slope};
+use super::element::{Ctx, Element, Kind, closed, positive, volume_compliance_slope};
 use super::feed::FeedRipple;
+use crate::params::table::Row;
 use crate::params::units::{CM3, LITRE_PER_MIN, LPM_PER_MPA, NUMBER, RAD_PER_S, SECOND};
 
 /// The gear pump's constants of eqs. (2)/(4), in SI.
@@ -71,7 +72,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a fixed-displacement pump: its geometric feed with the ripple of eq. (11), less its leakage",
     ports: &["in", "out"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "feed_lpm",
             LITRE_PER_MIN,
             100.0,
@@ -80,8 +81,8 @@ pub(crate) static KIND: Kind = Kind {
             "feed",
             "Geometric feed at the pump's speed.",
         )
-        .knob(10.0, 300.0),
-        ElementRow::new(
+        .with_knob(10.0, 300.0),
+        Row::element(
             "leakage_lpm_per_mpa",
             LPM_PER_MPA,
             0.05,
@@ -90,7 +91,7 @@ pub(crate) static KIND: Kind = Kind {
             "leakage",
             "Leakage from outlet back to inlet per MPa of pressure rise.",
         ),
-        ElementRow::new(
+        Row::element(
             "ripple_depth",
             NUMBER,
             0.0,
@@ -99,8 +100,8 @@ pub(crate) static KIND: Kind = Kind {
             "ripple depth",
             "Depth of the feed ripple of eq. (11): 0 a constant feed, 1 the full ripple.",
         )
-        .knob(0.0, 1.0),
-        ElementRow::new(
+        .with_knob(0.0, 1.0),
+        Row::element(
             "ripple_rad_s",
             RAD_PER_S,
             125.0,
@@ -109,7 +110,7 @@ pub(crate) static KIND: Kind = Kind {
             "ripple",
             "Angular frequency of the ripple's half-sines.",
         ),
-        ElementRow::new(
+        Row::element(
             "ripple_shift_s",
             SECOND,
             0.05,
@@ -118,7 +119,7 @@ pub(crate) static KIND: Kind = Kind {
             "shift",
             "Shift between the ripple's two half-sines.",
         ),
-        ElementRow::new(
+        Row::element(
             "compression_cm3",
             CM3,
             0.0,
@@ -127,7 +128,7 @@ pub(crate) static KIND: Kind = Kind {
             "compression",
             "Compression and deformation coefficient: a loss C1·ω1/E·Δp, as eq. (4)'s Q14.",
         ),
-        ElementRow::new(
+        Row::element(
             "shaft_speed_rad_s",
             RAD_PER_S,
             125.0,
@@ -136,7 +137,7 @@ pub(crate) static KIND: Kind = Kind {
             "shaft speed",
             "The pump shaft's speed: it scales the compression loss.",
         ),
-        ElementRow::new(
+        Row::element(
             "volume_cm3",
             CM3,
             0.0,

@@ -30,7 +30,8 @@
 //! sees Δp = p_in − p_out; the volume its motion sweeps, S·v, leaves the inlet's node and reaches
 //! the outlet's (the spring chamber drains there).
 
-use super::element::{Ctx, Element, ElementRow, Kind, Quantity, Signal, closed, positive};
+use super::element::{Ctx, Element, Kind, Quantity, Signal, closed, positive};
+use crate::params::table::Row;
 use crate::params::units::{KG, MM, N_PER_MM, N_S_PER_M, NUMBER};
 
 /// Below this pressure drop the orifice law turns laminar (linear) [Pa].
@@ -220,7 +221,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a direct-acting pressure relief (safety) valve: a spring-loaded spool with overlap",
     ports: &["in", "out"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "spring_rate_n_per_mm",
             N_PER_MM,
             196.133,
@@ -229,8 +230,8 @@ pub(crate) static KIND: Kind = Kind {
             "spring",
             "Spring rate: with the preload it sets the cracking pressure.",
         )
-        .knob(5.0, 1000.0),
-        ElementRow::new(
+        .with_knob(5.0, 1000.0),
+        Row::element(
             "preload_mm",
             MM,
             1.25,
@@ -239,8 +240,8 @@ pub(crate) static KIND: Kind = Kind {
             "preload",
             "Spring compression with the spool seated.",
         )
-        .knob(0.0, 20.0),
-        ElementRow::new(
+        .with_knob(0.0, 20.0),
+        Row::element(
             "overlap_mm",
             MM,
             5.3,
@@ -249,7 +250,7 @@ pub(crate) static KIND: Kind = Kind {
             "overlap",
             "Spool travel before the port starts to open.",
         ),
-        ElementRow::new(
+        Row::element(
             "stroke_mm",
             MM,
             12.0,
@@ -258,7 +259,7 @@ pub(crate) static KIND: Kind = Kind {
             "stroke",
             "Spool travel to its stop.",
         ),
-        ElementRow::new(
+        Row::element(
             "diameter_mm",
             MM,
             8.0,
@@ -267,7 +268,7 @@ pub(crate) static KIND: Kind = Kind {
             "diameter",
             "Spool and port diameter.",
         ),
-        ElementRow::new(
+        Row::element(
             "mass_kg",
             KG,
             0.05,
@@ -276,7 +277,7 @@ pub(crate) static KIND: Kind = Kind {
             "mass",
             "Moving mass of the spool.",
         ),
-        ElementRow::new(
+        Row::element(
             "damping_n_s_per_m",
             N_S_PER_M,
             2500.0,
@@ -285,8 +286,8 @@ pub(crate) static KIND: Kind = Kind {
             "damping",
             "Viscous damping of the spool: it sets the valve's lag.",
         )
-        .knob(0.0, 20_000.0),
-        ElementRow::new(
+        .with_knob(0.0, 20_000.0),
+        Row::element(
             "discharge_coeff",
             NUMBER,
             0.65,
@@ -295,7 +296,7 @@ pub(crate) static KIND: Kind = Kind {
             "discharge",
             "Discharge coefficient of the port.",
         ),
-        ElementRow::new(
+        Row::element(
             "flow_force_coeff",
             NUMBER,
             0.0,

@@ -13,9 +13,10 @@
 //! Assumptions: a fixed discharge coefficient, no cavitation. Switches: none.
 
 use super::element::{
-    Ctx, Element, ElementRow, Kind, circle_area, closed, orifice_flow, orifice_gain, orifice_slope,
-    positive, through_flow_partials,
+    Ctx, Element, Kind, circle_area, closed, orifice_flow, orifice_gain, orifice_slope, positive,
+    through_flow_partials,
 };
+use crate::params::table::Row;
 use crate::params::units::{MM, NUMBER, PERCENT};
 
 /// The jet Reynolds number at which the law turns from laminar to turbulent.
@@ -27,7 +28,7 @@ pub(crate) static KIND: Kind = Kind {
     summary: "a fixed or adjustable orifice, turbulent with a laminar region near Δp = 0",
     ports: &["a", "b"],
     rows: &[
-        ElementRow::new(
+        Row::element(
             "diameter_mm",
             MM,
             2.0,
@@ -36,8 +37,8 @@ pub(crate) static KIND: Kind = Kind {
             "diameter",
             "Diameter of the orifice at full opening.",
         )
-        .knob(0.3, 10.0),
-        ElementRow::new(
+        .with_knob(0.3, 10.0),
+        Row::element(
             "opening_pct",
             PERCENT,
             100.0,
@@ -46,8 +47,8 @@ pub(crate) static KIND: Kind = Kind {
             "opening",
             "How far the throttle is open: its area is this share of the full orifice's.",
         )
-        .knob(0.0, 100.0),
-        ElementRow::new(
+        .with_knob(0.0, 100.0),
+        Row::element(
             "discharge_coeff",
             NUMBER,
             0.61,

@@ -287,7 +287,7 @@ impl Default for Params {
             circuit: Circuit::default(),
         };
         for row in ROWS {
-            *row.value_mut(&mut p) = row.default;
+            row.set(&mut p, row.default);
         }
         p
     }
@@ -552,7 +552,7 @@ impl Params {
                             ));
                         }
                     };
-                    *r.value_mut(&mut p) = x;
+                    r.set(&mut p, x);
                 } else {
                     return Err(refuse(
                         Some(top),

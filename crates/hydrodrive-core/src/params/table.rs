@@ -192,25 +192,32 @@ pub enum Origin {
     Extension,
     /// A setting of the run, not of the drive (duration, sampling, tolerance).
     Setting,
+    /// A default of an element kind of the library: a typical value, said in the kind's file.
+    Library,
 }
 
 impl Origin {
     /// The origin in one word, as preset comments and recordings' metadata write it: `paper`,
-    /// `calibrated`, `extension` or `setting`.
+    /// `calibrated`, `extension`, `setting` or `library`.
     pub fn word(self) -> &'static str {
         match self {
             Self::Paper => "paper",
             Self::Calibrated => "calibrated",
             Self::Extension => "extension",
             Self::Setting => "setting",
+            Self::Library => "library",
         }
     }
 }
 
-/// One numeric preset key.
+/// One numeric parameter: a key of the paper's drive (in [`ROWS`]) or a parameter of an element
+/// kind of the library (in its `Kind::rows`, declared next to its equations). The two are
+/// described alike, so every tool that reads a row (the knobs, sweeps, sensitivity, fits, the
+/// presets' comments, the recordings' tables) reads both.
 #[derive(Clone, Copy, Debug)]
 pub struct Row {
-    /// The dotted TOML key, `section.field`.
+    /// The dotted TOML key, `section.field`; of an element kind's row, the field alone
+    /// (`length_m`), the key being `<id>.<field>`.
     pub key: &'static str,
     /// The engineering unit the key is written in, and so its conversion to SI.
     pub unit: Unit,
@@ -236,14 +243,69 @@ pub struct Row {
     pub origin: Origin,
     /// Where the default comes from, in a few words ("section 5", "sets the valve lag").
     pub source: &'static str,
+    /// Only whole numbers are taken (a line's segments): no derivative is taken to it.
+    pub whole: bool,
+    /// Where the paper's drive keeps the value; `None` for an element kind's row, whose values
+    /// each element of a circuit keeps.
+    place: Option<Place>,
+}
+
+/// Where [`Params`] keeps a key's value.
+#[derive(Clone, Copy, Debug)]
+struct Place {
     get: fn(&Params) -> f64,
     get_mut: fn(&mut Params) -> &mut f64,
 }
 
 impl Row {
-    /// The section part of the key (`valve`).
+    /// An element kind's row, without knob or sweep: its field (`length_m`), unit, default,
+    /// physical range, symbol, the word or two after the symbol on a knob (also its name on an
+    /// axis), and what it does physically.
+    pub const fn element(
+        field: &'static str,
+        unit: Unit,
+        default: f64,
+        range: Range,
+        symbol: &'static str,
+        label: &'static str,
+        help: &'static str,
+    ) -> Self {
+        Self {
+            key: field,
+            unit,
+            default,
+            range,
+            symbol,
+            label,
+            name: label,
+            help,
+            group: Group::Circuit,
+            control: Control::PresetOnly,
+            sweep: None,
+            origin: Origin::Library,
+            source: "",
+            whole: false,
+            place: None,
+        }
+    }
+
+    /// Taking whole numbers only: a sensitivity table leaves it out, since a step of a
+    /// thousandth of its value is refused.
+    pub const fn whole_only(mut self) -> Self {
+        self.whole = true;
+        self
+    }
+
+    /// With a linear slider over `[min, max]`, which is also its sweep range.
+    pub const fn with_knob(mut self, min: f64, max: f64) -> Self {
+        self.control = linear(min, max);
+        self.sweep = Some((min, max));
+        self
+    }
+
+    /// The section part of the key (`valve`); an element kind's row has none (`""`).
     pub fn section(&self) -> &'static str {
-        self.key.split_once('.').map_or(self.key, |(s, _)| s)
+        self.key.split_once('.').map_or("", |(s, _)| s)
     }
 
     /// The field part of the key (`preload_mm`).
@@ -251,19 +313,28 @@ impl Row {
         self.key.split_once('.').map_or(self.key, |(_, f)| f)
     }
 
-    /// The key's value in `p`, in its engineering unit.
+    /// The key's value in `p`, in its engineering unit; NaN for an element kind's row (`p` is
+    /// the paper's drive, which has none).
     pub fn value(&self, p: &Params) -> f64 {
-        (self.get)(p)
+        self.place.map_or(f64::NAN, |at| (at.get)(p))
     }
 
-    /// The key's value in `p`, in SI.
+    /// The key's value in `p`, in SI (NaN for an element kind's row).
     pub fn si(&self, p: &Params) -> f64 {
         self.unit.to_si(self.value(p))
     }
 
-    /// A place to edit the key's value in `p`.
-    pub fn value_mut<'a>(&self, p: &'a mut Params) -> &'a mut f64 {
-        (self.get_mut)(p)
+    /// A place to edit the key's value in `p`; `None` for an element kind's row.
+    pub fn value_mut<'a>(&self, p: &'a mut Params) -> Option<&'a mut f64> {
+        self.place.map(|at| (at.get_mut)(p))
+    }
+
+    /// Sets the key's value in `p`, in its engineering unit (an element kind's row has no
+    /// place in `p`, and sets nothing).
+    pub fn set(&self, p: &mut Params, value: f64) {
+        if let Some(v) = self.value_mut(p) {
+            *v = value;
+        }
     }
 
     /// The slider, if the explorer has one for this key.
@@ -318,8 +389,10 @@ macro_rules! row {
     ($section:ident . $field:ident { $($name:ident : $value:expr),* $(,)? }) => {
         Row {
             key: concat!(stringify!($section), ".", stringify!($field)),
-            get: |p| p.$section.$field,
-            get_mut: |p| &mut p.$section.$field,
+            place: Some(Place {
+                get: |p| p.$section.$field,
+                get_mut: |p| &mut p.$section.$field,
+            }),
             $($name: $value,)*
             ..BLANK
         }
@@ -340,8 +413,8 @@ const BLANK: Row = Row {
     sweep: None,
     origin: Origin::Paper,
     source: "",
-    get: |_| 0.0,
-    get_mut: |p| &mut p.run.t_end_s,
+    whole: false,
+    place: None,
 };
 
 use Group::{Circuit, Feed, Fluid, Load, Motor, Run, Valve};

@@ -52,9 +52,9 @@ fn text(nodes: usize, feed: f64, elements: &[Drawn]) -> String {
             let _ = writeln!(out, "{port} = \"{}\"", name(*node));
         }
         for (row, at) in kind.rows.iter().zip(knobs) {
-            if let Some(knob) = row.knob {
+            if let Some(knob) = row.knob() {
                 let value = knob.min + at * (knob.max - knob.min);
-                let _ = writeln!(out, "{} = {value}", row.field);
+                let _ = writeln!(out, "{} = {value}", row.field());
             }
         }
     }
@@ -85,7 +85,7 @@ proptest! {
             .filter(|e| e.kind.name == "cylinder")
             .map(|e| {
                 let spec = circuit.preset.elements.iter().find(|s| s.id == e.id).expect("spec");
-                let row = spec.kind.rows.iter().position(|r| r.field == "stroke_mm").expect("stroke");
+                let row = spec.kind.rows.iter().position(|r| r.field() == "stroke_mm").expect("stroke");
                 (format!("x_{}_mm", e.id), spec.numbers[row] * 1e-3)
             })
             .collect();

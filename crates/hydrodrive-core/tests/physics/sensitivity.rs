@@ -16,7 +16,7 @@ fn finite_difference(base: &Params, key: &str, figure: Figure, step: f64) -> f64
     let x = r.value(&tight);
     let run = |v: f64| {
         let mut p = tight.clone();
-        *r.value_mut(&mut p) = v;
+        r.set(&mut p, v);
         let s = Summary::of(&Simulation::run(p).expect("runs"));
         figure.of(&s).expect("the figure")
     };
