@@ -162,8 +162,8 @@ pub fn spectrum_ui(ui: &mut egui::Ui, trace: &Trace, params: &Params) {
     }
 }
 
-/// A preset's lesson, from its small markdown: `## ` headings, `- ` bullets, `**strong**` and
-/// `*emphasis*` within a paragraph; paragraphs are separated by blank lines.
+/// A preset's lesson, from its small markdown: `## ` headings, `- ` bullets, `**strong**`,
+/// `*emphasis*` and `` `code` `` within a paragraph; paragraphs are separated by blank lines.
 pub fn lesson_ui(ui: &mut egui::Ui, lesson: &str) {
     let mut paragraph = String::new();
     let flush = |ui: &mut egui::Ui, text: &mut String| {
@@ -194,33 +194,39 @@ pub fn lesson_ui(ui: &mut egui::Ui, lesson: &str) {
     flush(ui, &mut paragraph);
 }
 
-/// One paragraph with `**strong**` and `*emphasis*` as a layout job.
+/// One paragraph with `**strong**`, `*emphasis*` and `` `code` `` (in the monospace font, the
+/// stars in it kept) as a layout job.
 fn inline_markdown(ui: &egui::Ui, text: &str) -> egui::text::LayoutJob {
     use egui::text::{LayoutJob, TextFormat};
     let style = ui.style();
     let font = egui::TextStyle::Body.resolve(style);
+    let mono = egui::FontId::monospace(font.size);
     let normal = ui.visuals().text_color();
     let strong = ui.visuals().strong_text_color();
     let mut job = LayoutJob::default();
     job.wrap.max_width = ui.available_width();
-    let (mut bold, mut italic) = (false, false);
+    let (mut bold, mut italic, mut code) = (false, false, false);
     let mut rest = text;
     while !rest.is_empty() {
-        let next = rest.find('*').unwrap_or(rest.len());
+        let marks: &[char] = if code { &['`'] } else { &['*', '`'] };
+        let next = rest.find(marks).unwrap_or(rest.len());
         if next > 0 {
             job.append(
                 &rest[..next],
                 0.0,
                 TextFormat {
-                    font_id: font.clone(),
+                    font_id: if code { mono.clone() } else { font.clone() },
                     color: if bold { strong } else { normal },
-                    italics: italic,
+                    italics: italic && !code,
                     ..Default::default()
                 },
             );
         }
         rest = &rest[next..];
-        if let Some(r) = rest.strip_prefix("**") {
+        if let Some(r) = rest.strip_prefix('`') {
+            code = !code;
+            rest = r;
+        } else if let Some(r) = rest.strip_prefix("**") {
             bold = !bold;
             rest = r;
         } else if let Some(r) = rest.strip_prefix('*') {
@@ -229,4 +235,44 @@ fn inline_markdown(ui: &egui::Ui, text: &str) -> egui::text::LayoutJob {
         }
     }
     job
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lessons_code_is_monospace_with_its_stars_and_no_backticks() {
+        let ctx = egui::Context::default();
+        let mut job = None;
+        let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
+            job = Some(inline_markdown(
+                ui,
+                "the `a*b` line, **strong** and *slanted*",
+            ));
+        });
+        out.textures_delta.clear();
+        let job = job.expect("one pass");
+        let parts: Vec<(&str, bool, bool)> = job
+            .sections
+            .iter()
+            .map(|s| {
+                let text = &job.text[s.byte_range.start.0..s.byte_range.end.0];
+                let mono = s.format.font_id.family == egui::FontFamily::Monospace;
+                (text, mono, s.format.italics)
+            })
+            .collect();
+        assert_eq!(
+            parts,
+            [
+                ("the ", false, false),
+                ("a*b", true, false),
+                (" line, ", false, false),
+                ("strong", false, false),
+                (" and ", false, false),
+                ("slanted", false, true),
+            ]
+        );
+        assert!(!job.text.contains('`'));
+    }
 }

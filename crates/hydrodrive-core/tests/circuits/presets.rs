@@ -46,7 +46,9 @@ fn the_drive_paths_refuse_a_circuit_with_one_message() {
 }
 
 /// The water-hammer lesson: the surge at the valve about 7 MPa, between Joukowsky's ρ·c·Δv
-/// (6.6 MPa) and that plus the line's friction drop; c ≈ 1.44 km/s, 5.3 m/s, 2L/c ≈ 55 ms.
+/// (6.6 MPa) and that plus the line's friction drop; c ≈ 1.44 km/s, 5.3 m/s, 2L/c ≈ 55 ms; the
+/// wave at the pump after L/c and back at the valve after 2L/c; once the relief valve holds p1,
+/// a ringing at 1/(4L/c) (about 9 Hz) with c at the pressure then, not at 1/(2L/c).
 #[test]
 fn water_hammer_lesson_quotes_its_run() {
     let sim = run_shipped("circuit-water-hammer", &[]);
@@ -66,6 +68,52 @@ fn water_hammer_lesson_quotes_its_run() {
         "{surge} {joukowsky} {friction}"
     );
     assert!(rel(2.0 * 40.0 / c, 0.055) < 0.02);
+    // The front reaches the pump after L/c (1.028 s) and is back at the valve after 2L/c.
+    let (p1_before, p2_first) = (
+        mean(&sim, "p_p1_mpa", 0.99, 1.0),
+        mean(&sim, "p_p2_mpa", 1.01, 1.05),
+    );
+    assert!(mean(&sim, "p_p1_mpa", 1.005, 1.025) - p1_before < 0.2e6);
+    assert!(mean(&sim, "p_p1_mpa", 1.035, 1.05) - p1_before > 5e6);
+    assert!(mean(&sim, "p_p2_mpa", 1.06, 1.07) - p2_first > 5e6);
+    let relief_opens = sim
+        .mode_changes()
+        .iter()
+        .filter(|m| sim.circuit().elements[m.element].id == "relief" && m.what == "open")
+        .map(|m| m.t_s)
+        .find(|t| *t > 1.0)
+        .expect("the relief valve opens after the closure");
+    assert!((relief_opens - 1.09).abs() < 0.01, "{relief_opens}");
+    // The ringing after it: the strongest line of p2's spectrum from 1.15 s on, against the
+    // quarter-wave frequency at the mean pressure of the line then (a constant-pressure end and
+    // a closed one) and the half-wave one (two closed ends). The relief valve is a constant
+    // pressure end only as far as its spool follows and its pressure-flow slope allows, which
+    // shifts the reflection's phase: the line is 10 % below c/4L, and half of c/2L.
+    let (i0, t) = (at(&sim, 1.15), &sim.trace().t_s);
+    let p2 = &col(&sim, "p_p2_mpa")[i0..];
+    let p_mean = p2.iter().sum::<f64>() / p2.len() as f64;
+    let c_then = (fluid.bulk_modulus_pa(p_mean) / fluid.density_kg_m3).sqrt();
+    let quarter_wave_hz = c_then / (4.0 * 40.0);
+    let n = p2.len() as f64;
+    let power = |f_hz: f64| {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (k, (p, t)) in p2.iter().zip(&t[i0..]).enumerate() {
+            let hann = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / (n - 1.0)).cos();
+            let (s, c) = (2.0 * std::f64::consts::PI * f_hz * t).sin_cos();
+            re += hann * (p - p_mean) * c;
+            im += hann * (p - p_mean) * s;
+        }
+        re * re + im * im
+    };
+    let strongest = (40..=600)
+        .map(|k| f64::from(k) * 0.05)
+        .max_by(|a, b| power(*a).total_cmp(&power(*b)))
+        .expect("a range of frequencies");
+    assert!(
+        rel(strongest, quarter_wave_hz) < 0.12 && rel(strongest, 2.0 * quarter_wave_hz) > 0.4,
+        "rings at {strongest} Hz, 1/(4L/c) = {quarter_wave_hz} Hz"
+    );
+    assert!(rel(strongest, 9.0) < 0.05, "{strongest} Hz");
     assert!(
         sim.mode_changes()
             .iter()
