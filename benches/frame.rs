@@ -15,7 +15,7 @@ use hydrodrive_core::params::PresetSource;
 use hydrodrive_core::summary::Summary;
 use rayon::prelude::*;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The default window of a fresh profile, in points.
 const WINDOW: egui::Vec2 = egui::vec2(1400.0, 900.0);
@@ -99,7 +99,9 @@ fn explorer_frame(c: &mut Criterion) {
     // The same frame while a sweep runs without end in the background: on rayon's global pool,
     // which the plots draw on (as the explorer's jobs ran before they had a pool of their own),
     // and as the explorer's jobs run now (`job::Job`: their own pool, at the least priority).
-    let sweep = |stop: &AtomicBool| {
+    // Each case counts the runs the sweep makes, for what giving way to the frames costs it.
+    let runs_made = Arc::new(AtomicUsize::new(0));
+    let sweep = |stop: &AtomicBool, made: &AtomicUsize| {
         let base = PresetSource::find("paper-160-ideal")
             .and_then(|s| s.resolve(&[]))
             .expect("ships");
@@ -112,28 +114,43 @@ fn explorer_frame(c: &mut Criterion) {
                     Summary::run(p).ok()
                 })
                 .collect();
+            made.fetch_add(runs.len(), Ordering::Relaxed);
             std::hint::black_box(runs);
         }
     };
+    let rate = |made: &AtomicUsize, since: std::time::Instant, what: &str| {
+        let runs = made.swap(0, Ordering::Relaxed);
+        eprintln!(
+            "{what}: the sweep made {:.0} runs/s",
+            runs as f64 / since.elapsed().as_secs_f64()
+        );
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let background = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || sweep(&stop))
+        let (stop, made) = (Arc::clone(&stop), Arc::clone(&runs_made));
+        std::thread::spawn(move || sweep(&stop, &made))
     };
+    let since = std::time::Instant::now();
     group.bench_function("transient, three pins, a sweep on the global pool", |b| {
         b.iter(|| frame(&ctx, &mut transient))
     });
+    rate(&runs_made, since, "on the global pool, beside the frames");
     stop.store(true, Ordering::Relaxed);
     let _ = background.join();
     let stop = Arc::new(AtomicBool::new(false));
     let job = {
-        let stop = Arc::clone(&stop);
-        hydrodrive::app::job::Job::spawn::<()>(move |_, _, _| sweep(&stop))
+        let (stop, made) = (Arc::clone(&stop), Arc::clone(&runs_made));
+        hydrodrive::app::job::Job::spawn::<()>(move |_, _, _| sweep(&stop, &made))
     };
+    let since = std::time::Instant::now();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    rate(&runs_made, since, "as the explorer's job, no frames");
+    let since = std::time::Instant::now();
     group.bench_function(
         "transient, three pins, a sweep as the explorer's job",
         |b| b.iter(|| frame(&ctx, &mut transient)),
     );
+    rate(&runs_made, since, "as the explorer's job, beside back-to-back frames");
     stop.store(true, Ordering::Relaxed);
     let _ = job.join();
     group.finish();

@@ -269,19 +269,81 @@ fn lower_this_threads_priority() {
     let _ = set_current_thread_priority(ThreadPriority::Min);
 }
 
-/// The jobs' rayon pool: as many threads as cores, each at the jobs' lower priority. Made on
-/// first use; if it cannot be made, jobs share rayon's global pool as before.
+/// The jobs' rayon pool: as many threads as cores, each at the jobs' lower priority and giving
+/// way to the window's frames ([`Drawing`]). Made on first use; if it cannot be made, jobs share
+/// rayon's global pool as before.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn jobs_pool() -> Option<&'static rayon::ThreadPool> {
     static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
     POOL.get_or_init(|| {
         rayon::ThreadPoolBuilder::new()
             .thread_name(|i| format!("hydrodrive-job-{i}"))
-            .start_handler(|_| lower_this_threads_priority())
+            .start_handler(|_| become_a_jobs_thread())
             .build()
             .ok()
     })
     .as_ref()
+}
+
+/// Makes the calling thread one of the jobs': the least priority, and every step of its runs
+/// waiting while a frame is drawn.
+#[cfg(not(target_arch = "wasm32"))]
+fn become_a_jobs_thread() {
+    lower_this_threads_priority();
+    hydrodrive_core::solver::set_give_way(Some(Drawing::wait_for_the_frame));
+}
+
+/// The window's hold on the machine while it makes a frame: from [`Drawing::begin`] until the
+/// value is dropped, the jobs' runs wait at their next integrator step (a few microseconds).
+///
+/// The least priority alone leaves a frame a tenth or more longer while a job runs on the other
+/// core, as long as it is with any other work there at that priority (bench/README.md): so the
+/// jobs stop while the UI pass runs, and go on while the frame is rendered and between frames.
+/// No run waits longer than [`Drawing::LONGEST_WAIT`] for one frame.
+pub struct Drawing(());
+
+#[cfg(not(target_arch = "wasm32"))]
+static DRAWING: (Mutex<bool>, std::sync::Condvar) = (Mutex::new(false), std::sync::Condvar::new());
+#[cfg(not(target_arch = "wasm32"))]
+static DRAWING_NOW: AtomicBool = AtomicBool::new(false);
+
+impl Drawing {
+    /// The longest a job's run waits for one frame, whatever the frame takes.
+    pub const LONGEST_WAIT: Duration = Duration::from_millis(100);
+
+    /// The frame begins: the jobs wait until the value is dropped.
+    pub fn begin() -> Self {
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            *DRAWING.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
+            DRAWING_NOW.store(true, std::sync::atomic::Ordering::Release);
+        }
+        Self(())
+    }
+
+    /// Waits while a frame is drawn, at most [`Self::LONGEST_WAIT`]; at once if none is.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn wait_for_the_frame() {
+        if !DRAWING_NOW.load(std::sync::atomic::Ordering::Acquire) {
+            return;
+        }
+        let drawing = DRAWING.0.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = DRAWING
+            .1
+            .wait_timeout_while(drawing, Self::LONGEST_WAIT, |drawing| *drawing);
+    }
+}
+
+impl Drop for Drawing {
+    fn drop(&mut self) {
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let mut drawing = DRAWING.0.lock().unwrap_or_else(|e| e.into_inner());
+            *drawing = false;
+            DRAWING_NOW.store(false, std::sync::atomic::Ordering::Release);
+            DRAWING.1.notify_all();
+        }
+    }
 }
 
 #[cfg(not(target_arch = "wasm32"))]
@@ -296,7 +358,7 @@ impl<T: Send + 'static> Job<T> {
         let (d, c) = (done.clone(), cancel.clone());
         Self {
             handle: std::thread::spawn(move || {
-                lower_this_threads_priority();
+                become_a_jobs_thread();
                 let run = move || work(&Runs::at_once(), &d, &c);
                 match jobs_pool() {
                     Some(pool) => pool.install(run),

@@ -1459,6 +1459,7 @@ impl ExplorerApp {
     }
 
     pub fn explorer_ui(&mut self, ui: &mut egui::Ui) {
+        let _drawing = job::Drawing::begin();
         self.drain_updates();
         let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
         self.frame.dt_s = smoothed_frame_interval(self.frame.dt_s, dt);

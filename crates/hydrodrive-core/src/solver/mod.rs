@@ -29,9 +29,12 @@
 //! ever integrates across a switch.
 
 pub mod floor;
+mod give_way;
 mod lu;
 mod rodas;
 
+pub(crate) use give_way::give_way;
+pub use give_way::set_give_way;
 pub use rodas::{Checkpoint, Integrator};
 
 use nalgebra::{SMatrix, SVector};

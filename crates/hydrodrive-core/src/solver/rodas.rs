@@ -392,6 +392,7 @@ impl<const N: usize, M: Copy + PartialEq + std::fmt::Debug, F: Copy> Integrator<
     where
         S: OdeSystem<N, Mode = M, Forcing = F>,
     {
+        super::give_way();
         let t_end = match sys.next_breakpoint(self.t) {
             Some(tb) if tb < t_limit => tb,
             _ => t_limit,
