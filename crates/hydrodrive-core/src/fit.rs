@@ -1,6 +1,11 @@
-//! Fitting the model to a measured drive: weighted least squares over the recording's time grid,
+//! Fitting a model to a recording: weighted least squares over the recording's time grid,
 //! within each free parameter's physical range, by Levenberg–Marquardt (the
 //! `levenberg-marquardt` crate), started from the preset's values.
+//!
+//! One core ([`fit_model`]) fits any model that gives the recording's columns at its instants
+//! for a parameter set ([`FitModel`]): the paper's drive ([`fit`], its keys the table's, its
+//! columns [`Signal`]s) and a circuit of elements ([`fit_circuit`], its keys `<id>.<field>`,
+//! `node.<name>.<field>` and `fluid.<field>`, its columns the circuit's CSV columns).
 //!
 //! Each column of the recording is weighted by its noise level σ, given or estimated from the
 //! data (the spread of its second differences: for white noise of σ, x[i+1] − 2x[i] + x[i−1]
@@ -8,10 +13,13 @@
 //! counts). The residual of a sample is (model − measured)/σ. The model is solved at a tight
 //! tolerance ([`FIT_REL_TOL`]) without a trace, and read at the recording's instants from the
 //! solver's own steps. The 95 % interval of each value comes from the Jacobian at the optimum:
-//! cov = (JᵀJ)⁻¹, scaled by the reduced χ² when the σ were estimated.
+//! cov = (JᵀJ)⁻¹, scaled by the reduced χ² when the σ were estimated. A fit that stops short
+//! (its run limit, a run that fails) reports the best point its optimiser tried.
 
+use crate::circuit::sim::CircuitSimulation;
+use crate::circuit::{Circuit, CircuitPreset, Column};
 use crate::model::Outputs;
-use crate::params::table::{Row, row};
+use crate::params::table::{Range, Row, row};
 use crate::params::{Params, ParamsError};
 use crate::signals::Signal;
 use crate::sim::Simulation;
@@ -29,13 +37,38 @@ pub const MAX_SOLVES: usize = 400;
 /// Two free parameters correlated more than this cannot be told apart by the data.
 pub const CORRELATION_LIMIT: f64 = 0.95;
 
-/// A recording: its time column and the columns the model has, in the model's units.
+/// A column of a recording, as a fit names it: a drive's [`Signal`] or a circuit's [`Column`].
+pub trait Recorded {
+    /// How a fit's results name the column (and the free parameters): `&'static str` for the
+    /// drive's, `String` for a circuit's (made from its ids).
+    type Name: Clone + AsRef<str>;
+    /// The column's name, as a recording's header has it (`p1_mpa`, `x_lift_mm`).
+    fn name(&self) -> Self::Name;
+}
+
+impl Recorded for Signal {
+    type Name = &'static str;
+    fn name(&self) -> &'static str {
+        self.column_name()
+    }
+}
+
+impl Recorded for Column {
+    type Name = String;
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+}
+
+/// A recording: its time column and the columns the model has, in the model's units; `C` is
+/// what a column is (the drive's [`Signal`] by default, or a circuit's [`Column`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Measured {
+pub struct Measured<C = Signal> {
     /// Sample times [s], strictly increasing from t ≥ 0 s.
     pub t_s: Vec<f64>,
-    /// Each recorded signal with its values at `t_s`, in the signal's unit ([`Signal::unit`]).
-    pub columns: Vec<(Signal, Vec<f64>)>,
+    /// Each recorded column with its values at `t_s`, in its engineering unit (a signal's
+    /// [`Signal::unit`], a circuit's column's quantity's).
+    pub columns: Vec<(C, Vec<f64>)>,
 }
 
 /// Why a recording was refused.
@@ -101,8 +134,8 @@ pub enum DataError {
         /// The time of the row before [s].
         previous: f64,
     },
-    /// The first time lies before the drive's cold start at t = 0 s.
-    #[error("{source_name}: t_s starts at {t} s; the drive starts cold at t = 0 s")]
+    /// The first time lies before the run's start at t = 0 s.
+    #[error("{source_name}: t_s starts at {t} s; a run starts at t = 0 s")]
     NegativeTime {
         /// The recording's name, as the message names it.
         source_name: String,
@@ -124,12 +157,50 @@ pub enum DataError {
 }
 
 impl Measured {
-    /// Reads a CSV with a header: `t_s` and any of the model's output columns
+    /// Reads a CSV with a header: `t_s` and any of the drive's output columns
     /// ([`Signal::column_name`]); a `stage` column, as `hydrodrive run --csv` writes, is read
     /// past.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, DataError> {
+        let columns = Signal::ALL.map(|s| (s.column_name().to_owned(), s));
+        Self::parse_columns(text, source_name, &columns, &["stage"])
+    }
+}
+
+impl Measured<Column> {
+    /// Reads a CSV with a header: `t_s` and any of `circuit`'s columns ([`Circuit::columns`]:
+    /// `p_<node>_mpa`, `q_<id>_lpm`, …), as `hydrodrive run --preset circuit-… --csv` writes
+    /// them.
+    pub fn parse_circuit(
+        text: &str,
+        source_name: &str,
+        circuit: &Circuit,
+    ) -> Result<Self, DataError> {
+        let columns: Vec<(String, Column)> = circuit
+            .columns()
+            .into_iter()
+            .map(|c| (c.name.clone(), c))
+            .collect();
+        Self::parse_columns(text, source_name, &columns, &[])
+    }
+}
+
+impl<C: Clone> Measured<C> {
+    /// Reads a CSV with a header: `t_s` and any of the model's `columns` (by name); a column
+    /// named in `skipped` is read past, any other is refused.
+    pub fn parse_columns(
+        text: &str,
+        source_name: &str,
+        columns: &[(String, C)],
+        skipped: &[&str],
+    ) -> Result<Self, DataError> {
         let src = || source_name.to_owned();
-        let known = || Signal::ALL.map(Signal::column_name).join(", ");
+        let known = || {
+            columns
+                .iter()
+                .map(|(name, _)| name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_reader(text.as_bytes());
@@ -147,12 +218,12 @@ impl Measured {
                 source_name: src(),
                 found: header.iter().collect::<Vec<_>>().join(", "),
             })?;
-        let mut picked: Vec<(usize, Signal)> = Vec::new();
+        let mut picked: Vec<(usize, &str, C)> = Vec::new();
         for (i, name) in header.iter().enumerate() {
-            if i == time || name == "stage" {
+            if i == time || skipped.contains(&name) {
                 continue;
-            } else if let Some(s) = Signal::by_column(name) {
-                picked.push((i, s));
+            } else if let Some((known_name, c)) = columns.iter().find(|(n, _)| n == name) {
+                picked.push((i, known_name, c.clone()));
             } else {
                 return Err(DataError::UnknownColumn {
                     source_name: src(),
@@ -168,8 +239,7 @@ impl Measured {
             });
         }
         let mut t_s = Vec::new();
-        let mut columns: Vec<(Signal, Vec<f64>)> =
-            picked.iter().map(|(_, s)| (*s, Vec::new())).collect();
+        let mut values: Vec<Vec<f64>> = vec![Vec::new(); picked.len()];
         for (r, record) in reader.records().enumerate() {
             let row_no = r + 2;
             let record = record.map_err(|e| DataError::Csv {
@@ -205,35 +275,43 @@ impl Measured {
                 });
             }
             t_s.push(t);
-            for ((i, s), (_, col)) in picked.iter().zip(columns.iter_mut()) {
-                col.push(number(*i, s.column_name())?);
+            for ((i, name, _), col) in picked.iter().zip(values.iter_mut()) {
+                col.push(number(*i, name)?);
             }
         }
-        Ok(Self { t_s, columns })
-    }
-
-    /// The noise level of a column, estimated from its second differences (see the module).
-    pub fn estimated_sigma(values: &[f64]) -> f64 {
-        let mut d: Vec<f64> = values
-            .windows(3)
-            .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
-            .collect();
-        let span = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        if d.is_empty() {
-            return span.max(1.0) * 1e-6;
-        }
-        d.sort_by(f64::total_cmp);
-        let median = d[d.len() / 2];
-        // Median of |N(0, 6σ²)| = 0.6745·√6·σ; a noise-free column gets a floor.
-        (median / (0.6745 * 6f64.sqrt())).max(span.max(1e-12) * 1e-6)
+        Ok(Self {
+            t_s,
+            columns: picked
+                .into_iter()
+                .zip(values)
+                .map(|((_, _, c), v)| (c, v))
+                .collect(),
+        })
     }
 }
 
-/// One fitted value.
+/// The noise level of a recorded column, estimated from its second differences (see the
+/// module).
+pub fn estimated_sigma(values: &[f64]) -> f64 {
+    let mut d: Vec<f64> = values
+        .windows(3)
+        .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
+        .collect();
+    let span = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if d.is_empty() {
+        return span.max(1.0) * 1e-6;
+    }
+    d.sort_by(f64::total_cmp);
+    let median = d[d.len() / 2];
+    // Median of |N(0, 6σ²)| = 0.6745·√6·σ; a noise-free column gets a floor.
+    (median / (0.6745 * 6f64.sqrt())).max(span.max(1e-12) * 1e-6)
+}
+
+/// One fitted value; `K` is how its key is named (the drive's table's, or a circuit's own).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Fitted {
+pub struct Fitted<K = &'static str> {
     /// The free parameter's dotted key.
-    pub key: &'static str,
+    pub key: K,
     /// Its unit symbol (empty for a pure number).
     pub unit: &'static str,
     /// The preset's value the fit started from, in that unit.
@@ -244,32 +322,33 @@ pub struct Fitted {
     pub ci95: [f64; 2],
 }
 
-/// A column's weight and how it came about.
+/// A column's weight and how it came about; `K` names the column.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Weight {
-    /// The recording's column (`p1_mpa`, …).
-    pub column: &'static str,
+pub struct Weight<K = &'static str> {
+    /// The recording's column (`p1_mpa`, `x_lift_mm`, …).
+    pub column: K,
     /// The noise level σ the column's residuals are divided by, in the column's unit.
     pub sigma: f64,
     /// Whether σ was estimated from the data rather than given.
     pub estimated: bool,
 }
 
-/// What a fit found.
+/// What a fit found; `P` is the parameter set (the drive's [`Params`], or a
+/// [`CircuitPreset`]), `K` how its keys and the recording's columns are named.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FitResult {
+pub struct FitResult<P = Params, K = &'static str> {
     /// The preset with the fitted values.
-    pub params: Params,
+    pub params: P,
     /// Each free parameter's start, fitted value and interval, in the order asked.
-    pub fitted: Vec<Fitted>,
+    pub fitted: Vec<Fitted<K>>,
     /// The correlation of the free parameters (row and column in `fitted`'s order).
     pub correlation: Vec<Vec<f64>>,
     /// Pairs `(i, j)` that cannot be told apart: |r| > [`CORRELATION_LIMIT`].
     pub confounded: Vec<(usize, usize, f64)>,
     /// The RMS of (model − measured) per column, in the column's unit.
-    pub rms: Vec<(&'static str, f64)>,
+    pub rms: Vec<(K, f64)>,
     /// Each column's weight, in the recording's order.
-    pub weights: Vec<Weight>,
+    pub weights: Vec<Weight<K>>,
     /// Runs of the model the fit made.
     pub solves: usize,
     /// Whether the optimiser reported success and the residuals at its optimum could be computed.
@@ -277,6 +356,9 @@ pub struct FitResult {
     /// Why the optimiser stopped, in its words.
     pub termination: String,
 }
+
+/// A circuit's fit: its fitted preset, its keys and columns named from its ids and nodes.
+pub type CircuitFitResult = FitResult<CircuitPreset, String>;
 
 /// What a fit is asked.
 #[derive(Clone, Debug, Default)]
@@ -296,7 +378,8 @@ pub enum FitError {
     /// The recording was refused.
     #[error(transparent)]
     Data(#[from] DataError),
-    /// A free parameter is not a numeric key of the table, or is named twice, or none is named.
+    /// A free parameter is not a numeric key the model has (or not one a fit can vary), or is
+    /// named twice, or none is named.
     #[error("free parameter '{key}': {why}")]
     Free {
         /// The key as named (empty when none is).
@@ -305,7 +388,7 @@ pub enum FitError {
         why: String,
     },
     /// A given noise level names no column of the recording, or is not positive.
-    #[error("--sigma '{text}': {why}")]
+    #[error("noise level '{text}': {why}")]
     Sigma {
         /// The `column=value` pair as read.
         text: String,
@@ -391,63 +474,154 @@ impl ModelRun {
     }
 }
 
+/// How a fit solves the model at a point: the columns of the recording at its instants, in
+/// their units, for a parameter set `P` (`None` if the model fails there). For the drive it is
+/// [`model_at`], or a stand-in that answers from its memory of earlier runs (what lets a caller
+/// spread one fit over several calls, each redoing the cheap steps and solving only the points
+/// not yet solved: the web page's fit, sliced across frames); for a circuit
+/// [`circuit_model_at`]. It must give the same answer for the same point every time.
+pub type ModelFn<'a, P = Params, C = Signal> =
+    dyn Fn(&P, &Measured<C>) -> Option<Vec<Vec<f64>>> + 'a;
+
+/// One free parameter as the fit's core takes it; `K` names it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Free<K> {
+    /// Its key (`fluid.air_content_pct`, `hose.length_m`).
+    pub key: K,
+    /// Its unit symbol (empty for a pure number).
+    pub unit: &'static str,
+    /// The values it may take: the fit stays inside them.
+    pub range: Range,
+    /// Its value at the start, in its unit.
+    pub start: f64,
+    /// The span of its knob (or sweep), if it has one: what scales a parameter that starts at 0.
+    pub span: Option<(f64, f64)>,
+}
+
+impl<K> Free<K> {
+    /// `x` brought inside the range (a margin inside an open bound).
+    fn clamp(&self, x: f64) -> f64 {
+        let r = self.range;
+        let margin = 1e-9 * (r.max - r.min).abs().max(1e-300);
+        let lo = if r.min_open { r.min + margin } else { r.min };
+        let hi = if r.max_open { r.max - margin } else { r.max };
+        x.clamp(lo, hi)
+    }
+
+    /// What the optimiser's variable is scaled by: the start, or a tenth of the knob's span
+    /// for a parameter that starts at 0.
+    fn scale(&self) -> f64 {
+        if self.start != 0.0 {
+            self.start
+        } else {
+            self.span.map_or(1.0, |(min, max)| (max - min) * 0.1)
+        }
+    }
+}
+
+/// What a fit varies and solves, whatever the model: the parameter set it starts from, its
+/// free parameters, how a free value is put into a parameter set, and the model that gives the
+/// recording's columns at its instants for a parameter set. `C` is what the recording's
+/// columns are; the free parameters are named as its columns are ([`Recorded::Name`]).
+pub struct FitModel<'a, P, C: Recorded> {
+    /// The parameter set the fit starts from, at the fit's tolerance.
+    pub start: P,
+    /// The free parameters, in the order asked.
+    pub free: Vec<Free<C::Name>>,
+    /// Puts free parameter `i`'s value (in its unit, inside its range) into a parameter set.
+    pub set: &'a dyn Fn(&mut P, usize, f64),
+    /// The model's columns at the recording's instants for a parameter set.
+    pub solve: &'a ModelFn<'a, P, C>,
+    /// Refuses a start the model cannot take (the preset's validation), after the recording
+    /// and the noise levels are checked.
+    pub check: &'a dyn Fn(&P) -> Result<(), ParamsError>,
+    /// The preset's name, as an error names it.
+    pub name: String,
+}
+
+impl<P: Clone, C: Recorded> FitModel<'_, P, C> {
+    /// The parameter set with the free parameters at `values` (each brought inside its range).
+    fn at(&self, values: &[f64]) -> P {
+        let mut p = self.start.clone();
+        for (i, (f, x)) in self.free.iter().zip(values).enumerate() {
+            (self.set)(&mut p, i, f.clamp(*x));
+        }
+        p
+    }
+}
+
+/// A point of the optimiser's variables solved: the point, its residuals and their χ².
+struct Solved {
+    x: DVector<f64>,
+    r: DVector<f64>,
+    chi2: f64,
+}
+
 /// The least-squares problem: parameters scaled to their start values.
-struct Problem<'a> {
-    base: Params,
-    rows: Vec<&'static Row>,
+struct Problem<'a, P, C: Recorded> {
+    model: &'a FitModel<'a, P, C>,
     /// θ = scale·x, with x = 1 at the start.
     scale: Vec<f64>,
-    data: &'a Measured,
+    data: &'a Measured<C>,
     sigma: Vec<f64>,
     x: DVector<f64>,
     solves: &'a Cell<usize>,
     max_solves: usize,
     progress: &'a dyn Fn(usize),
     cancel: &'a AtomicBool,
-    model: &'a ModelFn<'a>,
-    cache: RefCell<Option<(DVector<f64>, DVector<f64>)>>,
+    /// The last point solved.
+    last: RefCell<Option<Solved>>,
+    /// The best of the optimiser's own points so far.
+    best: RefCell<Option<Solved>>,
 }
 
-impl Problem<'_> {
-    /// The parameters at scaled point `x`, each kept inside its range.
-    fn params_at(&self, x: &DVector<f64>) -> Params {
-        let mut p = self.base.clone();
-        for ((row, s), xi) in self.rows.iter().zip(&self.scale).zip(x.iter()) {
-            let r = row.range;
-            let margin = 1e-9 * (r.max - r.min).abs().max(1e-300);
-            let lo = if r.min_open { r.min + margin } else { r.min };
-            let hi = if r.max_open { r.max - margin } else { r.max };
-            *row.value_mut(&mut p) = (s * xi).clamp(lo, hi);
-        }
-        p
+impl<P: Clone, C: Recorded> Problem<'_, P, C> {
+    /// The free parameters' values at scaled point `x`, each inside its range.
+    fn values_at(&self, x: &DVector<f64>) -> Vec<f64> {
+        self.model
+            .free
+            .iter()
+            .zip(&self.scale)
+            .zip(x.iter())
+            .map(|((f, s), xi)| f.clamp(s * xi))
+            .collect()
     }
 
     fn residuals_at(&self, x: &DVector<f64>) -> Option<DVector<f64>> {
         if self.cancel.load(Ordering::Relaxed) || self.solves.get() >= self.max_solves {
             return None;
         }
-        if let Some((cx, r)) = self.cache.borrow().as_ref()
-            && cx == x
+        if let Some(s) = self.last.borrow().as_ref()
+            && &s.x == x
         {
-            return Some(r.clone());
+            return Some(s.r.clone());
         }
-        let model = (self.model)(&self.params_at(x), self.data);
+        let model = (self.model.solve)(&self.model.at(&self.values_at(x)), self.data);
         self.solves.set(self.solves.get() + 1);
         (self.progress)(self.solves.get());
-        let model = model?;
+        let r = self.weighted(&model?);
+        *self.last.borrow_mut() = Some(Solved {
+            x: x.clone(),
+            r: r.clone(),
+            chi2: r.norm_squared(),
+        });
+        Some(r)
+    }
+
+    /// (model − measured)/σ, column after column.
+    fn weighted(&self, model: &[Vec<f64>]) -> DVector<f64> {
         let n = self.data.t_s.len();
         let mut r = DVector::zeros(n * self.data.columns.len());
-        for (c, ((_, measured), computed)) in self.data.columns.iter().zip(&model).enumerate() {
+        for (c, ((_, measured), computed)) in self.data.columns.iter().zip(model).enumerate() {
             for i in 0..n {
                 r[c * n + i] = (computed[i] - measured[i]) / self.sigma[c];
             }
         }
-        *self.cache.borrow_mut() = Some((x.clone(), r.clone()));
-        Some(r)
+        r
     }
 }
 
-impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+impl<P: Clone, C: Recorded> LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, P, C> {
     type ResidualStorage = Owned<f64, Dyn>;
     type JacobianStorage = Owned<f64, Dyn, Dyn>;
     type ParameterStorage = Owned<f64, Dyn>;
@@ -460,8 +634,19 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         self.x.clone()
     }
 
+    /// The optimiser's own points (its start and its trials), the best of them kept.
     fn residuals(&self) -> Option<DVector<f64>> {
-        self.residuals_at(&self.x)
+        let r = self.residuals_at(&self.x)?;
+        let chi2 = r.norm_squared();
+        let mut best = self.best.borrow_mut();
+        if best.as_ref().is_none_or(|b| chi2 < b.chi2) {
+            *best = Some(Solved {
+                x: self.x.clone(),
+                r: r.clone(),
+                chi2,
+            });
+        }
+        Some(r)
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
@@ -477,12 +662,6 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         Some(j)
     }
 }
-
-/// How a fit solves the model at a point: [`model_at`], or a stand-in that answers from its
-/// memory of earlier runs (what lets a caller spread one fit over several calls, each redoing
-/// the cheap steps and solving only the points not yet solved: the web page's fit, sliced
-/// across frames). It must give the same answer for the same point every time.
-pub type ModelFn<'a> = dyn Fn(&Params, &Measured) -> Option<Vec<Vec<f64>>> + 'a;
 
 /// Fits `opts.free` of `base` to `data`; `progress` is called with the runs made so far.
 pub fn fit(
@@ -504,52 +683,89 @@ pub fn fit_with(
     progress: &dyn Fn(usize),
     cancel: &AtomicBool,
 ) -> Result<FitResult, FitError> {
-    let mut rows: Vec<&'static Row> = Vec::new();
-    for key in &opts.free {
-        let r = row(key).ok_or_else(|| FitError::Free {
+    let rows: Vec<&'static Row> = free_keys(&opts.free, &|key| {
+        row(key).ok_or_else(|| "not a numeric key of the parameter table".to_owned())
+    })?;
+    let mut tight = base.clone();
+    tight.run.rel_tol = base.run.rel_tol.min(FIT_REL_TOL);
+    let free = rows
+        .iter()
+        .map(|r| Free {
+            key: r.key,
+            unit: r.unit.symbol,
+            range: r.range,
+            start: r.value(&tight),
+            span: r.knob().map(|k| (k.min, k.max)),
+        })
+        .collect();
+    let set = |p: &mut Params, i: usize, x: f64| *rows[i].value_mut(p) = x;
+    let fitting = FitModel {
+        start: tight,
+        free,
+        set: &set,
+        solve: model,
+        check: &|p| p.validate("the fit's start"),
+        name: base.name.clone(),
+    };
+    fit_model(&fitting, data, opts, progress, cancel)
+}
+
+/// The keys named, each looked up by `lookup` (which says why a key is refused); a key named
+/// twice, or none, is refused.
+fn free_keys<T>(
+    keys: &[String],
+    lookup: &dyn Fn(&str) -> Result<T, String>,
+) -> Result<Vec<T>, FitError> {
+    let mut out = Vec::new();
+    for (i, key) in keys.iter().enumerate() {
+        let found = lookup(key).map_err(|why| FitError::Free {
             key: key.clone(),
-            why: "not a numeric key of the parameter table".to_owned(),
+            why,
         })?;
-        if rows.iter().any(|x| x.key == r.key) {
+        if keys[..i].contains(key) {
             return Err(FitError::Free {
                 key: key.clone(),
                 why: "named twice".to_owned(),
             });
         }
-        rows.push(r);
+        out.push(found);
     }
-    if rows.is_empty() {
+    if out.is_empty() {
         return Err(FitError::Free {
             key: String::new(),
             why: "name at least one key to fit".to_owned(),
         });
     }
-    if data.t_s.len() * data.columns.len() <= rows.len() {
-        return Err(DataError::TooFewRows {
-            source_name: "the recording".to_owned(),
-            rows: data.t_s.len(),
-            free: rows.len(),
-        }
-        .into());
-    }
-    let mut weights = Vec::new();
-    for (s, values) in &data.columns {
-        let given = opts.sigma.iter().find(|(c, _)| c == s.column_name());
-        weights.push(match given {
-            Some((_, v)) => Weight {
-                column: s.column_name(),
-                sigma: *v,
-                estimated: false,
-            },
-            None => Weight {
-                column: s.column_name(),
-                sigma: Measured::estimated_sigma(values),
-                estimated: true,
-            },
-        });
-    }
-    for (c, v) in &opts.sigma {
-        if !data.columns.iter().any(|(s, _)| s.column_name() == c) {
+    Ok(out)
+}
+
+/// Each column's weight: its σ given in `sigma`, or estimated from its values; a σ given for
+/// a column the recording does not have, or not positive, is refused.
+fn weights<C: Recorded>(
+    data: &Measured<C>,
+    sigma: &[(String, f64)],
+) -> Result<Vec<Weight<C::Name>>, FitError> {
+    let weights = data
+        .columns
+        .iter()
+        .map(|(c, values)| {
+            let column = c.name();
+            match sigma.iter().find(|(s, _)| s == column.as_ref()) {
+                Some((_, v)) => Weight {
+                    column,
+                    sigma: *v,
+                    estimated: false,
+                },
+                None => Weight {
+                    column,
+                    sigma: estimated_sigma(values),
+                    estimated: true,
+                },
+            }
+        })
+        .collect();
+    for (c, v) in sigma {
+        if !data.columns.iter().any(|(s, _)| s.name().as_ref() == c) {
             return Err(FitError::Sigma {
                 text: format!("{c}={v}"),
                 why: "the recording has no such column".to_owned(),
@@ -562,26 +778,39 @@ pub fn fit_with(
             });
         }
     }
-    let mut tight = base.clone();
-    tight.run.rel_tol = base.run.rel_tol.min(FIT_REL_TOL);
-    tight.validate("the fit's start")?;
-    let scale: Vec<f64> = rows
-        .iter()
-        .map(|r| {
-            let v = r.value(&tight);
-            if v != 0.0 {
-                v
-            } else {
-                r.knob().map_or(1.0, |k| (k.max - k.min) * 0.1)
-            }
-        })
-        .collect();
-    let start: Vec<f64> = rows.iter().map(|r| r.value(&tight)).collect();
-    let x0 = DVector::from_iterator(rows.len(), start.iter().zip(&scale).map(|(v, s)| v / s));
+    Ok(weights)
+}
+
+/// Fits the free parameters of `model` to `data`, the core of [`fit`] and [`fit_circuit`]:
+/// `opts.sigma` and `opts.max_solves` as [`FitOptions`] says (its keys were read into
+/// `model.free` by the caller); `progress` is called with the runs made so far, `cancel` stops
+/// the fit between runs.
+pub fn fit_model<P: Clone, C: Recorded>(
+    model: &FitModel<'_, P, C>,
+    data: &Measured<C>,
+    opts: &FitOptions,
+    progress: &dyn Fn(usize),
+    cancel: &AtomicBool,
+) -> Result<FitResult<P, C::Name>, FitError> {
+    let free = &model.free;
+    if data.t_s.len() * data.columns.len() <= free.len() {
+        return Err(DataError::TooFewRows {
+            source_name: "the recording".to_owned(),
+            rows: data.t_s.len(),
+            free: free.len(),
+        }
+        .into());
+    }
+    let weights = weights(data, &opts.sigma)?;
+    (model.check)(&model.start)?;
+    let scale: Vec<f64> = free.iter().map(Free::scale).collect();
+    let x0 = DVector::from_iterator(
+        free.len(),
+        free.iter().zip(&scale).map(|(f, s)| f.start / s),
+    );
     let solves = Cell::new(0usize);
     let problem = Problem {
-        base: tight.clone(),
-        rows: rows.clone(),
+        model,
         scale: scale.clone(),
         data,
         sigma: weights.iter().map(|w| w.sigma).collect(),
@@ -590,8 +819,8 @@ pub fn fit_with(
         max_solves: opts.max_solves.unwrap_or(MAX_SOLVES),
         progress,
         cancel,
-        model,
-        cache: RefCell::new(None),
+        last: RefCell::new(None),
+        best: RefCell::new(None),
     };
     if problem.residuals_at(&x0).is_none() {
         if cancel.load(Ordering::Relaxed) {
@@ -601,10 +830,10 @@ pub fn fit_with(
         }
         return Err(FitError::Start(format!(
             "preset '{}' does not solve",
-            base.name
+            model.name
         )));
     }
-    let (problem, report) = LevenbergMarquardt::new()
+    let (mut problem, report) = LevenbergMarquardt::new()
         .with_patience(40)
         .minimize(problem);
     if cancel.load(Ordering::Relaxed) {
@@ -612,115 +841,359 @@ pub fn fit_with(
             solves: solves.get(),
         });
     }
+    // Stopped short (its run limit, a run that failed), the optimiser stands at a point it may
+    // not have solved: its best point, solved, is what it found.
+    let successful = report.termination.was_successful();
+    let best = problem.best.take().filter(|_| !successful);
+    let residuals = match best {
+        Some(best) => {
+            problem.x.copy_from(&best.x);
+            Some(best.r)
+        }
+        None => problem.residuals_at(&problem.x),
+    };
     let x = problem.x.clone();
-    let params = problem.params_at(&x);
-    let n_rows = data.t_s.len() * data.columns.len();
-    let residuals = problem.residuals_at(&x);
+    let values = problem.values_at(&x);
+    let params = model.at(&values);
     let jacobian = problem.jacobian();
-    let (fitted, correlation, confounded) = match (&residuals, &jacobian) {
+    let start: Vec<f64> = free.iter().map(|f| f.start).collect();
+    let spread = match (&residuals, &jacobian) {
         (Some(r), Some(j)) => {
-            let chi2 = r.norm_squared();
-            let dof = (n_rows - rows.len()).max(1) as f64;
-            let scaled = weights.iter().any(|w| w.estimated);
-            let factor = if scaled { chi2 / dof } else { 1.0 };
-            let jtj = j.transpose() * j;
-            let cov = jtj
-                .try_inverse()
-                .unwrap_or_else(|| DMatrix::from_element(rows.len(), rows.len(), f64::NAN))
-                * factor;
-            let fitted: Vec<Fitted> = rows
-                .iter()
-                .enumerate()
-                .map(|(k, r)| {
-                    let value = r.value(&params);
-                    let half = 1.96 * cov[(k, k)].abs().sqrt() * scale[k].abs();
-                    Fitted {
-                        key: r.key,
-                        unit: r.unit.symbol,
-                        start: start[k],
-                        value,
-                        ci95: [value - half, value + half],
-                    }
-                })
-                .collect();
-            let corr: Vec<Vec<f64>> = (0..rows.len())
-                .map(|a| {
-                    (0..rows.len())
-                        .map(|b| cov[(a, b)] / (cov[(a, a)] * cov[(b, b)]).sqrt())
-                        .collect()
-                })
-                .collect();
-            let confounded: Vec<(usize, usize, f64)> = corr
-                .iter()
-                .enumerate()
-                .flat_map(|(a, row)| {
-                    row.iter()
-                        .enumerate()
-                        .skip(a + 1)
-                        .filter(|(_, r)| r.abs() > CORRELATION_LIMIT || !r.is_finite())
-                        .map(move |(b, r)| (a, b, *r))
-                })
-                .collect();
-            (fitted, corr, confounded)
+            let dof = (r.len() - free.len()).max(1) as f64;
+            let factor = if weights.iter().any(|w| w.estimated) {
+                r.norm_squared() / dof
+            } else {
+                1.0
+            };
+            Spread::of(j, factor, &values, &scale)
         }
-        _ => (
-            rows.iter()
-                .enumerate()
-                .map(|(k, r)| Fitted {
-                    key: r.key,
-                    unit: r.unit.symbol,
-                    start: start[k],
-                    value: r.value(&params),
-                    ci95: [f64::NAN, f64::NAN],
-                })
-                .collect(),
-            Vec::new(),
-            Vec::new(),
-        ),
+        _ => Spread::unknown(free.len()),
     };
+    let fitted = free
+        .iter()
+        .zip(values.iter().zip(&start))
+        .zip(spread.ci95)
+        .map(|((f, (value, start)), ci95)| Fitted {
+            key: f.key.clone(),
+            unit: f.unit,
+            start: *start,
+            value: *value,
+            ci95,
+        })
+        .collect();
     // The residuals at the optimum are (model − measured)/σ: the RMS per column is read from
-    // them; only a fit stopped by its run limit (no residuals left to compute) solves once more.
+    // them; only a fit whose last point is not remembered and that has no run left solves once
+    // more.
+    let residuals_or_solved = residuals
+        .clone()
+        .or_else(|| (model.solve)(&params, data).map(|m| problem.weighted(&m)));
     let n = data.t_s.len();
-    let rms = match &residuals {
-        Some(r) => data
-            .columns
-            .iter()
-            .zip(&weights)
-            .enumerate()
-            .map(|(c, ((s, _), w))| {
+    let rms = weights
+        .iter()
+        .enumerate()
+        .map(|(c, w)| {
+            let value = residuals_or_solved.as_ref().map_or(f64::NAN, |r| {
                 let sum: f64 = r.rows(c * n, n).iter().map(|x| (x * w.sigma).powi(2)).sum();
-                (s.column_name(), (sum / n as f64).sqrt())
-            })
-            .collect(),
-        None => {
-            let model = model_at(&params, data);
-            data.columns
-                .iter()
-                .enumerate()
-                .map(|(c, (s, measured))| {
-                    let value = model.as_ref().map_or(f64::NAN, |m| {
-                        let sum: f64 = m[c]
-                            .iter()
-                            .zip(measured)
-                            .map(|(a, b)| (a - b) * (a - b))
-                            .sum();
-                        (sum / n as f64).sqrt()
-                    });
-                    (s.column_name(), value)
-                })
-                .collect()
-        }
-    };
-    let converged = report.termination.was_successful() && residuals.is_some();
+                (sum / n as f64).sqrt()
+            });
+            (w.column.clone(), value)
+        })
+        .collect();
     Ok(FitResult {
         params,
         fitted,
-        correlation,
-        confounded,
+        correlation: spread.correlation,
+        confounded: spread.confounded,
         rms,
         weights,
         solves: solves.get(),
-        converged,
+        converged: successful && residuals.is_some(),
         termination: format!("{:?}", report.termination),
     })
+}
+
+/// How far the fitted values may be off: their 95 % intervals, their correlation and the pairs
+/// correlated beyond [`CORRELATION_LIMIT`].
+struct Spread {
+    ci95: Vec<[f64; 2]>,
+    correlation: Vec<Vec<f64>>,
+    confounded: Vec<(usize, usize, f64)>,
+}
+
+impl Spread {
+    /// Of `n` values without a Jacobian at the optimum: unknown.
+    fn unknown(n: usize) -> Self {
+        Self {
+            ci95: vec![[f64::NAN, f64::NAN]; n],
+            correlation: Vec::new(),
+            confounded: Vec::new(),
+        }
+    }
+
+    /// Of the `values` (the optimiser's variables scaled by `scale`), from the Jacobian `j` at
+    /// the optimum: cov = (JᵀJ)⁻¹·`factor`.
+    fn of(j: &DMatrix<f64>, factor: f64, values: &[f64], scale: &[f64]) -> Self {
+        let n = values.len();
+        let cov = (j.transpose() * j)
+            .try_inverse()
+            .unwrap_or_else(|| DMatrix::from_element(n, n, f64::NAN))
+            * factor;
+        let ci95 = (0..n)
+            .map(|k| {
+                let half = 1.96 * cov[(k, k)].abs().sqrt() * scale[k].abs();
+                [values[k] - half, values[k] + half]
+            })
+            .collect();
+        let corr: Vec<Vec<f64>> = (0..n)
+            .map(|a| {
+                (0..n)
+                    .map(|b| cov[(a, b)] / (cov[(a, a)] * cov[(b, b)]).sqrt())
+                    .collect()
+            })
+            .collect();
+        let confounded = corr
+            .iter()
+            .enumerate()
+            .flat_map(|(a, row)| {
+                row.iter()
+                    .enumerate()
+                    .skip(a + 1)
+                    .filter(|(_, r)| r.abs() > CORRELATION_LIMIT || !r.is_finite())
+                    .map(move |(b, r)| (a, b, *r))
+            })
+            .collect();
+        Self {
+            ci95,
+            correlation: corr,
+            confounded,
+        }
+    }
+}
+
+/// The columns of `data` of a circuit's run at `data`'s instants, in the columns' engineering
+/// units, for `preset` (run for at least the recording's length, without a trace, read from
+/// the solver's own steps as [`model_at`] reads the drive's); `None` if the circuit does not
+/// build, does not solve or lacks a column.
+pub fn circuit_model_at(preset: &CircuitPreset, data: &Measured<Column>) -> Option<Vec<Vec<f64>>> {
+    let t_last = data.t_s.last().copied().unwrap_or(0.0);
+    let mut preset = preset.clone();
+    if preset.run_value("t_end_s") < t_last {
+        preset
+            .set_number("run.t_end_s", t_last, &preset.name.clone())
+            .ok()?;
+    }
+    let circuit = Circuit::build(&preset, &preset.name).ok()?;
+    let columns = circuit.columns();
+    let at: Vec<usize> = data
+        .columns
+        .iter()
+        .map(|(c, _)| columns.iter().position(|x| x.name == c.name))
+        .collect::<Option<_>>()?;
+    let mut sim = CircuitSimulation::new(circuit).ok()?;
+    sim.stop_trace();
+    let mut out: Vec<Vec<f64>> = at
+        .iter()
+        .map(|_| Vec::with_capacity(data.t_s.len()))
+        .collect();
+    for &t in &data.t_s {
+        sim.advance_past(t, t_last).ok()?;
+        let row = sim.outputs_at(t)?;
+        for ((i, (c, _)), col) in at.iter().zip(&data.columns).zip(out.iter_mut()) {
+            col.push(c.quantity.from_si(row[*i]));
+        }
+    }
+    Some(out)
+}
+
+/// The keys of a circuit a fit can vary: those of its elements, nodes and fluid that take any
+/// number (not the run's settings, nor a line's whole-number `segments`), in the circuit's key
+/// order.
+pub fn circuit_free_keys(preset: &CircuitPreset) -> Vec<String> {
+    crate::sensitivity::circuit_parameters(preset)
+}
+
+/// Fits `opts.free`, keys of the circuit `base` ([`circuit_free_keys`]: `hose.length_m`,
+/// `node.p1.volume_l`, `fluid.air_content_pct`), to `data`, a recording of its columns, as
+/// [`fit`] fits the drive's: the same optimiser, weights, tolerance, intervals and flags.
+/// `label` names the circuit in errors; `progress` and `cancel` as for the drive.
+pub fn fit_circuit(
+    base: &CircuitPreset,
+    label: &str,
+    data: &Measured<Column>,
+    opts: &FitOptions,
+    progress: &dyn Fn(usize),
+    cancel: &AtomicBool,
+) -> Result<CircuitFitResult, FitError> {
+    let mut tight = base.clone();
+    tight.set_number(
+        "run.rel_tol",
+        base.run_value("rel_tol").min(FIT_REL_TOL),
+        label,
+    )?;
+    let fittable = circuit_free_keys(&tight);
+    let fields = tight.numeric_fields();
+    let free = free_keys(&opts.free, &|key| {
+        let Some((field, x)) = fields.iter().find(|(f, _)| f.key == key) else {
+            return Err(format!(
+                "not a numeric key of {}; {}",
+                base.name,
+                crate::circuit::preset::keys_near(&fittable, key)
+            ));
+        };
+        if !fittable.iter().any(|k| k == key) {
+            return Err(if field.whole {
+                "it takes whole numbers only; a fit varies values that take any number".to_owned()
+            } else {
+                "a run's setting, not a parameter of the circuit; a fit varies its elements', nodes' and fluid's".to_owned()
+            });
+        }
+        Ok(Free {
+            key: key.to_owned(),
+            unit: field.unit.symbol,
+            range: field.range,
+            start: *x,
+            span: field.sweep,
+        })
+    })?;
+    let keys: Vec<String> = free.iter().map(|f| f.key.clone()).collect();
+    let set = |p: &mut CircuitPreset, i: usize, x: f64| {
+        // A key of the circuit's own: setting a number cannot be refused.
+        let _ = p.set_number(&keys[i], x, label);
+    };
+    let fitting = FitModel {
+        start: tight,
+        free,
+        set: &set,
+        solve: &circuit_model_at,
+        check: &|p| Circuit::build(p, label).map(|_| ()),
+        name: base.name.clone(),
+    };
+    fit_model(&fitting, data, opts, progress, cancel)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y = a·exp(−t/τ), the parameter set `[a, τ]`: a model of a few lines, to see the core
+    /// alone.
+    fn decay(p: &[f64; 2], data: &Measured) -> Option<Vec<Vec<f64>>> {
+        Some(vec![
+            data.t_s.iter().map(|t| p[0] * (-t / p[1]).exp()).collect(),
+        ])
+    }
+
+    fn recording() -> Measured {
+        let t_s: Vec<f64> = (0..=100).map(|i| f64::from(i) * 0.01).collect();
+        let truth = decay(
+            &[3.0, 0.2],
+            &Measured {
+                t_s: t_s.clone(),
+                columns: Vec::new(),
+            },
+        )
+        .expect("solves");
+        Measured {
+            t_s,
+            columns: vec![(Signal::P1, truth.into_iter().next().expect("a column"))],
+        }
+    }
+
+    fn free(key: &'static str, start: f64) -> Free<&'static str> {
+        Free {
+            key,
+            unit: "",
+            range: Range::positive(100.0),
+            start,
+            span: None,
+        }
+    }
+
+    fn fit_decay(
+        solve: &ModelFn<'_, [f64; 2], Signal>,
+        max_solves: Option<usize>,
+    ) -> FitResult<[f64; 2]> {
+        let set = |p: &mut [f64; 2], i: usize, x: f64| p[i] = x;
+        let model = FitModel {
+            start: [1.0, 0.5],
+            free: vec![free("a", 1.0), free("tau", 0.5)],
+            set: &set,
+            solve,
+            check: &|_| Ok(()),
+            name: "decay".to_owned(),
+        };
+        let opts = FitOptions {
+            sigma: vec![("p1_mpa".to_owned(), 0.01)],
+            max_solves,
+            ..FitOptions::default()
+        };
+        fit_model(
+            &model,
+            &recording(),
+            &opts,
+            &|_| {},
+            &AtomicBool::new(false),
+        )
+        .expect("fits")
+    }
+
+    #[test]
+    fn the_core_fits_any_model_of_a_parameter_set() {
+        let r = fit_decay(&decay, None);
+        assert!(r.converged, "{}", r.termination);
+        assert!((r.params[0] - 3.0).abs() < 1e-9 && (r.params[1] - 0.2).abs() < 1e-9);
+        assert_eq!(r.fitted[1].key, "tau");
+        assert!(r.fitted[1].ci95[0] <= 0.2 && 0.2 <= r.fitted[1].ci95[1]);
+    }
+
+    /// Σ (model − measured)² of `decay` at `p` against `data`.
+    fn squares(p: &[f64; 2], data: &Measured) -> f64 {
+        let model = decay(p, data).expect("solves");
+        model[0]
+            .iter()
+            .zip(&data.columns[0].1)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum()
+    }
+
+    /// Stopped by its run limit at a trial, the fit reports the best point it solved, not the
+    /// trial it did not solve, with that point's residuals.
+    #[test]
+    fn a_fit_stopped_short_reports_the_best_point_it_solved() {
+        let solved = RefCell::new(Vec::new());
+        let remembering = |p: &[f64; 2], data: &Measured| {
+            solved.borrow_mut().push(*p);
+            decay(p, data)
+        };
+        // The start, its Jacobian's two runs, a first step: the next step is not run.
+        let r = fit_decay(&remembering, Some(4));
+        assert!(
+            !r.converged && r.solves == 4,
+            "{} after {}",
+            r.termination,
+            r.solves
+        );
+        let data = recording();
+        let solved = solved.borrow();
+        let own = [solved[0], solved[3]];
+        let best = own
+            .iter()
+            .min_by(|a, b| squares(a, &data).total_cmp(&squares(b, &data)))
+            .expect("two");
+        assert_eq!(
+            r.params.map(f64::to_bits),
+            best.map(f64::to_bits),
+            "the better of the start and the step, of {solved:?}"
+        );
+        let rms = (squares(best, &data) / data.t_s.len() as f64).sqrt();
+        assert!(
+            (r.rms[0].1 - rms).abs() <= 1e-12 * rms,
+            "{} against {rms}",
+            r.rms[0].1
+        );
+        assert!(
+            r.fitted.iter().all(|f| f.ci95[0].is_nan()),
+            "no Jacobian left to run"
+        );
+    }
 }

@@ -12,6 +12,7 @@
 //! differ in their nodes and elements, so the runs of two circuits share neither keys nor
 //! figures to tabulate.
 
+use crate::circuit::preset::keys_near;
 use crate::circuit::sim::{CircuitError, CircuitSimulation, CircuitSummary};
 use crate::circuit::{Circuit, CircuitPreset};
 use crate::params::{Params, ParamsError, PresetSource};
@@ -75,22 +76,10 @@ impl Variation {
             if keys.iter().any(|k| k == key) {
                 return Ok(());
             }
-            // The keys of the same element (or section) when the id is right, else a few.
-            let section = key.rsplit_once('.').map_or(key, |(s, _)| s);
-            let near: Vec<&str> = keys
-                .iter()
-                .filter(|k| k.rsplit_once('.').is_some_and(|(s, _)| s == section))
-                .map(String::as_str)
-                .collect();
-            let known = if near.is_empty() {
-                let some: Vec<&str> = keys.iter().rev().take(4).map(String::as_str).collect();
-                format!("its keys are e.g. {}", some.join(", "))
-            } else {
-                format!("the keys of {section} are {}", near.join(", "))
-            };
             Err(format!(
-                "'{key}' is not a numeric key of {}; {known}",
-                circuit.name
+                "'{key}' is not a numeric key of {}; {}",
+                circuit.name,
+                keys_near(&keys, key)
             ))
         })
     }

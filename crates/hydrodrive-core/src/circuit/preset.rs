@@ -815,6 +815,24 @@ fn unknown_key(label: &str, key: &str, known: Vec<&str>) -> ParamsError {
     }
 }
 
+/// What a message refusing `key` says of the keys there are: those of the same element (or
+/// section) among `keys` when its id is right (`the keys of lift are …`), else a few of them
+/// (`its keys are e.g. …`).
+pub fn keys_near(keys: &[String], key: &str) -> String {
+    let section = key.rsplit_once('.').map_or(key, |(s, _)| s);
+    let near: Vec<&str> = keys
+        .iter()
+        .filter(|k| k.rsplit_once('.').is_some_and(|(s, _)| s == section))
+        .map(String::as_str)
+        .collect();
+    if near.is_empty() {
+        let some: Vec<&str> = keys.iter().rev().take(4).map(String::as_str).collect();
+        format!("its keys are e.g. {}", some.join(", "))
+    } else {
+        format!("the keys of {section} are {}", near.join(", "))
+    }
+}
+
 /// An element id or node name: lower-case letters, digits and `_`, starting with a letter.
 fn check_name(name: &str) -> Result<(), String> {
     let ok = name.chars().next().is_some_and(|c| c.is_ascii_lowercase())

@@ -742,7 +742,7 @@ pub enum ParamsError {
     },
     /// The preset is a circuit of elements, given where only the paper's drive is taken.
     #[error(
-        "{source_name} is a circuit of elements: `run`, `presets show`, `sweep`, `sensitivity`, the explorer and `cargo xtask fmu --preset` take it; fits take the paper's drive only, so far"
+        "{source_name} is a circuit of elements, not the paper's drive: it has none of the drive's parameters"
     )]
     IsCircuit {
         /// The preset's name or the file's path, as the message names it.

@@ -4,6 +4,7 @@
 mod books;
 mod changes;
 mod elements;
+mod fits;
 mod jacobian;
 mod lines;
 mod paper;
