@@ -454,6 +454,159 @@ fn fit_recovers_a_value_from_a_recording_and_refuses_bad_data_in_one_line() {
     let _ = std::fs::remove_file(&out);
 }
 
+/// A circuit's fit through the binary: a recording made by `run --csv` of the cylinder lifting
+/// 25 kN (not 19.62), fitted from the preset's own load; `--out` writes a circuit preset that
+/// reloads to the preset with the fitted load, and runs to the recording's run; a key or a
+/// column the circuit does not have is refused in one line naming it.
+#[test]
+fn a_circuit_fit_recovers_a_load_and_writes_a_preset_that_reloads() {
+    use hydrodrive_core::params::PresetSource;
+    let data = temp("cylinder-measured.csv");
+    let data_path = data.to_str().expect("utf-8");
+    let run = |sets: &[&str], extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--preset",
+            "circuit-cylinder",
+            "--set",
+            "run.t_end_s=1",
+        ];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        args.extend(extra);
+        let o = hydrodrive(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+    };
+    // Recorded at the fit's own tolerance, so that the model at the truth is the recording.
+    let truth = run(
+        &["lift.load_n=25000", "run.rel_tol=1e-8"],
+        &["--csv", data_path, "--json"],
+    );
+    let out = temp("cylinder-fitted.toml");
+    let fit = |free: &str, data: &str, extra: &[&str]| {
+        let mut args = vec![
+            "fit",
+            "--preset",
+            "circuit-cylinder",
+            "--set",
+            "run.t_end_s=1",
+            "--data",
+            data,
+            "--free",
+            free,
+        ];
+        args.extend(extra);
+        hydrodrive(&args)
+    };
+    let o = fit(
+        "lift.load_n",
+        data_path,
+        &["--json", "--out", out.to_str().expect("utf-8")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    let load = &v["fitted"]["lift.load_n"];
+    let value = load["value"].as_f64().expect("a value");
+    assert!((value / 25_000.0 - 1.0).abs() < 1e-6, "{value}");
+    let ci = load["ci95"].as_array().expect("an interval");
+    // A recording without noise: its interval is the solver's, about the fitted value.
+    assert!(
+        ci[0].as_f64() <= Some(value) && Some(value) <= ci[1].as_f64(),
+        "{ci:?}"
+    );
+    assert_eq!(load["start"].as_f64(), Some(19_620.0));
+    assert_eq!(load["unit"], "N");
+    assert!(
+        v["converged"] == true && v["rms"]["p_pa_mpa"].is_number(),
+        "{v}"
+    );
+    let header = std::fs::read_to_string(&data).expect("written");
+    let columns = header.lines().next().expect("a header").split(',').count() - 1;
+    assert!(
+        v["sigma"].as_array().is_some_and(|s| s.len() == columns),
+        "every column of the recording weighed: {}",
+        v["sigma"]
+    );
+
+    let fitted = PresetSource::find(out.to_str().expect("utf-8"))
+        .and_then(|s| s.resolve_circuit(&[]))
+        .expect("the fitted preset reads back as a circuit");
+    let mut want = PresetSource::find("circuit-cylinder")
+        .and_then(|s| s.resolve_circuit(&[("run.t_end_s".to_owned(), "1".to_owned())]))
+        .expect("ships");
+    want.set_number("lift.load_n", value, "want")
+        .expect("a key");
+    want.description = fitted.description.clone();
+    assert!(
+        fitted.description.contains("fitted to"),
+        "{}",
+        fitted.description
+    );
+    assert_eq!(
+        fitted, want,
+        "the preset with the fitted load, its own tolerance"
+    );
+    // Its run is the recording's run (at the recording's tolerance, the fitted load).
+    let rerun = hydrodrive(&[
+        "run",
+        "--preset",
+        out.to_str().expect("utf-8"),
+        "--set",
+        "run.rel_tol=1e-8",
+        "--json",
+    ]);
+    assert!(rerun.status.success(), "{}", stderr(&rerun));
+    let peak = |text: &str| -> f64 {
+        let v: serde_json::Value = serde_json::from_str(text.trim()).expect("JSON");
+        v["nodes"]
+            .as_array()
+            .and_then(|n| n.iter().find(|n| n["node"] == "pa"))
+            .and_then(|n| n["peak_mpa"].as_f64())
+            .expect("pa's peak")
+    };
+    let (a, b) = (peak(&stdout(&rerun)), peak(&truth));
+    assert!((a / b - 1.0).abs() < 1e-6, "peak pa {a} against {b} MPa");
+
+    let o = fit("lift.load_n", data_path, &[]);
+    let text = stdout(&o);
+    assert!(
+        o.status.success()
+            && text.starts_with("fit of circuit-cylinder to ")
+            && text.contains("converged")
+            && text.contains("lift.load_n")
+            && text.contains("residual RMS: p_p1_mpa"),
+        "{text}"
+    );
+
+    let bad = temp("cylinder-bad.csv");
+    std::fs::write(&bad, "t_s,x_lift_mm,x_ram_mm\n0,0,0\n").expect("written");
+    for (free, data, needle) in [
+        (
+            "lift.load_n,lift.lod_n",
+            data_path,
+            "free parameter 'lift.lod_n': not a numeric key of circuit-cylinder; the keys of lift are",
+        ),
+        (
+            "lift.load_n",
+            bad.to_str().expect("utf-8"),
+            "unknown column 'x_ram_mm'",
+        ),
+    ] {
+        let o = fit(free, data, &[]);
+        assert_eq!(o.status.code(), Some(2), "{free}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains(needle) && err.trim().lines().count() == 1,
+            "{err}"
+        );
+    }
+    for f in [&data, &out, &bad] {
+        let _ = std::fs::remove_file(f);
+    }
+}
+
 #[test]
 fn a_circuit_runs_with_its_columns_and_its_summary() {
     let path = temp("hammer.csv");
@@ -695,13 +848,13 @@ fn bad_circuits_and_what_takes_no_circuit_exit_2_with_one_line() {
             &[
                 "fit",
                 "--preset",
-                "circuit-cylinder",
+                path,
                 "--data",
                 "nothing.csv",
                 "--free",
-                "lift.load_n",
+                "hose.length_m",
             ],
-            "circuit of elements",
+            "element 'hose'",
         ),
     ];
     for (args, needle) in cases {

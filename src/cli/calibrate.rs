@@ -2,9 +2,10 @@
 //! make the model match a recording.
 
 use super::Failure;
-use hydrodrive_core::fit::{self, FitOptions, Measured};
+use hydrodrive_core::fit::{self, FitOptions, FitResult, Measured};
 use hydrodrive_core::params::{DEFAULT_PRESET, PresetSource, parse_overrides, row};
 use hydrodrive_core::sensitivity::{self, Entry};
+use hydrodrive_core::signals::Signal;
 use hydrodrive_core::summary::fixed;
 use std::io::Write;
 use std::path::PathBuf;
@@ -34,11 +35,13 @@ pub struct SensitivityArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
-    /// The recording: a CSV with `t_s` and any of the output columns (`p1_mpa`, `n2_rpm`, …), in
-    /// their units.
+    /// The recording: a CSV with `t_s` and any of the output columns (`p1_mpa`, `n2_rpm`, …; a
+    /// circuit's own, `p_<node>_mpa`, `x_<id>_mm`, …), in their units, as `run --csv` writes
+    /// them.
     #[arg(long, value_name = "PATH")]
     pub data: PathBuf,
-    /// The keys to fit, comma-separated (e.g. fluid.air_content_pct,valve.damping_n_s_per_m).
+    /// The keys to fit, comma-separated (e.g. fluid.air_content_pct,valve.damping_n_s_per_m; a
+    /// circuit's <id>.<field>, node.<name>.<field> or fluid.<field>).
     #[arg(long, value_name = "KEYS", value_delimiter = ',', required = true)]
     pub free: Vec<String>,
     /// The preset the fit starts from (name or path).
@@ -288,11 +291,86 @@ fn print_table<F, K: AsRef<str>>(
 }
 
 pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
-    let base = PresetSource::find(&args.preset)?.resolve(&parse_overrides(&args.sets)?)?;
+    let source = PresetSource::find(&args.preset)?;
+    if source.is_circuit() {
+        return circuit_fit(args, &source);
+    }
+    let base = source.resolve(&parse_overrides(&args.sets)?)?;
+    let (source_name, text) = read_recording(args)?;
+    let data = Measured::parse(&text, &source_name).map_err(|e| Failure::Input(e.to_string()))?;
+    let opts = fit_options(args)?;
+    let started = std::time::Instant::now();
+    let result =
+        fit::fit(&base, &data, &opts, &|_| {}, &AtomicBool::new(false)).map_err(fit_failure)?;
+    let wall = started.elapsed().as_secs_f64();
+    let mut fitted = result.params.clone();
+    fitted.run.rel_tol = base.run.rel_tol;
+    fitted.description = format!("{} — fitted to {source_name}", base.description);
+    let shown = FitShown {
+        preset: &base.name,
+        source_name: &source_name,
+        samples: data.t_s.len(),
+        column_unit: &|c| Signal::by_column(c).map_or("", Signal::unit),
+    };
+    report_fit(&result, &shown, args, wall, &fitted.to_toml())
+}
+
+/// `fit` of a circuit of elements: its elements', nodes' and fluid's keys to a recording of
+/// its own columns.
+fn circuit_fit(args: &FitArgs, source: &PresetSource) -> Result<ExitCode, Failure> {
+    use hydrodrive_core::circuit::Circuit;
+    let base = source.resolve_circuit(&parse_overrides(&args.sets)?)?;
+    let circuit = Circuit::build(&base, &source.label)?;
+    let (source_name, text) = read_recording(args)?;
+    let data = Measured::parse_circuit(&text, &source_name, &circuit)
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let opts = fit_options(args)?;
+    let started = std::time::Instant::now();
+    let result = fit::fit_circuit(
+        &base,
+        &source.label,
+        &data,
+        &opts,
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .map_err(fit_failure)?;
+    let wall = started.elapsed().as_secs_f64();
+    let mut fitted = result.params.clone();
+    fitted
+        .set_number("run.rel_tol", base.run_value("rel_tol"), &source.label)
+        .map_err(|e| Failure::Run(e.to_string()))?;
+    fitted.description = format!("{} — fitted to {source_name}", base.description);
+    let units: Vec<(String, &'static str)> = data
+        .columns
+        .iter()
+        .map(|(c, _)| (c.name.clone(), c.quantity.unit()))
+        .collect();
+    let shown = FitShown {
+        preset: &base.name,
+        source_name: &source_name,
+        samples: data.t_s.len(),
+        column_unit: &|c| {
+            units
+                .iter()
+                .find(|(name, _)| name == c)
+                .map_or("", |(_, u)| u)
+        },
+    };
+    report_fit(&result, &shown, args, wall, &fitted.to_toml())
+}
+
+/// The recording's name (its path) and text; a file that cannot be read is refused.
+fn read_recording(args: &FitArgs) -> Result<(String, String), Failure> {
     let source_name = args.data.display().to_string();
     let text = std::fs::read_to_string(&args.data)
         .map_err(|e| Failure::Input(format!("{source_name}: cannot read the file: {e}")))?;
-    let data = Measured::parse(&text, &source_name).map_err(|e| Failure::Input(e.to_string()))?;
+    Ok((source_name, text))
+}
+
+/// The fit's keys, noise levels and run limit from the arguments; `--out` checked writable
+/// before anything runs.
+fn fit_options(args: &FitArgs) -> Result<FitOptions, Failure> {
     let mut sigma = Vec::new();
     for s in &args.sigma {
         let bad = |why: &str| Failure::Input(format!("--sigma '{s}': {why}"));
@@ -308,33 +386,57 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
     if let Some(path) = &args.out {
         crate::record::check_writable(path).map_err(|e| Failure::Input(e.to_string()))?;
     }
-    let opts = FitOptions {
+    Ok(FitOptions {
         free: args.free.iter().map(|k| k.trim().to_owned()).collect(),
         sigma,
         max_solves: args.max_runs.map(|n| n as usize),
-    };
-    let started = std::time::Instant::now();
-    let result =
-        fit::fit(&base, &data, &opts, &|_| {}, &AtomicBool::new(false)).map_err(|e| match e {
-            fit::FitError::Start(_) | fit::FitError::Cancelled { .. } => {
-                Failure::Run(e.to_string())
-            }
-            _ => Failure::Input(e.to_string()),
-        })?;
-    let wall = started.elapsed().as_secs_f64();
-    let mut fitted = result.params.clone();
-    fitted.run.rel_tol = base.run.rel_tol;
-    fitted.description = format!("{} — fitted to {source_name}", base.description);
+    })
+}
+
+/// A fit's error as the exit status it earns: a run that fails 1, what was asked 2.
+fn fit_failure(e: fit::FitError) -> Failure {
+    match e {
+        fit::FitError::Start(_) | fit::FitError::Cancelled { .. } => Failure::Run(e.to_string()),
+        _ => Failure::Input(e.to_string()),
+    }
+}
+
+/// What a fit's report names: the preset, the recording, and each column's unit.
+struct FitShown<'a> {
+    preset: &'a str,
+    source_name: &'a str,
+    samples: usize,
+    column_unit: &'a dyn Fn(&str) -> &'a str,
+}
+
+/// A value with its unit symbol, as the fit's table shows it.
+fn with_symbol(x: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        significant(x)
+    } else {
+        format!("{} {unit}", significant(x))
+    }
+}
+
+/// Prints a fit's result, as text or as one JSON object, the drive's and a circuit's alike;
+/// writes the fitted preset's `toml` to `--out`; exit 0 when it converged, else 1.
+fn report_fit<P, K: AsRef<str> + serde::Serialize>(
+    result: &FitResult<P, K>,
+    shown: &FitShown<'_>,
+    args: &FitArgs,
+    wall: f64,
+    toml: &str,
+) -> Result<ExitCode, Failure> {
     if args.json {
         let values: serde_json::Map<String, serde_json::Value> = result
             .fitted
             .iter()
-            .map(|f| (f.key.to_owned(), serde_json::json!({"value": f.value, "ci95": f.ci95, "unit": f.unit, "start": f.start})))
+            .map(|f| (f.key.as_ref().to_owned(), serde_json::json!({"value": f.value, "ci95": f.ci95, "unit": f.unit, "start": f.start})))
             .collect();
         let rms: serde_json::Map<String, serde_json::Value> = result
             .rms
             .iter()
-            .map(|(c, v)| ((*c).to_owned(), serde_json::json!(v)))
+            .map(|(c, v)| (c.as_ref().to_owned(), serde_json::json!(v)))
             .collect();
         let doc = serde_json::json!({
             "fitted": values,
@@ -347,11 +449,12 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
         });
         outln!("{doc}");
     } else {
-        let columns: Vec<&str> = data.columns.iter().map(|(s, _)| s.column_name()).collect();
+        let columns: Vec<&str> = result.weights.iter().map(|w| w.column.as_ref()).collect();
         outln!(
-            "fit of {} to {source_name} ({} samples of {}): {} after {} runs ({:.2} s)",
-            base.name,
-            data.t_s.len(),
+            "fit of {} to {} ({} samples of {}): {} after {} runs ({:.2} s)",
+            shown.preset,
+            shown.source_name,
+            shown.samples,
             columns.join(", "),
             if result.converged {
                 "converged"
@@ -364,24 +467,28 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
         for f in &result.fitted {
             outln!(
                 "  {:<34} {:>14}   95 % [{}, {}]   (start {})",
-                f.key,
-                with_unit(f.key, f.value),
+                f.key.as_ref(),
+                with_symbol(f.value, f.unit),
                 significant(f.ci95[0]),
                 significant(f.ci95[1]),
-                with_unit(f.key, f.start)
+                with_symbol(f.start, f.unit)
             );
         }
         if result.fitted.len() > 1 && !result.correlation.is_empty() {
             outln!("correlation of the free parameters:");
             for (i, r) in result.correlation.iter().enumerate() {
                 let cells: Vec<String> = r.iter().map(|c| format!("{c:>6.2}")).collect();
-                outln!("  {:<34} {}", result.fitted[i].key, cells.join(" "));
+                outln!(
+                    "  {:<34} {}",
+                    result.fitted[i].key.as_ref(),
+                    cells.join(" ")
+                );
             }
             for (a, b, r) in &result.confounded {
                 outln!(
                     "  ! {} and {} cannot be told apart by this recording (r = {r:.3}): fix one, or record more",
-                    result.fitted[*a].key,
-                    result.fitted[*b].key
+                    result.fitted[*a].key.as_ref(),
+                    result.fitted[*b].key.as_ref()
                 );
             }
         }
@@ -390,9 +497,10 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
             .iter()
             .zip(&result.weights)
             .map(|((c, v), w)| {
-                let unit = hydrodrive_core::signals::Signal::by_column(c).map_or("", |s| s.unit());
+                let unit = (shown.column_unit)(c.as_ref());
                 format!(
-                    "{c} {} {unit} (σ {} {unit}, {})",
+                    "{} {} {unit} (σ {} {unit}, {})",
+                    c.as_ref(),
                     significant(*v),
                     significant(w.sigma),
                     if w.estimated { "estimated" } else { "given" }
@@ -408,7 +516,7 @@ pub(super) fn fit(args: &FitArgs) -> Result<ExitCode, Failure> {
         }
     }
     if let Some(path) = &args.out {
-        crate::record::write_atomically(path, |w| w.write_all(fitted.to_toml().as_bytes()))
+        crate::record::write_atomically(path, |w| w.write_all(toml.as_bytes()))
             .map_err(|e| Failure::Run(e.to_string()))?;
         eprintln!("wrote the fitted preset to {}", path.display());
     }
