@@ -1369,15 +1369,25 @@ fn a_circuits_sweep_runs_in_the_background_and_each_point_is_the_direct_run() {
 }
 
 #[test]
-fn a_circuits_sensitivity_table_is_made_in_the_background_and_ranks_its_parameters() {
+fn a_circuits_sensitivity_table_ranks_any_figure_and_each_value_is_two_direct_runs() {
     use hydrodrive_core::circuit::Circuit;
+    use hydrodrive_core::circuit::figures::CircuitFigure;
     use hydrodrive_core::circuit::sim::{CircuitSimulation, CircuitSummary};
+    use hydrodrive_core::sensitivity::{RELATIVE_STEP, SENSITIVITY_REL_TOL, circuit_parameters};
     let mut h = harness_of_size("paper-160-ideal", RunMode::Transient, [1100.0, 700.0]);
     open_circuit(&mut h, "circuit-cylinder");
     h.get_by_label("Sensitivity").click();
     h.run_steps(2);
     h.get_by_label("Make the table").click();
     h.run_steps(1);
+    assert!(
+        h.state_mut()
+            .circuit_mut()
+            .expect("open")
+            .sensitivity
+            .running(),
+        "in the background"
+    );
     for _ in 0..1500 {
         if !h
             .state_mut()
@@ -1392,45 +1402,130 @@ fn a_circuits_sensitivity_table_is_made_in_the_background_and_ranks_its_paramete
         h.run_steps(1);
     }
     h.run_steps(2);
-    let panel = &h.state().circuit().expect("open").sensitivity;
-    assert!(panel.error.is_none(), "{:?}", panel.error);
-    let (table, _) = panel.table.as_ref().expect("made");
-    // The pa node's peak (the relief valve's setting against the end stop): S to the relief
-    // valve's preload against a central difference of two direct runs (±1 %).
-    let f = table
-        .figures
-        .iter()
-        .find(|f| f.figure.key() == "peak_pa_mpa")
-        .expect("pa's peak");
-    let s = f
-        .entries
-        .iter()
-        .find(|e| e.key == "relief.preload_mm")
-        .and_then(|e| e.value)
-        .expect("S to the preload");
-    let peak = |x: f64| {
+    let shipped = PresetSource::find("circuit-cylinder")
+        .and_then(|s| s.resolve_circuit(&[]))
+        .expect("ships");
+    {
+        let panel = &h.state().circuit().expect("open").sensitivity;
+        assert!(panel.error.is_none(), "{:?}", panel.error);
+        let (table, _) = panel.table.as_ref().expect("made");
+        // Every figure of the circuit, all from one pair of runs per parameter.
+        let all = CircuitFigure::all(&Circuit::build(&shipped, "test").expect("builds"));
+        assert_eq!(table.figures.len(), all.len());
+        assert_eq!(table.solves, 1 + 2 * circuit_parameters(&shipped).len());
+    }
+    // Rank by the energy the relief valve turns to heat (against the end stop), and show the
+    // lift's force at the end beside it: picked in the view, no new runs.
+    h.get_by_role_and_label(egui::accesskit::Role::ComboBox, "rank by")
+        .click();
+    h.run_steps(2);
+    h.get_by_label("energy taken by relief [kJ]").scroll_to_me();
+    h.run_steps(3);
+    h.get_by_label("energy taken by relief [kJ]").click();
+    h.run_steps(2);
+    h.get_by_label_contains("figures shown").click();
+    h.run_steps(2);
+    h.get_by_label("f_lift_kn at the end [kN]").scroll_to_me();
+    h.run_steps(3);
+    h.get_by_label("f_lift_kn at the end [kN]").click();
+    h.run_steps(2);
+    for node in ["p1", "pb"] {
+        let peak = format!("peak pressure of node {node} [MPa]");
+        h.get_by_label(&peak).scroll_to_me();
+        h.run_steps(3);
+        h.get_by_label(&peak).click();
+        h.run_steps(2);
+    }
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(!h.state().circuit().expect("open").sensitivity.running());
+    let (energy, force) = {
+        let panel = &h.state().circuit().expect("open").sensitivity;
+        assert_eq!(panel.rank_by, "energy_relief_kj");
+        assert_eq!(
+            panel.columns.as_deref(),
+            Some(&["peak_pa_mpa".to_owned(), "end_f_lift_kn".to_owned()][..]),
+            "the figures shown beside it"
+        );
+        let (table, _) = panel.table.as_ref().expect("made");
+        let of = |key: &str| {
+            table
+                .figures
+                .iter()
+                .find(|f| f.figure.key() == key)
+                .unwrap_or_else(|| panic!("no {key}"))
+                .clone()
+        };
+        (of("energy_relief_kj"), of("end_f_lift_kn"))
+    };
+    h.get_by_label("energy_relief_kj");
+    h.get_by_label("end_f_lift_kn");
+    // The rows in the ranked figure's order, by |S|: the first two drawn one above the other.
+    let (first, second) = (&energy.entries[0], &energy.entries[1]);
+    assert!(first.value.expect("S").abs() >= second.value.expect("S").abs());
+    assert!(
+        h.get_by_label(&first.key).rect().top() < h.get_by_label(&second.key).rect().top(),
+        "{} ranks above {}",
+        first.key,
+        second.key
+    );
+    h.get_by_label("F = 7.156 kJ");
+    // Each S is the central difference of two runs made here, at the key ± the table's step
+    // and its tolerance, each figure read from the run's summary as `hydrodrive run` makes it.
+    let run = |key: &str, x: f64| -> CircuitSummary {
         let p = PresetSource::find("circuit-cylinder")
             .and_then(|src| {
                 src.resolve_circuit(&[
-                    ("relief.preload_mm".to_owned(), format!("{x}")),
-                    ("run.rel_tol".to_owned(), "1e-8".to_owned()),
+                    (key.to_owned(), format!("{x}")),
+                    ("run.rel_tol".to_owned(), format!("{SENSITIVITY_REL_TOL}")),
                 ])
             })
             .expect("resolves");
-        let sim =
-            CircuitSimulation::run(Circuit::build(&p, "direct").expect("builds")).expect("runs");
-        CircuitSummary::of(&sim)
-            .nodes
-            .iter()
-            .find(|n| n.node == "pa")
-            .expect("pa")
-            .peak_mpa
+        CircuitSummary::of(
+            &CircuitSimulation::run(Circuit::build(&p, "direct").expect("builds")).expect("runs"),
+        )
     };
-    let x0 = 2.1;
-    let direct = (peak(x0 * 1.01) - peak(x0 * 0.99)) / (0.02 * x0) * x0 / peak(x0);
-    assert!(
-        (s - direct).abs() < 0.02 * direct.abs().max(0.1),
-        "S {s} against {direct}"
+    let relief_kj = |s: &CircuitSummary| {
+        s.energy
+            .iter()
+            .find(|e| e.element == "relief")
+            .expect("relief")
+            .kj
+    };
+    let lift_kn = |s: &CircuitSummary| {
+        s.end
+            .iter()
+            .find(|e| e.column == "f_lift_kn")
+            .expect("f_lift_kn")
+            .value
+    };
+    let x = shipped.value(&first.key).expect("a numeric key");
+    let step = RELATIVE_STEP * x.abs();
+    let (up, centre, down) = (
+        run(&first.key, x + step),
+        run(&first.key, x),
+        run(&first.key, x - step),
     );
-    h.get_by_label_contains("relief.preload_mm");
+    for (figure, read) in [
+        (&energy, &relief_kj as &dyn Fn(&CircuitSummary) -> f64),
+        (&force, &lift_kn),
+    ] {
+        let direct = x / read(&centre) * (read(&up) - read(&down)) / (2.0 * step);
+        let e = figure
+            .entries
+            .iter()
+            .find(|e| e.key == first.key)
+            .expect("an entry");
+        assert!(!e.per_unit && !e.one_sided, "{e:?}");
+        let s = e.value.expect("S");
+        assert!(
+            (s - direct).abs() <= 1e-6 * direct.abs().max(1e-3),
+            "{}: S to {} {s}, two direct runs {direct}",
+            figure.figure.key(),
+            first.key
+        );
+        // The base value the view shows is the direct run's.
+        assert_eq!(figure.value, Some(read(&centre)));
+    }
+    snapshot(&mut h, "circuit_sensitivity_view");
 }

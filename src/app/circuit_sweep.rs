@@ -192,7 +192,9 @@ impl CircuitSweep {
                 self.start(base);
             }
             if let Some((done, total)) = progress {
+                super::job::busy(ui);
                 ui.label(format!("{done} of {total} runs"));
+                super::job::repaint_while_running(ui.ctx(), std::time::Duration::from_millis(50));
             }
         });
         if let Some(e) = &self.error {

@@ -258,8 +258,7 @@ pub struct CircuitPanel {
     fresh: bool,
     /// The Sweep view's setup, job and result.
     pub sweep: super::circuit_sweep::CircuitSweep,
-    /// The Sensitivity view's table (desktop only).
-    #[cfg(not(target_arch = "wasm32"))]
+    /// The Sensitivity view's table.
     pub sensitivity: super::circuit_sensitivity::CircuitSensitivityPanel,
 }
 
@@ -283,7 +282,6 @@ impl CircuitPanel {
             worker,
             fresh: true,
             sweep,
-            #[cfg(not(target_arch = "wasm32"))]
             sensitivity: super::circuit_sensitivity::CircuitSensitivityPanel::default(),
         };
         me.apply(me.preset.clone());

@@ -18,7 +18,6 @@ pub mod browser_files;
 pub mod calibrate;
 pub mod canvas;
 pub mod circuit_schematic;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod circuit_sensitivity;
 pub mod circuit_sweep;
 pub mod circuit_view;
@@ -64,10 +63,6 @@ const STREAM_SETTLE: Duration = Duration::from_millis(300);
 pub const NO_RERUN_IN_BROWSER: &str = "Not in a browser: the Rerun SDK does not log from a browser. Stream from the desktop explorer, or write a recording with `hydrodrive run --rrd`.";
 /// Why a circuit has no Live mode in the explorer.
 const CIRCUIT_TRANSIENT_ONLY: &str = "A circuit of elements runs as a transient from t = 0 here; `hydrodrive run --change T:KEY=VALUE` changes a value in the middle of its run.";
-
-/// Why a circuit has no Sensitivity view in a browser.
-#[cfg(target_arch = "wasm32")]
-const CIRCUIT_SENSITIVITY_NOT_HERE: &str = "Not in a browser for a circuit: its table is some seventy runs made in one go, which the page would wait for whole. The desktop explorer makes it in the background, and so does `hydrodrive sensitivity --preset CIRCUIT`.";
 
 /// Simulated time the web page's inline engine advances in its first frame at 1× [s]; then
 /// the time since the last frame (`web.rs`).
@@ -620,6 +615,9 @@ impl ExplorerApp {
                 probe::number("circuit.first_node_peak_mpa", n.peak_mpa);
             }
         }
+        if let Some(c) = &self.circuits.open {
+            c.sensitivity.probe();
+        }
         probe::text("run_mode", || format!("{:?}", self.run_mode));
         probe::number("pins", self.pins.len() as f64);
         probe::number("trace.samples", self.trace.len() as f64);
@@ -966,12 +964,9 @@ impl ExplorerApp {
                 .on_hover_text("The spectrum of a node's pressure from a chosen instant (the run's second half to start with) to its end");
             ui.selectable_value(&mut self.view, views::View::Sweep, "Sweep")
                 .on_hover_text("Vary one of the circuit's keys over a range, in the background, and draw a figure against it");
-            #[cfg(not(target_arch = "wasm32"))]
-            ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
-                .on_hover_text("Which parameter matters: each node's peak pressure's sensitivity to every parameter of the circuit");
-            #[cfg(target_arch = "wasm32")]
-            ui.add_enabled(false, egui::Button::new("Sensitivity"))
-                .on_disabled_hover_text(CIRCUIT_SENSITIVITY_NOT_HERE);
+            let sensitivity = ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
+                .on_hover_text("Which parameter matters: every key figure's sensitivity to every parameter of the circuit, in one table made in the background");
+            probe::widget(ui.ctx(), || "button:Sensitivity".to_owned(), sensitivity.rect);
             ui.separator();
             let pin = ui.button("Pin").on_hover_text("Keep the current run on the plots for comparison (with other runs of this circuit, or another circuit's on the signals they share)");
             probe::widget(ui.ctx(), || "button:Pin".to_owned(), pin.rect);
@@ -1337,7 +1332,6 @@ impl ExplorerApp {
                         let base = c.preset.clone();
                         c.sweep.ui(ui, &base);
                     }
-                    #[cfg(not(target_arch = "wasm32"))]
                     views::View::Sensitivity => {
                         let base = c.preset.clone();
                         c.sensitivity.ui(ui, &base);

@@ -13,7 +13,9 @@
 //  4. files: a preset opened through the browser's file picker, Save as… and Save CSV… as
 //     downloads (the CSV has the run's samples);
 //  5. the fit runs to convergence on the shipped recording, opened through the file picker,
-//     and the Sensitivity view makes its table, neither holding the page for more than
+//     the Sensitivity view makes its table, and a circuit's Sensitivity view its table of
+//     every figure (the first-ranked parameter's S on each figure shown the desktop's,
+//     `hydrodrive sensitivity --preset … --json`), none holding the page for more than
 //     MAX_STALL_MS at a time (the page's own requestAnimationFrame timestamps);
 //  6. the frame rate while a knob is dragged in Transient with three pins, over FPS_SECONDS.
 //
@@ -67,6 +69,9 @@ const FIT_TIMEOUT_MS = 600000;
 /** Peak p1 of the page against the desktop's for the same knob value: the same solver, the
  * same parameters, another compiler and floating-point library (wasm's libm) [relative]. */
 const PEAK_AGREEMENT = 1e-6;
+/** A circuit's S in the page against the desktop's: a difference of two runs over a step of
+ * 0.1 %, so the runs' last bits count a thousandfold [relative]. */
+const SENSITIVITY_AGREEMENT = 1e-4;
 /** The fewest frames a second the page may draw while a knob is dragged (the aim is 30). */
 const MIN_DRAG_FPS = 8;
 
@@ -291,6 +296,82 @@ try {
     `the sensitivity table held the page for ${tableFrames.longest.toFixed(0)} ms`,
   );
   await click("button:Traces");
+
+  // 5c. A circuit's Sensitivity table, made in slices too: every figure of the cylinder from
+  // the same runs (two a parameter, each run a few of the solver's steps at a time).
+  const sensitive = "circuit-cylinder";
+  await choosePreset(sensitive, "circuit");
+  await settled((p) => p.values["circuit.preset"] === sensitive);
+  await click("button:Sensitivity");
+  await waitProbe((p) => p.widgets["button:Make the table"]);
+  await startFrameClock();
+  const circuitTableStarted = Date.now();
+  await click("button:Make the table");
+  // It starts (a missed click would leave no job, and the wait below would be long).
+  await waitProbe(
+    (p) => p.values["circuit.sensitivity.running"] === 1 || p.values["circuit.sensitivity.figures"] !== undefined,
+    10000,
+  );
+  const circuitTable = await waitProbe(
+    (p) =>
+      p.values["circuit.sensitivity.running"] === 0 &&
+      (p.values["circuit.sensitivity.figures"] !== undefined || p.values["circuit.sensitivity.error"]),
+    FIT_TIMEOUT_MS,
+  );
+  const circuitFrames = await stopFrameClock();
+  const v = circuitTable.values;
+  const shownS = Object.keys(v)
+    .filter((k) => k.startsWith("circuit.sensitivity.s:"))
+    .map((k) => [k.slice("circuit.sensitivity.s:".length), v[k]]);
+  result.circuit_sensitivity = {
+    preset: sensitive,
+    seconds: (Date.now() - circuitTableStarted) / 1000,
+    figures: v["circuit.sensitivity.figures"],
+    rows: v["circuit.sensitivity.rows"],
+    solves: v["circuit.sensitivity.solves"],
+    ranked_by: v["circuit.sensitivity.ranked_by"],
+    top_key: v["circuit.sensitivity.top_key"],
+    s: Object.fromEntries(shownS),
+    error: v["circuit.sensitivity.error"],
+    page_frames: circuitFrames.count,
+    longest_frame_gap_ms: Number(circuitFrames.longest.toFixed(1)),
+  };
+  check(
+    v["circuit.sensitivity.figures"] > 0 && v["circuit.sensitivity.rows"] > 0 && shownS.length > 0,
+    `the circuit's sensitivity table is empty (${v["circuit.sensitivity.error"] ?? "no error"})`,
+  );
+  check(
+    circuitFrames.longest <= MAX_STALL_MS,
+    `the circuit's sensitivity table held the page for ${circuitFrames.longest.toFixed(0)} ms`,
+  );
+  if (cli && shownS.length > 0) {
+    const desktop = JSON.parse(
+      execFileSync(cli, [
+        "sensitivity",
+        "--preset",
+        sensitive,
+        "--figure",
+        shownS.map(([f]) => f).join(","),
+        "--json",
+      ]).toString(),
+    );
+    let worst = 0;
+    for (const [figure, s] of shownS) {
+      const there = desktop.sensitivity[figure]?.[result.circuit_sensitivity.top_key];
+      const off = Math.abs(s - there) / Math.abs(there);
+      worst = Math.max(worst, Number.isFinite(off) ? off : Infinity);
+      check(
+        off <= SENSITIVITY_AGREEMENT,
+        `${sensitive}: S of ${figure} to ${result.circuit_sensitivity.top_key} ${s}, the desktop's ${there}`,
+      );
+    }
+    result.circuit_sensitivity.desktop_solves = desktop.solves;
+    result.circuit_sensitivity.worst_relative_difference = worst;
+    check(desktop.solves === v["circuit.sensitivity.solves"], "the page made another number of runs than the desktop");
+  }
+  await click("button:Traces");
+  await choosePreset("paper-160-ideal");
+  await settled((p) => p.values["summary.preset"] === "paper-160-ideal");
 
   // 6. The frame rate while a knob is dragged in Transient with three pins.
   if (fpsSeconds > 0) {

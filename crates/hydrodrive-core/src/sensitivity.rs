@@ -431,17 +431,56 @@ pub fn circuit_parameters(preset: &CircuitPreset) -> Vec<String> {
         .collect()
 }
 
+/// How a circuit's sensitivity table makes a run's summary: the circuit built and run to its
+/// end, or a stand-in as [`SummaryFn`] is for the drive's (the web page's table, sliced across
+/// frames). The same answer for the same preset every time; a run it does not make is
+/// [`SensitivityError::Cancelled`].
+pub type CircuitSummaryFn<'a> =
+    dyn Fn(&CircuitPreset) -> Result<CircuitSummary, SensitivityError> + Sync + 'a;
+
+/// The summary of a circuit's whole run, as `hydrodrive run` makes it; `label` names the
+/// circuit in errors.
+pub fn circuit_summary(
+    preset: &CircuitPreset,
+    label: &str,
+) -> Result<CircuitSummary, CircuitError> {
+    let circuit = Circuit::build(preset, label)?;
+    Ok(CircuitSummary::of(&CircuitSimulation::run(circuit)?))
+}
+
 /// The sensitivity table of a circuit `base` (its runs at [`SENSITIVITY_REL_TOL`]) of the
 /// `figures` to the `keys` ([`circuit_parameters`], or some of them), on all cores, as
 /// [`compute_rows_with`] makes the drive's: the same steps, one-sided differences at a range's
-/// bound, per-unit derivatives at 0. A perturbed value the circuit refuses (its range, or a
-/// rule between values) or a perturbed run that fails leaves that side out. `label` names the
-/// circuit in errors; `progress` and `cancel` as for the drive.
+/// bound, per-unit derivatives at 0. Every figure comes from the same runs: the base run and two
+/// per key, however many figures are asked. A perturbed value the circuit refuses (its range,
+/// or a rule between values) or a perturbed run that fails leaves that side out. `label` names
+/// the circuit in errors; `progress` and `cancel` as for the drive.
 pub fn compute_circuit(
     base: &CircuitPreset,
     label: &str,
     keys: &[String],
     figures: Vec<CircuitFigure>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<CircuitSensitivity, SensitivityError> {
+    compute_circuit_with(
+        base,
+        label,
+        keys,
+        figures,
+        &|p| Ok(circuit_summary(p, label)?),
+        progress,
+        cancel,
+    )
+}
+
+/// [`compute_circuit`] with each run's summary made by `summary` (see [`CircuitSummaryFn`]).
+pub fn compute_circuit_with(
+    base: &CircuitPreset,
+    label: &str,
+    keys: &[String],
+    figures: Vec<CircuitFigure>,
+    summary: &CircuitSummaryFn<'_>,
     progress: &(dyn Fn(usize, usize) + Sync),
     cancel: &AtomicBool,
 ) -> Result<CircuitSensitivity, SensitivityError> {
@@ -467,19 +506,15 @@ pub fn compute_circuit(
             per_unit,
         });
     }
-    let run = |preset: &CircuitPreset| -> Result<CircuitSummary, CircuitError> {
-        let circuit = Circuit::build(preset, label)?;
-        Ok(CircuitSummary::of(&CircuitSimulation::run(circuit)?))
-    };
     let total = 1 + 2 * params.len();
     let done = AtomicUsize::new(0);
     let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-    let centre = run(&tight)?;
+    let centre = summary(&tight)?;
     tick();
     let side = |i: usize, xs: f64| -> Option<CircuitSummary> {
         let mut p = tight.clone();
         p.set_number(&params[i].key, xs, label).ok()?;
-        run(&p).ok()
+        summary(&p).ok()
     };
     let figures = differences(
         &params,

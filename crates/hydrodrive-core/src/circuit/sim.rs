@@ -28,7 +28,7 @@ macro_rules! with_sized {
 }
 
 /// Why a circuit's run could not go on.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, thiserror::Error)]
 pub enum CircuitError {
     /// The circuit's preset or a value set in it failed validation.
     #[error(transparent)]
@@ -431,39 +431,61 @@ impl CircuitSimulation {
         let horizon = horizon_s.max(t_s);
         let tol = self.interval_s * 1e-6;
         while self.t_s() < t_s - tol {
-            with_sized!(&mut self.integ, i => {
-                let before = i.integ.mode();
-                let seg = i.step(&self.circuit, horizon)?;
-                if !self.keep_trace {
-                    continue;
-                }
-                let after = i.integ.mode();
-                let t_now = i.integ.t();
-                Self::book(
-                    &self.circuit,
-                    &mut Books {
-                        trace: &mut self.trace,
-                        peaks: &mut self.peaks,
-                        row: &mut self.row,
-                        samples: &mut self.samples,
-                        energy_j: &mut self.energy_j,
-                        last_power: &mut self.last_power,
-                        volumes: &mut self.volumes,
-                    },
-                    self.interval_s,
-                    &seg,
-                );
-                for (k, e) in self.circuit.elements.iter().enumerate() {
-                    if before.0[k] != after.0[k] {
-                        self.changes.push(ModeChange {
-                            t_s: t_now,
-                            element: k,
-                            what: e.model.mode_name(after.0[k]),
-                        });
-                    }
-                }
-            });
+            self.one_step(horizon)?;
         }
+        Ok(())
+    }
+
+    /// Takes up to `steps` more of the solver's steps towards `run.t_end_s`, each aimed at it
+    /// as [`Self::run_to_end`] aims them, so that a run made in calls of this is that run, to the
+    /// bit (a caller can spread one run over several calls: the web page's tables); whether the
+    /// run has reached its end.
+    pub fn run_steps(&mut self, steps: usize) -> Result<bool, CircuitError> {
+        let end = self.circuit.preset.run_value("t_end_s");
+        let tol = self.interval_s * 1e-6;
+        for _ in 0..steps {
+            if self.t_s() >= end - tol {
+                break;
+            }
+            self.one_step(end)?;
+        }
+        Ok(self.t_s() >= end - tol)
+    }
+
+    /// One of the solver's steps aimed at `horizon`, sampled and booked.
+    fn one_step(&mut self, horizon: f64) -> Result<(), CircuitError> {
+        with_sized!(&mut self.integ, i => {
+            let before = i.integ.mode();
+            let seg = i.step(&self.circuit, horizon)?;
+            if !self.keep_trace {
+                return Ok(());
+            }
+            let after = i.integ.mode();
+            let t_now = i.integ.t();
+            Self::book(
+                &self.circuit,
+                &mut Books {
+                    trace: &mut self.trace,
+                    peaks: &mut self.peaks,
+                    row: &mut self.row,
+                    samples: &mut self.samples,
+                    energy_j: &mut self.energy_j,
+                    last_power: &mut self.last_power,
+                    volumes: &mut self.volumes,
+                },
+                self.interval_s,
+                &seg,
+            );
+            for (k, e) in self.circuit.elements.iter().enumerate() {
+                if before.0[k] != after.0[k] {
+                    self.changes.push(ModeChange {
+                        t_s: t_now,
+                        element: k,
+                        what: e.model.mode_name(after.0[k]),
+                    });
+                }
+            }
+        });
         Ok(())
     }
 

@@ -158,3 +158,25 @@ fn a_change_at_an_instant_passed_is_made_as_if_stepped_to_it() {
         "a run that keeps its trace cannot go back"
     );
 }
+
+/// A run made a few of the solver's steps at a time (`run_steps`, as the web page's tables
+/// make it between frames) is the whole run, bit for bit: its trace, peaks, mode changes,
+/// energy and steps.
+#[test]
+fn a_run_made_in_steps_is_the_whole_run() {
+    for name in ["circuit-cylinder", "circuit-water-hammer"] {
+        let whole = CircuitSimulation::run(shipped_circuit(name, &[])).expect("runs");
+        let mut stepped = CircuitSimulation::new(shipped_circuit(name, &[])).expect("starts");
+        let mut calls = 1;
+        while !stepped.run_steps(7).expect("runs") {
+            calls += 1;
+        }
+        assert!(stepped.run_steps(7).expect("at its end"), "{name}");
+        assert_eq!(stepped.trace(), whole.trace(), "{name}");
+        assert_eq!(stepped.peaks(), whole.peaks(), "{name}");
+        assert_eq!(stepped.mode_changes(), whole.mode_changes(), "{name}");
+        assert_eq!(stepped.energy_j(), whole.energy_j(), "{name}");
+        assert_eq!(stepped.stats().steps, whole.stats().steps, "{name}");
+        assert_eq!(calls, whole.stats().steps.div_ceil(7) as usize, "{name}");
+    }
+}
