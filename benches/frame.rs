@@ -150,7 +150,11 @@ fn explorer_frame(c: &mut Criterion) {
         "transient, three pins, a sweep as the explorer's job",
         |b| b.iter(|| frame(&ctx, &mut transient)),
     );
-    rate(&runs_made, since, "as the explorer's job, beside back-to-back frames");
+    rate(
+        &runs_made,
+        since,
+        "as the explorer's job, beside back-to-back frames",
+    );
     stop.store(true, Ordering::Relaxed);
     let _ = job.join();
     group.finish();
