@@ -14,12 +14,13 @@ use super::schematic::{PRESSURE_SCALE_MPA, pressure_colour};
 use eframe::egui::{
     self, Align2, Color32, FontId, Pos2, Rect, Shape, Stroke, StrokeKind, pos2, vec2,
 };
-use hydrodrive_core::circuit::Circuit;
 use hydrodrive_core::circuit::layout::{
     self, CIRCLE_R, CYL_HALF_W, Layout, Place, Point, SIDE_X, SIDE_Y, Side, VALVE_HALF_W,
     VALVE_MID_Y,
 };
+use hydrodrive_core::circuit::preset::ElementSpec;
 use hydrodrive_core::circuit::sim::CircuitTrace;
+use hydrodrive_core::circuit::{Circuit, Placed};
 use hydrodrive_core::model::element::Kind;
 
 /// The flow of a full-size arrow [l/min]; arrows grow with the square root of the flow, so
@@ -58,162 +59,36 @@ pub fn circuit_schematic_ui(
     };
     let row = row.min(trace.t_s.len().saturating_sub(1));
     let values = Values { trace, row };
-    let ink = visuals.text_color();
     let d = Draw {
         painter: &painter,
         map: &map,
-        ink,
+        ink: visuals.text_color(),
         dim: visuals.weak_text_color(),
         paper: visuals.extreme_bg_color,
         w: (0.022 * map.s).clamp(2.0, 5.0),
         font: FontId::proportional((0.085 * map.s).clamp(10.0, 13.0)),
     };
-    let node_colour = |k: usize| {
-        circuit
-            .nodes
-            .get(k)
-            .and_then(|n| values.get(&format!("p_{}_mpa", n.name)))
-            .map_or(d.dim, |pa| pressure_colour(pa * 1e-6))
+    let colours = Colours {
+        circuit,
+        values: &values,
+        dim: d.dim,
     };
-    let tank_colour = pressure_colour(0.0);
-    // Wires under the symbols, leads with them.
-    for w in &l.wires {
-        let c = node_colour(w.node);
-        for line in &w.polylines {
-            d.polyline(line, c, d.w);
-        }
-        for j in &w.junctions {
-            painter.circle_filled(map.px(*j), d.w * 1.4, c);
-        }
-    }
-    for place in &l.places {
-        for port in &place.ports {
-            let c = port.node.map_or(tank_colour, node_colour);
-            let w = if port.node.is_some() { d.w } else { d.w * 0.7 };
-            d.polyline(&port.lead, c, w);
-            if port.side == Side::Bottom {
-                d.tank(port.anchor());
-            }
-        }
-    }
+    wires_and_leads(&d, &l, &colours);
     for (i, (place, e)) in l.places.iter().zip(&circuit.elements).enumerate() {
-        let spec = circuit.preset.elements.get(i);
-        let number = |field: &str| {
-            spec.and_then(|s| {
-                e.kind
-                    .rows
-                    .iter()
-                    .position(|r| r.field == field)
-                    .and_then(|k| s.numbers.get(k).copied())
-            })
+        let at = ElementAt {
+            e,
+            spec: circuit.preset.elements.get(i),
+            values: &values,
         };
-        let word = |field: &str| {
-            spec.and_then(|s| {
-                e.kind
-                    .choices
-                    .iter()
-                    .position(|c| c.field == field)
-                    .and_then(|k| s.words.get(k).cloned())
-            })
-        };
-        let pilot = spec.is_some_and(|s| s.words.iter().any(|w| w == "pilot"));
-        let col = |name: &str| values.get(&format!("{name}_{}_{}", e.id, unit_of(name)));
-        let part = |q: &str, p: &str| values.get(&format!("{q}_{}_{p}_{}", e.id, unit_of(q)));
         let s = Sym::new(&d, place);
-        let flow_lpm = col("q").map(|q| q * 60e3);
-        let (extent, value) = match e.kind.name {
-            "pump" => {
-                s.pump();
-                (0.22, flow_lpm.map(|q| format!("{} l/min", fixed(q, 1))))
-            }
-            "motor" => {
-                let angle = shaft_angle(trace, &format!("n_{}_rpm", e.id), row);
-                s.motor(angle);
-                let rpm = col("n").map(|w| w * 60.0 / std::f64::consts::TAU);
-                (0.3, rpm.map(|n| format!("{} rpm", fixed(n, 0))))
-            }
-            "relief_valve" => {
-                let x = col("x").unwrap_or(0.0) * 1e3;
-                let stroke: f64 = number("stroke_mm").unwrap_or(1.0).max(1e-9);
-                let open = x > number("overlap_mm").unwrap_or(0.0);
-                s.relief((x / stroke).clamp(0.0, 1.0), open, pilot);
-                (
-                    if pilot { 0.4 } else { 0.22 },
-                    flow_lpm.map(|q| format!("{} l/min, x {} mm", fixed(q, 1), fixed(x, 1))),
-                )
-            }
-            "throttle" => {
-                s.throttle(true);
-                (0.12, flow_lpm.map(|q| format!("{} l/min", fixed(q, 1))))
-            }
-            "check_valve" => {
-                let open = flow_lpm.is_some_and(|q| q > 0.05);
-                s.check(number("cracking_mpa").is_some_and(|c| c > 0.0), open);
-                (0.1, flow_lpm.map(|q| format!("{} l/min", fixed(q, 1))))
-            }
-            "line" => {
-                let colours = [
-                    port_node(place, 0).map_or(tank_colour, node_colour),
-                    part("p", "mid").map_or(d.dim, |p| pressure_colour(p * 1e-6)),
-                    port_node(place, 1).map_or(tank_colour, node_colour),
-                ];
-                s.line(colours);
-                let len = number("length_m").unwrap_or(0.0);
-                let dia = number("diameter_mm").unwrap_or(0.0);
-                (0.08, Some(format!("{len:.0} m × {dia:.0} mm")))
-            }
-            "accumulator" => {
-                let full = number("volume_l").unwrap_or(1.0).max(1e-9);
-                let oil = col("vol").map_or(0.0, |v| (v * 1e3 / full).clamp(0.0, 1.0));
-                let gas = part("p", "gas").map(|p| p * 1e-6);
-                let oil_colour = port_node(place, 0).map_or(tank_colour, node_colour);
-                s.accumulator(oil, oil_colour, gas.map_or(d.dim, pressure_colour));
-                (0.2, gas.map(|g| format!("gas {g:.1} MPa")))
-            }
-            "distributor" => {
-                let stroke: f64 = number("stroke_mm").unwrap_or(1.0).max(1e-9);
-                let u = col("x").map_or(0.0, |x| (x * 1e3 / stroke).clamp(-1.0, 1.0));
-                let centre = word("centre").unwrap_or_default();
-                s.distributor(u, &centre);
-                (0.44, Some(format!("{centre} centre, u {}", fixed(u, 2))))
-            }
-            "cylinder" => {
-                let stroke: f64 = number("stroke_mm").unwrap_or(1.0).max(1e-9);
-                let x = col("x").map_or(0.0, |x| x * 1e3);
-                let colours = [
-                    port_node(place, 0).map_or(tank_colour, node_colour),
-                    port_node(place, 1).map_or(tank_colour, node_colour),
-                ];
-                s.cylinder((x / stroke).clamp(0.0, 1.0), colours);
-                (0.0, Some(format!("x {} mm", fixed(x, 0))))
-            }
-            _ => {
-                s.unknown(e.kind.name);
-                (0.2, None)
-            }
-        };
+        let (extent, value) = symbol(&s, &at, place, &colours);
         if e.kind.name == "cylinder" {
             // Beside the barrel: above it the rod travels.
             s.label_beside(&e.id, value.as_deref());
         } else {
             s.label_above(extent, &e.id, value.as_deref());
         }
-        // Flow arrows at the ports: a through element's one flow at both ends, the others'
-        // flow of each port.
-        let ports = e.kind.ports.len();
-        for (j, port) in place.ports.iter().enumerate().take(ports) {
-            let q = match e.kind.name {
-                "line" => {
-                    part("q", if j == 0 { "a" } else { "b" }).map(|q| if j == 0 { q } else { -q })
-                }
-                "distributor" | "cylinder" => part("q", e.kind.ports[j]),
-                _ if ports <= 2 => col("q").map(|q| if j == 0 { q } else { -q }),
-                _ => None,
-            };
-            if let Some(q) = q {
-                d.flow_arrow(port, q * 60e3);
-            }
-        }
+        port_arrows(&d, place, &at);
     }
     legend(
         &d,
@@ -221,6 +96,144 @@ pub fn circuit_schematic_ui(
         trace,
         row,
     );
+}
+
+/// The wires in their nodes' colours under the symbols, with their junctions; each element's
+/// leads (to the tank thinner, in the tank's colour) and its tanks.
+fn wires_and_leads(d: &Draw<'_>, l: &Layout, colours: &Colours<'_>) {
+    for w in &l.wires {
+        let c = colours.node(w.node);
+        for line in &w.polylines {
+            d.polyline(line, c, d.w);
+        }
+        for j in &w.junctions {
+            d.painter.circle_filled(d.map.px(*j), d.w * 1.4, c);
+        }
+    }
+    for place in &l.places {
+        for port in &place.ports {
+            let c = port.node.map_or(colours.tank(), |k| colours.node(k));
+            let w = if port.node.is_some() { d.w } else { d.w * 0.7 };
+            d.polyline(&port.lead, c, w);
+            if port.side == Side::Bottom {
+                d.tank(port.anchor());
+            }
+        }
+    }
+}
+
+/// An element's symbol drawn at its state in the row shown; the half-height of what it draws
+/// above its centre (grid units) for the label to clear, and the value its label shows.
+fn symbol(
+    s: &Sym<'_>,
+    at: &ElementAt<'_>,
+    place: &Place,
+    colours: &Colours<'_>,
+) -> (f64, Option<String>) {
+    let flow_lpm = at.col("q").map(|q| q * 60e3);
+    let flow_label = || flow_lpm.map(|q| format!("{} l/min", fixed(q, 1)));
+    match at.e.kind.name {
+        "pump" => {
+            s.pump();
+            (0.22, flow_label())
+        }
+        "motor" => {
+            let angle = shaft_angle(
+                at.values.trace,
+                &format!("n_{}_rpm", at.e.id),
+                at.values.row,
+            );
+            s.motor(angle);
+            let rpm = at.col("n").map(|w| w * 60.0 / std::f64::consts::TAU);
+            (0.3, rpm.map(|n| format!("{} rpm", fixed(n, 0))))
+        }
+        "relief_valve" => {
+            let x = at.col("x").unwrap_or(0.0) * 1e3;
+            let stroke: f64 = at.number("stroke_mm").unwrap_or(1.0).max(1e-9);
+            let open = x > at.number("overlap_mm").unwrap_or(0.0);
+            let pilot = at.pilot();
+            s.relief((x / stroke).clamp(0.0, 1.0), open, pilot);
+            (
+                if pilot { 0.4 } else { 0.22 },
+                flow_lpm.map(|q| format!("{} l/min, x {} mm", fixed(q, 1), fixed(x, 1))),
+            )
+        }
+        "throttle" => {
+            s.throttle(true);
+            (0.12, flow_label())
+        }
+        "check_valve" => {
+            let open = flow_lpm.is_some_and(|q| q > 0.05);
+            s.check(at.number("cracking_mpa").is_some_and(|c| c > 0.0), open);
+            (0.1, flow_label())
+        }
+        "line" => {
+            s.line([
+                colours.port(place, 0),
+                at.part("p", "mid")
+                    .map_or(colours.dim, |p| pressure_colour(p * 1e-6)),
+                colours.port(place, 1),
+            ]);
+            let len = at.number("length_m").unwrap_or(0.0);
+            let dia = at.number("diameter_mm").unwrap_or(0.0);
+            (0.08, Some(format!("{len:.0} m × {dia:.0} mm")))
+        }
+        "accumulator" => {
+            let full = at.number("volume_l").unwrap_or(1.0).max(1e-9);
+            let oil = at
+                .col("vol")
+                .map_or(0.0, |v| (v * 1e3 / full).clamp(0.0, 1.0));
+            let gas = at.part("p", "gas").map(|p| p * 1e-6);
+            s.accumulator(
+                oil,
+                colours.port(place, 0),
+                gas.map_or(colours.dim, pressure_colour),
+            );
+            (0.2, gas.map(|g| format!("gas {g:.1} MPa")))
+        }
+        "distributor" => {
+            let stroke: f64 = at.number("stroke_mm").unwrap_or(1.0).max(1e-9);
+            let u = at
+                .col("x")
+                .map_or(0.0, |x| (x * 1e3 / stroke).clamp(-1.0, 1.0));
+            let centre = at.word("centre").unwrap_or_default();
+            s.distributor(u, &centre);
+            (0.44, Some(format!("{centre} centre, u {}", fixed(u, 2))))
+        }
+        "cylinder" => {
+            let stroke: f64 = at.number("stroke_mm").unwrap_or(1.0).max(1e-9);
+            let x = at.col("x").map_or(0.0, |x| x * 1e3);
+            s.cylinder(
+                (x / stroke).clamp(0.0, 1.0),
+                [colours.port(place, 0), colours.port(place, 1)],
+            );
+            (0.0, Some(format!("x {} mm", fixed(x, 0))))
+        }
+        name => {
+            s.unknown(name);
+            (0.2, None)
+        }
+    }
+}
+
+/// Flow arrows at an element's ports: a through element's one flow at both ends, the others'
+/// flow of each port.
+fn port_arrows(d: &Draw<'_>, place: &Place, at: &ElementAt<'_>) {
+    let kind = at.e.kind;
+    let ports = kind.ports.len();
+    for (j, port) in place.ports.iter().enumerate().take(ports) {
+        let q = match kind.name {
+            "line" => at
+                .part("q", if j == 0 { "a" } else { "b" })
+                .map(|q| if j == 0 { q } else { -q }),
+            "distributor" | "cylinder" => at.part("q", kind.ports[j]),
+            _ if ports <= 2 => at.col("q").map(|q| if j == 0 { q } else { -q }),
+            _ => None,
+        };
+        if let Some(q) = q {
+            d.flow_arrow(port, q * 60e3);
+        }
+    }
 }
 
 /// The symbol of an element of `kind` (its word choices `words`) alone in `rect`, at rest,
@@ -360,6 +373,84 @@ impl Values<'_> {
             .column(name)
             .and_then(|c| c.get(self.row).copied())
             .filter(|v| v.is_finite())
+    }
+}
+
+/// The colours of the wires: a node's by its pressure at the row shown (`dim` without it),
+/// the tank's at zero.
+struct Colours<'a> {
+    circuit: &'a Circuit,
+    values: &'a Values<'a>,
+    dim: Color32,
+}
+
+impl Colours<'_> {
+    fn node(&self, k: usize) -> Color32 {
+        self.circuit
+            .nodes
+            .get(k)
+            .and_then(|n| self.values.get(&format!("p_{}_mpa", n.name)))
+            .map_or(self.dim, |pa| pressure_colour(pa * 1e-6))
+    }
+
+    fn tank(&self) -> Color32 {
+        pressure_colour(0.0)
+    }
+
+    /// The colour of the wire at a place's port `j`: its node's, or the tank's.
+    fn port(&self, place: &Place, j: usize) -> Color32 {
+        port_node(place, j).map_or(self.tank(), |k| self.node(k))
+    }
+}
+
+/// One element at the row shown: its preset's values by field, its trace's columns.
+struct ElementAt<'a> {
+    e: &'a Placed,
+    spec: Option<&'a ElementSpec>,
+    values: &'a Values<'a>,
+}
+
+impl ElementAt<'_> {
+    /// The preset's value of a numeric field.
+    fn number(&self, field: &str) -> Option<f64> {
+        self.spec.and_then(|s| {
+            self.e
+                .kind
+                .rows
+                .iter()
+                .position(|r| r.field == field)
+                .and_then(|k| s.numbers.get(k).copied())
+        })
+    }
+
+    /// The preset's word for a choice.
+    fn word(&self, field: &str) -> Option<String> {
+        self.spec.and_then(|s| {
+            self.e
+                .kind
+                .choices
+                .iter()
+                .position(|c| c.field == field)
+                .and_then(|k| s.words.get(k).cloned())
+        })
+    }
+
+    /// Whether one of its words is "pilot": a relief valve's pilot stage.
+    fn pilot(&self) -> bool {
+        self.spec
+            .is_some_and(|s| s.words.iter().any(|w| w == "pilot"))
+    }
+
+    /// Its column of quantity `name` (`q`, `x`, `n`, `vol`, …), SI.
+    fn col(&self, name: &str) -> Option<f64> {
+        self.values
+            .get(&format!("{name}_{}_{}", self.e.id, unit_of(name)))
+    }
+
+    /// Its column of quantity `q` at part `p` (a port, a line's middle, an accumulator's gas).
+    fn part(&self, q: &str, p: &str) -> Option<f64> {
+        self.values
+            .get(&format!("{q}_{}_{p}_{}", self.e.id, unit_of(q)))
     }
 }
 
