@@ -10,7 +10,7 @@
 //! columns and the bands between rows stretch to fill the rectangle, so a wide rectangle
 //! spreads the drawing rather than blowing the symbols up.
 
-use super::schematic::{PRESSURE_SCALE_MPA, pressure_colour};
+use super::schematic::{pressure_bar, pressure_colour};
 use eframe::egui::{
     self, Align2, Color32, FontId, Pos2, Rect, Shape, Stroke, StrokeKind, pos2, vec2,
 };
@@ -1105,18 +1105,7 @@ impl<'a> Sym<'a> {
 fn legend(d: &Draw<'_>, strip: Rect, trace: &CircuitTrace, row: usize) {
     let font = FontId::proportional(11.0);
     let bar = Rect::from_min_size(strip.min + vec2(10.0, 6.0), vec2(180.0, 9.0));
-    let n = 40;
-    for k in 0..n {
-        let r = Rect::from_min_size(
-            bar.min + vec2(k as f32 * bar.width() / n as f32, 0.0),
-            vec2(bar.width() / n as f32 + 0.5, bar.height()),
-        );
-        d.painter.rect_filled(
-            r,
-            0.0,
-            pressure_colour(PRESSURE_SCALE_MPA * (f64::from(k) + 0.5) / f64::from(n)),
-        );
-    }
+    pressure_bar(d.painter, bar);
     for (f, text) in [(0.0, "0"), (0.5, "20"), (1.0, ">= 40 MPa")] {
         let x = bar.left() + f * bar.width();
         let align = if f >= 1.0 {
