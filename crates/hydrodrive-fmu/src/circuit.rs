@@ -12,8 +12,8 @@
 //! put back onto that instant as a run stepped to it would stand there
 //! ([`CircuitSimulation::set_circuit_at`]) and goes on with the new values.
 
-use crate::description::{bounds, escape, guid_of, number, unit_attr};
-use crate::instance::{FmuError, Phase, Slave, check_step};
+use crate::description::{Document, bounds, document, escape, guid_of, number, unit_attr};
+use crate::instance::{FmuError, Phase, Slave, check_experiment, check_step};
 use hydrodrive_core::circuit::preset::NumericKey;
 use hydrodrive_core::circuit::sim::{CircuitError, CircuitSimulation};
 use hydrodrive_core::circuit::{Circuit, CircuitPreset, Column};
@@ -342,51 +342,23 @@ impl CircuitModel {
                 unit_attr(c.quantity.unit())
             );
         }
-        let mut unit_defs = String::new();
-        for u in &units {
-            let _ = writeln!(unit_defs, "    <Unit name=\"{}\"/>", escape(u));
-        }
-        let unknowns: String = (0..self.outputs.len())
-            .map(|i| format!("      <Unknown index=\"{}\"/>\n", first_output + i))
-            .collect();
         let p = &self.preset;
-        format!(
-            r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription
-  fmiVersion="2.0"
-  modelName="{name}"
-  guid="GUID"
-  description="{description}"
-  generationTool="hydrodrive-fmu {version}"
-  variableNamingConvention="structured"
-  numberOfEventIndicators="0">
-{co_simulation}  <UnitDefinitions>
-{unit_defs}  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logStatusError" description="Errors: a refused value, a wrong call order, a solver failure"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="{stop}" tolerance="{tol}" stepSize="{step}"/>
-  <ModelVariables>
-{mv}  </ModelVariables>
-  <ModelStructure>
-    <Outputs>
-{unknowns}    </Outputs>
-    <InitialUnknowns>
-{unknowns}    </InitialUnknowns>
-  </ModelStructure>
-</fmiModelDescription>
-"#,
-            name = escape(model_name(p)),
-            description = escape(&format!(
+        let outputs: Vec<usize> = (0..self.outputs.len()).map(|i| first_output + i).collect();
+        document(&Document {
+            name: model_name(p),
+            description: &format!(
                 "A circuit of hydrodrive's elements: {}. Solved by hydrodrive's own stiff integrator with located events.",
                 p.description.trim().trim_end_matches('.')
-            )),
-            version = env!("CARGO_PKG_VERSION"),
-            co_simulation = crate::description::co_simulation(&self.model_identifier),
-            stop = number(p.run_value("t_end_s")),
-            tol = number(p.run_value("rel_tol")),
-            step = number(p.run_value("sample_interval_s")),
-        )
+            ),
+            model_identifier: &self.model_identifier,
+            warnings: false,
+            stop_s: p.run_value("t_end_s"),
+            tolerance: p.run_value("rel_tol"),
+            step_s: p.run_value("sample_interval_s"),
+            units: &units,
+            variables: &mv,
+            outputs: &outputs,
+        })
     }
 }
 
@@ -427,6 +399,14 @@ fn solver(t_s: f64, e: &CircuitError) -> FmuError {
             CircuitError::Solver(s) => s.to_string(),
             other => other.to_string(),
         },
+    }
+}
+
+/// `fmi2DoStep` without a run to step: its run starts at `fmi2ExitInitializationMode`.
+fn no_run() -> FmuError {
+    FmuError::Order {
+        call: "fmi2DoStep",
+        phase: "before fmi2ExitInitializationMode".to_owned(),
     }
 }
 
@@ -498,23 +478,6 @@ impl CircuitInstance {
             Var::Input(i) => self.model.inputs[i].name.clone(),
             Var::Output(i) => self.model.outputs[i].name.clone(),
         }
-    }
-
-    fn require(&self, call: &'static str, allowed: &[Phase]) -> Result<(), FmuError> {
-        if allowed.contains(&self.phase) {
-            return Ok(());
-        }
-        let phase = match self.phase {
-            Phase::Instantiated => "before fmi2EnterInitializationMode",
-            Phase::Initialization => "in initialization mode",
-            Phase::StepComplete => "while stepping",
-            Phase::Terminated => "after fmi2Terminate",
-            Phase::Failed => "after an error (call fmi2Reset or fmi2FreeInstance)",
-        };
-        Err(FmuError::Order {
-            call,
-            phase: phase.to_owned(),
-        })
     }
 
     /// The `(key, value)` overrides of the preset: the parameters set (as `--set`), the
@@ -603,20 +566,14 @@ impl CircuitInstance {
             let what = format!("an input set at t = {} s", self.t_s);
             let at = self.t_s;
             let Some(sim) = self.sim.as_mut() else {
-                return Err(FmuError::Order {
-                    call: "fmi2DoStep",
-                    phase: "before fmi2ExitInitializationMode".to_owned(),
-                });
+                return Err(no_run());
             };
             sim.set_circuit_at(at, circuit, &what)
                 .map_err(|e| solver(at, &e))?;
             self.applied.clone_from(&self.inputs);
         }
         let Some(sim) = self.sim.as_mut() else {
-            return Err(FmuError::Order {
-                call: "fmi2DoStep",
-                phase: "before fmi2ExitInitializationMode".to_owned(),
-            });
+            return Err(no_run());
         };
         let target = self.t_s + h_s;
         // The steps are aimed at the run's end and, past it, at nothing, as in the drive's
@@ -644,46 +601,29 @@ impl Slave for CircuitInstance {
         start_time_s: f64,
         stop_time_s: Option<f64>,
     ) -> Result<(), FmuError> {
-        self.require("fmi2SetupExperiment", &[Phase::Instantiated])?;
-        if start_time_s != 0.0 {
-            return Err(FmuError::CircuitStartTime(start_time_s));
-        }
-        if let Some(tol) = tolerance {
-            let range = self
-                .model
-                .parameters
-                .iter()
-                .find(|(k, _)| k.key == "run.rel_tol")
-                .map(|(k, _)| k.range);
-            if !range.is_some_and(|r| r.contains(tol)) {
-                return Err(FmuError::BadValue {
-                    name: "tolerance".into(),
-                    value: tol,
-                    unit: String::new(),
-                    why: format!(
-                        "the solver's relative tolerance must lie in {}",
-                        range.map_or_else(String::new, |r| r.describe())
-                    ),
-                });
-            }
-        }
-        if let Some(stop) = stop_time_s
-            && !(stop.is_finite() && stop > 0.0)
-        {
-            return Err(FmuError::BadValue {
-                name: "stopTime".into(),
-                value: stop,
-                unit: " s".to_owned(),
-                why: "the stop time must be after the start".to_owned(),
-            });
-        }
+        self.phase
+            .require("fmi2SetupExperiment", &[Phase::Instantiated])?;
+        let rel_tol = self
+            .model
+            .parameters
+            .iter()
+            .find(|(k, _)| k.key == "run.rel_tol")
+            .map(|(k, _)| k.range);
+        check_experiment(
+            tolerance,
+            start_time_s,
+            stop_time_s,
+            rel_tol,
+            FmuError::CircuitStartTime,
+        )?;
         self.tolerance = tolerance;
         self.changed();
         Ok(())
     }
 
     fn enter_initialization(&mut self) -> Result<(), FmuError> {
-        self.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
+        self.phase
+            .require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
         self.phase = Phase::Initialization;
         Ok(())
     }
@@ -691,7 +631,8 @@ impl Slave for CircuitInstance {
     /// The run starts from the parameters and inputs set so far: an input set before now
     /// acts from t = 0, as the same keys given to `--set` do.
     fn exit_initialization(&mut self) -> Result<(), FmuError> {
-        self.require("fmi2ExitInitializationMode", &[Phase::Initialization])?;
+        self.phase
+            .require("fmi2ExitInitializationMode", &[Phase::Initialization])?;
         let sim = self.start()?;
         self.sim = Some(sim);
         self.applied.clone_from(&self.inputs);
@@ -702,7 +643,7 @@ impl Slave for CircuitInstance {
     }
 
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), FmuError> {
-        self.require("fmi2DoStep", &[Phase::StepComplete])?;
+        self.phase.require("fmi2DoStep", &[Phase::StepComplete])?;
         let result = self.step_inner(t_s, h_s);
         if result.is_err() {
             self.phase = Phase::Failed;
@@ -711,7 +652,7 @@ impl Slave for CircuitInstance {
     }
 
     fn terminate(&mut self) -> Result<(), FmuError> {
-        self.require(
+        self.phase.require(
             "fmi2Terminate",
             &[Phase::StepComplete, Phase::Initialization, Phase::Failed],
         )?;
@@ -735,13 +676,14 @@ impl Slave for CircuitInstance {
         };
         match var {
             Var::Parameter(i) => {
-                self.require(
-                    "fmi2SetReal on a parameter",
-                    &[Phase::Instantiated, Phase::Initialization],
-                )
-                .map_err(|_| FmuError::Fixed {
-                    name: self.name(var),
-                })?;
+                self.phase
+                    .require(
+                        "fmi2SetReal on a parameter",
+                        &[Phase::Instantiated, Phase::Initialization],
+                    )
+                    .map_err(|_| FmuError::Fixed {
+                        name: self.name(var),
+                    })?;
                 let key = &self.model.parameters[i].0;
                 if !key.range.contains(value) {
                     return Err(refuse(key));
@@ -751,7 +693,7 @@ impl Slave for CircuitInstance {
                 self.set.push(i);
             }
             Var::Input(i) => {
-                self.require(
+                self.phase.require(
                     "fmi2SetReal on an input",
                     &[
                         Phase::Instantiated,

@@ -141,11 +141,55 @@ fn body() -> String {
             }
         }
     }
+    document(&Document {
+        name: "hydrodrive",
+        description: "A gear pump feeding a planetary hydraulic motor with a safety valve; the oil's stiffness depends on pressure and air content. Solved by hydrodrive's own stiff integrator with located events.",
+        model_identifier: MODEL_IDENTIFIER,
+        warnings: true,
+        stop_s: defaults.run.t_end_s,
+        tolerance: defaults.run.rel_tol,
+        step_s: defaults.run.sample_interval_s,
+        units: &units,
+        variables: &mv,
+        outputs: &outputs,
+    })
+}
+
+/// What a model description holds: the drive's or a circuit's.
+pub(crate) struct Document<'a> {
+    /// `modelName`.
+    pub name: &'a str,
+    pub description: &'a str,
+    pub model_identifier: &'a str,
+    /// Whether it logs warnings (`logStatusWarning`) besides errors.
+    pub warnings: bool,
+    /// The default experiment: its stop time [s], tolerance and step [s].
+    pub stop_s: f64,
+    pub tolerance: f64,
+    pub step_s: f64,
+    /// The units the variables name, in the order first named.
+    pub units: &'a [&'a str],
+    /// The `ScalarVariable` elements, a line each.
+    pub variables: &'a str,
+    /// The outputs' indices (1-based) among the variables.
+    pub outputs: &'a [usize],
+}
+
+/// The description's XML with `GUID` in place of the GUID: the header, the co-simulation
+/// element, the unit definitions, the log categories, the default experiment, the variables
+/// and the model structure (the outputs, each an initial unknown too).
+pub(crate) fn document(d: &Document<'_>) -> String {
     let mut unit_defs = String::new();
-    for u in &units {
+    for u in d.units {
         let _ = writeln!(unit_defs, "    <Unit name=\"{}\"/>", escape(u));
     }
-    let unknowns: String = outputs
+    let warnings = if d.warnings {
+        "    <Category name=\"logStatusWarning\" description=\"Warnings: legal values with an outcome a user may not expect\"/>\n"
+    } else {
+        ""
+    };
+    let unknowns: String = d
+        .outputs
         .iter()
         .map(|i| format!("      <Unknown index=\"{i}\"/>\n"))
         .collect();
@@ -153,9 +197,9 @@ fn body() -> String {
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
   fmiVersion="2.0"
-  modelName="hydrodrive"
+  modelName="{name}"
   guid="GUID"
-  description="A gear pump feeding a planetary hydraulic motor with a safety valve; the oil's stiffness depends on pressure and air content. Solved by hydrodrive's own stiff integrator with located events."
+  description="{description}"
   generationTool="hydrodrive-fmu {version}"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
@@ -163,11 +207,10 @@ fn body() -> String {
 {unit_defs}  </UnitDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: a refused value, a wrong call order, a solver failure"/>
-    <Category name="logStatusWarning" description="Warnings: legal values with an outcome a user may not expect"/>
-  </LogCategories>
+{warnings}  </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="{stop}" tolerance="{tol}" stepSize="{step}"/>
   <ModelVariables>
-{mv}  </ModelVariables>
+{variables}  </ModelVariables>
   <ModelStructure>
     <Outputs>
 {unknowns}    </Outputs>
@@ -176,11 +219,14 @@ fn body() -> String {
   </ModelStructure>
 </fmiModelDescription>
 "#,
+        name = escape(d.name),
+        description = escape(d.description),
         version = env!("CARGO_PKG_VERSION"),
-        co_simulation = co_simulation(MODEL_IDENTIFIER),
-        stop = number(defaults.run.t_end_s),
-        tol = number(defaults.run.rel_tol),
-        step = number(defaults.run.sample_interval_s),
+        co_simulation = co_simulation(d.model_identifier),
+        stop = number(d.stop_s),
+        tol = number(d.tolerance),
+        step = number(d.step_s),
+        variables = d.variables,
     )
 }
 

@@ -5,6 +5,7 @@
 
 use crate::variables::Variable;
 use hydrodrive_core::model::{Inputs, Outputs};
+use hydrodrive_core::params::table::Range;
 use hydrodrive_core::params::units::LITRE_PER_MIN;
 use hydrodrive_core::params::{DEFAULT_PRESET, Params, PresetSource, row};
 use hydrodrive_core::sim::{SimError, Simulation};
@@ -27,6 +28,32 @@ pub enum Phase {
     Terminated,
     /// After an error: only getters, `fmi2Reset` and `fmi2FreeInstance` remain.
     Failed,
+}
+
+impl Phase {
+    /// `call` refused in this phase.
+    pub(crate) fn refuse(self, call: &'static str) -> FmuError {
+        let phase = match self {
+            Phase::Instantiated => "before fmi2EnterInitializationMode",
+            Phase::Initialization => "in initialization mode",
+            Phase::StepComplete => "while stepping",
+            Phase::Terminated => "after fmi2Terminate",
+            Phase::Failed => "after an error (call fmi2Reset or fmi2FreeInstance)",
+        };
+        FmuError::Order {
+            call,
+            phase: phase.to_owned(),
+        }
+    }
+
+    /// `call` allowed if this phase is one of `allowed`, else refused.
+    pub(crate) fn require(self, call: &'static str, allowed: &[Phase]) -> Result<(), FmuError> {
+        if allowed.contains(&self) {
+            Ok(())
+        } else {
+            Err(self.refuse(call))
+        }
+    }
 }
 
 /// Why a call was refused.
@@ -168,6 +195,45 @@ pub(crate) fn check_step(t_s: f64, h_s: f64, at_s: f64) -> Result<(), FmuError> 
     Ok(())
 }
 
+/// `fmi2SetupExperiment`'s arguments checked, the same for the drive and a circuit: the start
+/// at t = 0 (else `start_refused`), the tolerance inside `rel_tol` (the range of the
+/// `run.rel_tol` key), the stop time after the start.
+pub(crate) fn check_experiment(
+    tolerance: Option<f64>,
+    start_time_s: f64,
+    stop_time_s: Option<f64>,
+    rel_tol: Option<Range>,
+    start_refused: fn(f64) -> FmuError,
+) -> Result<(), FmuError> {
+    if start_time_s != 0.0 {
+        return Err(start_refused(start_time_s));
+    }
+    if let Some(tol) = tolerance
+        && !rel_tol.is_some_and(|r| r.contains(tol))
+    {
+        return Err(FmuError::BadValue {
+            name: "tolerance".into(),
+            value: tol,
+            unit: String::new(),
+            why: format!(
+                "the solver's relative tolerance must lie in {}",
+                rel_tol.map_or_else(String::new, |r| r.describe())
+            ),
+        });
+    }
+    if let Some(stop) = stop_time_s
+        && !(stop.is_finite() && stop > 0.0)
+    {
+        return Err(FmuError::BadValue {
+            name: "stopTime".into(),
+            value: stop,
+            unit: " s".to_owned(),
+            why: "the stop time must be after the start".to_owned(),
+        });
+    }
+    Ok(())
+}
+
 impl Default for Instance {
     fn default() -> Self {
         Self::new()
@@ -210,28 +276,6 @@ impl Instance {
         self.phase
     }
 
-    fn order(&self, call: &'static str) -> FmuError {
-        let phase = match self.phase {
-            Phase::Instantiated => "before fmi2EnterInitializationMode",
-            Phase::Initialization => "in initialization mode",
-            Phase::StepComplete => "while stepping",
-            Phase::Terminated => "after fmi2Terminate",
-            Phase::Failed => "after an error (call fmi2Reset or fmi2FreeInstance)",
-        };
-        FmuError::Order {
-            call,
-            phase: phase.to_owned(),
-        }
-    }
-
-    fn require(&self, call: &'static str, allowed: &[Phase]) -> Result<(), FmuError> {
-        if allowed.contains(&self.phase) {
-            Ok(())
-        } else {
-            Err(self.order(call))
-        }
-    }
-
     /// Forgets what was made from the values set so far (the start's outputs and preview).
     fn changed(&mut self) {
         self.start_outputs = OnceCell::new();
@@ -255,38 +299,23 @@ impl Instance {
         start_time_s: f64,
         stop_time_s: Option<f64>,
     ) -> Result<(), FmuError> {
-        self.require("fmi2SetupExperiment", &[Phase::Instantiated])?;
-        if start_time_s != 0.0 {
-            return Err(FmuError::StartTime(start_time_s));
-        }
-        if let Some(tol) = tolerance {
-            let r = row("run.rel_tol").map(|r| r.range);
-            if !r.is_some_and(|r| r.contains(tol)) {
-                return Err(FmuError::BadValue {
-                    name: "tolerance".into(),
-                    value: tol,
-                    unit: String::new(),
-                    why: "the solver's relative tolerance must lie in [1e-12, 0.01]".to_owned(),
-                });
-            }
-        }
-        if let Some(stop) = stop_time_s
-            && !(stop.is_finite() && stop > 0.0)
-        {
-            return Err(FmuError::BadValue {
-                name: "stopTime".into(),
-                value: stop,
-                unit: " s".to_owned(),
-                why: "the stop time must be after the start".to_owned(),
-            });
-        }
+        self.phase
+            .require("fmi2SetupExperiment", &[Phase::Instantiated])?;
+        check_experiment(
+            tolerance,
+            start_time_s,
+            stop_time_s,
+            row("run.rel_tol").map(|r| r.range),
+            FmuError::StartTime,
+        )?;
         self.tolerance = tolerance;
         self.changed();
         Ok(())
     }
 
     pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
-        self.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
+        self.phase
+            .require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
         self.phase = Phase::Initialization;
         Ok(())
     }
@@ -357,7 +386,8 @@ impl Instance {
     }
 
     pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
-        self.require("fmi2ExitInitializationMode", &[Phase::Initialization])?;
+        self.phase
+            .require("fmi2ExitInitializationMode", &[Phase::Initialization])?;
         let preview = self.start_preview()?;
         let sim = self.start()?;
         self.preview = preview;
@@ -368,7 +398,7 @@ impl Instance {
     }
 
     pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), FmuError> {
-        self.require("fmi2DoStep", &[Phase::StepComplete])?;
+        self.phase.require("fmi2DoStep", &[Phase::StepComplete])?;
         let result = self.step_inner(t_s, h_s);
         self.failing(result)
     }
@@ -377,7 +407,7 @@ impl Instance {
         check_step(t_s, h_s, self.t_s)?;
         let inputs = self.inputs();
         let Some(sim) = self.sim.as_mut() else {
-            return Err(self.order("fmi2DoStep"));
+            return Err(self.phase.refuse("fmi2DoStep"));
         };
         if inputs != sim.drive().inputs {
             if let Some(p) = &mut self.preview {
@@ -410,7 +440,7 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> Result<(), FmuError> {
-        self.require(
+        self.phase.require(
             "fmi2Terminate",
             &[Phase::StepComplete, Phase::Initialization, Phase::Failed],
         )?;
@@ -428,11 +458,12 @@ impl Instance {
         self.changed();
         match var {
             Variable::Parameter(r) => {
-                self.require(
-                    "fmi2SetReal on a parameter",
-                    &[Phase::Instantiated, Phase::Initialization],
-                )
-                .map_err(|_| FmuError::Fixed { name: r.key.into() })?;
+                self.phase
+                    .require(
+                        "fmi2SetReal on a parameter",
+                        &[Phase::Instantiated, Phase::Initialization],
+                    )
+                    .map_err(|_| FmuError::Fixed { name: r.key.into() })?;
                 if !r.range.contains(value) {
                     return Err(FmuError::BadValue {
                         name: r.key.into(),
@@ -446,7 +477,7 @@ impl Instance {
                 Ok(())
             }
             Variable::LoadTorque | Variable::PumpFeed => {
-                self.require(
+                self.phase.require(
                     "fmi2SetReal on an input",
                     &[
                         Phase::Instantiated,
@@ -559,13 +590,14 @@ impl Instance {
         if vr != crate::variables::VR_PRESET {
             return Err(FmuError::UnknownReference { kind: "String", vr });
         }
-        self.require(
-            "fmi2SetString on preset",
-            &[Phase::Instantiated, Phase::Initialization],
-        )
-        .map_err(|_| FmuError::Fixed {
-            name: "preset".into(),
-        })?;
+        self.phase
+            .require(
+                "fmi2SetString on preset",
+                &[Phase::Instantiated, Phase::Initialization],
+            )
+            .map_err(|_| FmuError::Fixed {
+                name: "preset".into(),
+            })?;
         PresetSource::find(value).map_err(|e| FmuError::Params(e.to_string()))?;
         value.clone_into(&mut self.preset);
         self.changed();
