@@ -49,6 +49,7 @@ use hydrodrive_core::summary::{Summary, fixed};
 use hydrodrive_core::trace::Trace;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
+use views::{View, ViewButton};
 #[cfg(not(target_arch = "wasm32"))]
 use {
     clock::Instant,
@@ -68,6 +69,59 @@ const CIRCUIT_TRANSIENT_ONLY: &str = "A circuit of elements runs as a transient 
 /// Why a circuit has no Sensitivity view in a browser.
 #[cfg(target_arch = "wasm32")]
 const CIRCUIT_SENSITIVITY_NOT_HERE: &str = "Not in a browser for a circuit: its table is some seventy runs made in one go, which the page would wait for whole. The desktop explorer makes it in the background, and so does `hydrodrive sensitivity --preset CIRCUIT`.";
+
+/// The drive's view buttons, in the toolbar's order.
+const DRIVE_VIEWS: &[ViewButton] = &[
+    ViewButton::TRACES,
+    ViewButton::on(
+        View::Schematic,
+        "The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning",
+    ),
+    ViewButton::on(
+        View::Energy,
+        "Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run",
+    ),
+    ViewButton::on(
+        View::Sweep,
+        "Vary one or two parameters over ranges, in the background, and compare the runs",
+    ),
+    ViewButton::on(
+        View::Spectrum,
+        "Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked",
+    ),
+    ViewButton::on(
+        View::Sensitivity,
+        "Which parameter matters: each key figure's sensitivity to every parameter, recomputed as the knobs move",
+    ),
+];
+
+/// A circuit's view buttons, in the toolbar's order.
+const CIRCUIT_VIEWS: &[ViewButton] = &[
+    ViewButton::TRACES,
+    ViewButton::on(
+        View::Schematic,
+        "The circuit drawn from its elements, animated at the instant picked",
+    ),
+    ViewButton::on(
+        View::Energy,
+        "Each element's power and the energy it took from the circuit; every node's volume balance",
+    ),
+    ViewButton::on(
+        View::Spectrum,
+        "The spectrum of a node's pressure from a chosen instant (the run's second half to start with) to its end",
+    ),
+    ViewButton::on(
+        View::Sweep,
+        "Vary one of the circuit's keys over a range, in the background, and draw a figure against it",
+    ),
+    #[cfg(not(target_arch = "wasm32"))]
+    ViewButton::on(
+        View::Sensitivity,
+        "Which parameter matters: each node's peak pressure's sensitivity to every parameter of the circuit",
+    ),
+    #[cfg(target_arch = "wasm32")]
+    ViewButton::off(View::Sensitivity, CIRCUIT_SENSITIVITY_NOT_HERE),
+];
 
 /// Simulated time the web page's inline engine advances in its first frame at 1× [s]; then
 /// the time since the last frame (`web.rs`).
@@ -956,22 +1010,7 @@ impl ExplorerApp {
                 .on_disabled_hover_text(CIRCUIT_TRANSIENT_ONLY);
             ui.label("Transient").on_hover_text("Every change recomputes the whole run from t = 0, so dragging a knob sweeps the curves.");
             ui.separator();
-            let traces = ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
-            probe::widget(ui.ctx(), || "button:Traces".to_owned(), traces.rect);
-            ui.selectable_value(&mut self.view, views::View::Schematic, "Schematic")
-                .on_hover_text("The circuit drawn from its elements, animated at the instant picked");
-            ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
-                .on_hover_text("Each element's power and the energy it took from the circuit; every node's volume balance");
-            ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
-                .on_hover_text("The spectrum of a node's pressure from a chosen instant (the run's second half to start with) to its end");
-            ui.selectable_value(&mut self.view, views::View::Sweep, "Sweep")
-                .on_hover_text("Vary one of the circuit's keys over a range, in the background, and draw a figure against it");
-            #[cfg(not(target_arch = "wasm32"))]
-            ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
-                .on_hover_text("Which parameter matters: each node's peak pressure's sensitivity to every parameter of the circuit");
-            #[cfg(target_arch = "wasm32")]
-            ui.add_enabled(false, egui::Button::new("Sensitivity"))
-                .on_disabled_hover_text(CIRCUIT_SENSITIVITY_NOT_HERE);
+            views::view_buttons_ui(ui, &mut self.view, CIRCUIT_VIEWS);
             ui.separator();
             let pin = ui.button("Pin").on_hover_text("Keep the current run on the plots for comparison (with other runs of this circuit, or another circuit's on the signals they share)");
             probe::widget(ui.ctx(), || "button:Pin".to_owned(), pin.rect);
@@ -1031,19 +1070,7 @@ impl ExplorerApp {
                     .on_hover_text("The first 60 ms: the pressure overshoot while the valve's spool still covers its port");
             }
             ui.separator();
-            let traces = ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
-            probe::widget(ui.ctx(), || "button:Traces".to_owned(), traces.rect);
-            ui.selectable_value(&mut self.view, views::View::Schematic, "Schematic")
-                .on_hover_text("The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning");
-            ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
-                .on_hover_text("Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run");
-            ui.selectable_value(&mut self.view, views::View::Sweep, "Sweep")
-                .on_hover_text("Vary one or two parameters over ranges, in the background, and compare the runs");
-            ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
-                .on_hover_text("Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked");
-            let sensitivity = ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
-                .on_hover_text("Which parameter matters: each key figure's sensitivity to every parameter, recomputed as the knobs move");
-            probe::widget(ui.ctx(), || "button:Sensitivity".to_owned(), sensitivity.rect);
+            views::view_buttons_ui(ui, &mut self.view, DRIVE_VIEWS);
             ui.separator();
             if ui.button("Restart").on_hover_text("Back to t = 0 with the current knobs").clicked() {
                 self.backend.send(Command::Restart);

@@ -3,6 +3,7 @@
 
 use super::engine::MadeWith;
 use super::plots::{colour, thinned};
+use super::probe;
 use eframe::egui::{self, Color32, RichText};
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints, VLine};
 use hydrodrive_core::analysis::SteadySpectra;
@@ -20,6 +21,77 @@ pub enum View {
     Spectrum,
     Sweep,
     Sensitivity,
+}
+
+impl View {
+    /// The name on its button.
+    pub fn label(self) -> &'static str {
+        match self {
+            View::Traces => "Traces",
+            View::Schematic => "Schematic",
+            View::Energy => "Energy",
+            View::Spectrum => "Spectrum",
+            View::Sweep => "Sweep",
+            View::Sensitivity => "Sensitivity",
+        }
+    }
+}
+
+/// A view's button in a toolbar (the drive's or a circuit's).
+pub struct ViewButton {
+    view: View,
+    /// What its hover says of the view (none for the traces).
+    hover: Option<&'static str>,
+    /// Why the view is not here (in a browser): the button is off and its hover says why.
+    off: Option<&'static str>,
+}
+
+impl ViewButton {
+    /// The traces' button: no hover, the view everyone starts on.
+    pub const TRACES: Self = Self {
+        view: View::Traces,
+        hover: None,
+        off: None,
+    };
+
+    /// The button of a view that is here, `hover` saying what it shows.
+    pub const fn on(view: View, hover: &'static str) -> Self {
+        Self {
+            view,
+            hover: Some(hover),
+            off: None,
+        }
+    }
+
+    /// The button of a view that is not here, off, `why` its hover.
+    pub const fn off(view: View, why: &'static str) -> Self {
+        Self {
+            view,
+            hover: None,
+            off: Some(why),
+        }
+    }
+}
+
+/// A toolbar's view buttons in their order, the view shown selected; each noted as
+/// `button:<label>` for a test of the web page.
+pub fn view_buttons_ui(ui: &mut egui::Ui, view: &mut View, buttons: &[ViewButton]) {
+    for b in buttons {
+        let label = b.view.label();
+        let response = match b.off {
+            Some(why) => ui
+                .add_enabled(false, egui::Button::new(label))
+                .on_disabled_hover_text(why),
+            None => {
+                let r = ui.selectable_value(view, b.view, label);
+                match b.hover {
+                    Some(hover) => r.on_hover_text(hover),
+                    None => r,
+                }
+            }
+        };
+        probe::widget(ui.ctx(), || format!("button:{label}"), response.rect);
+    }
 }
 
 /// Power of the pump, the motor shaft, the valve and the leakages [kW], each thinned to
