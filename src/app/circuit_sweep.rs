@@ -9,9 +9,6 @@ use eframe::egui::{self, RichText};
 use hydrodrive_core::circuit::figures::CircuitFigure;
 use hydrodrive_core::circuit::sim::{CircuitSimulation, CircuitSummary};
 use hydrodrive_core::circuit::{Circuit, CircuitPreset};
-#[cfg(not(target_arch = "wasm32"))]
-use rayon::prelude::*;
-use std::sync::atomic::Ordering;
 
 /// One point of a circuit's sweep: the key's value and the run's summary (`None`: refused or
 /// stopped).
@@ -97,28 +94,12 @@ impl CircuitSweep {
             }
         }
         let job = Job::spawn(move |runs, done, _| {
-            #[cfg(not(target_arch = "wasm32"))]
-            let each = planned.par_iter().enumerate();
-            #[cfg(target_arch = "wasm32")]
-            let each = planned.iter().enumerate();
-            let points: Vec<Option<Point>> = each
-                .map(|(i, (x, c))| {
-                    let point = runs.get(
-                        || i.to_string(),
-                        || Point {
-                            x: *x,
-                            summary: CircuitSimulation::run(c.clone())
-                                .ok()
-                                .map(|s| CircuitSummary::of(&s)),
-                        },
-                    );
-                    if point.is_some() {
-                        done.fetch_add(1, Ordering::Relaxed);
-                    }
-                    point
-                })
-                .collect();
-            points.into_iter().flatten().collect()
+            super::job::each_run(runs, done, &planned, |(x, c)| Point {
+                x: *x,
+                summary: CircuitSimulation::run(c.clone())
+                    .ok()
+                    .map(|s| CircuitSummary::of(&s)),
+            })
         });
         self.points.clear();
         self.job = Some((job, n));

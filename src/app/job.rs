@@ -217,6 +217,33 @@ pub(crate) fn pass<T, V: Clone>(
     (!runs.refused()).then_some(out)
 }
 
+/// A job's runs of `items`, the `i`-th made by `make` under the key `i`: in parallel on the
+/// desktop, in order in a browser; each counted in `done` once made. The runs a browser's pass
+/// did not make (its slice spent) are left out, and the pass is thrown away.
+pub fn each_run<T: Sync, V: Clone + Send>(
+    runs: &Runs<V>,
+    done: &AtomicUsize,
+    items: &[T],
+    make: impl Fn(&T) -> V + Sync,
+) -> Vec<V> {
+    #[cfg(not(target_arch = "wasm32"))]
+    use rayon::prelude::*;
+    #[cfg(not(target_arch = "wasm32"))]
+    let each = items.par_iter().enumerate();
+    #[cfg(target_arch = "wasm32")]
+    let each = items.iter().enumerate();
+    let made: Vec<Option<V>> = each
+        .map(|(i, item)| {
+            let v = runs.get(|| i.to_string(), || make(item));
+            if v.is_some() {
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            v
+        })
+        .collect();
+    made.into_iter().flatten().collect()
+}
+
 /// A job kept with the number of runs it makes, as a view holds one.
 pub type Tracked<T> = Option<(Job<T>, usize)>;
 

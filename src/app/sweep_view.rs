@@ -9,9 +9,7 @@ use hydrodrive_core::params::table::{self, Row};
 use hydrodrive_core::params::{Params, PresetSource};
 use hydrodrive_core::summary::Summary;
 use hydrodrive_core::sweep::{Variation, plan};
-use rayon::prelude::*;
 use std::sync::LazyLock;
-use std::sync::atomic::Ordering;
 
 /// The parameters a sweep can vary: the parameter table's rows with a sweep range.
 static KEYS: LazyLock<Vec<&'static Row>> = LazyLock::new(|| table::sweep_rows().collect());
@@ -162,28 +160,12 @@ impl SweepPanel {
         let (k1, k2) = (KEYS[self.key].key, self.key2.map(|k| KEYS[k].key));
         let total = planned.len();
         let job = Job::spawn(move |runs, done, _| {
-            // Each point a run (in parallel on the desktop); a run not made in this pass (a
-            // browser's slice is spent) leaves the pass's points short, and they are not used.
-            let points: Vec<Option<Point>> = planned
-                .par_iter()
-                .enumerate()
-                .map(|(i, (_, params))| {
-                    let point = runs.get(
-                        || i.to_string(),
-                        || Point {
-                            x: params.value(k1).unwrap_or(f64::NAN),
-                            series: k2.and_then(|k| params.value(k)).unwrap_or(0.0),
-                            summary: Summary::run(params.clone()).ok(),
-                            params: params.clone(),
-                        },
-                    );
-                    if point.is_some() {
-                        done.fetch_add(1, Ordering::Relaxed);
-                    }
-                    point
-                })
-                .collect();
-            points.into_iter().flatten().collect()
+            super::job::each_run(runs, done, &planned, |(_, params)| Point {
+                x: params.value(k1).unwrap_or(f64::NAN),
+                series: k2.and_then(|k| params.value(k)).unwrap_or(0.0),
+                summary: Summary::run(params.clone()).ok(),
+                params: params.clone(),
+            })
         });
         self.points.clear();
         self.job = Some((job, total));
