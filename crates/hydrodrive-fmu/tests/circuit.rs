@@ -3,6 +3,9 @@
 //! change made with `set_circuit` at that instant (`run --change`), parameters against
 //! `--set`, the outputs at t = 0 before stepping, no stop time, and the description.
 
+mod common;
+
+use common::declared_bounds;
 use hydrodrive_core::circuit::sim::{CircuitSimulation, CircuitTrace};
 use hydrodrive_core::circuit::{Circuit, SHIPPED_CIRCUITS};
 use hydrodrive_core::params::PresetSource;
@@ -412,7 +415,7 @@ fn the_description_declares_every_key_and_the_guid_follows_the_circuit() {
         }
         // Every parameter and input at its declared bounds is accepted.
         let mut fmu = instance(name);
-        let bounds = declared_bounds(xml);
+        let bounds = declared_bounds(xml, |v| v.contains(" min=\""));
         assert_eq!(bounds.len(), m.parameters.len() + m.inputs.len());
         for (vr, var, min, max) in bounds {
             for value in [min, max] {
@@ -429,35 +432,6 @@ fn the_description_declares_every_key_and_the_guid_follows_the_circuit() {
     guids.sort();
     guids.dedup();
     assert_eq!(guids.len(), SHIPPED_CIRCUITS.len(), "a GUID per circuit");
-}
-
-/// `(value reference, name, min, max)` of every Real variable with bounds in `xml`.
-fn declared_bounds(xml: &str) -> Vec<(u32, String, f64, f64)> {
-    let attr = |s: &str, name: &str| -> Option<String> {
-        let start = s.find(&format!(" {name}=\""))? + name.len() + 3;
-        let len = s[start..].find('"')?;
-        Some(s[start..start + len].to_owned())
-    };
-    xml.split("<ScalarVariable")
-        .skip(1)
-        .filter(|v| v.contains(" min=\""))
-        .map(|v| {
-            let real = &v[v.find("<Real").expect("a Real")..];
-            let number = |n| {
-                attr(real, n)
-                    .and_then(|x| x.parse::<f64>().ok())
-                    .expect("a bound")
-            };
-            (
-                attr(v, "valueReference")
-                    .and_then(|r| r.parse().ok())
-                    .expect("a reference"),
-                attr(v, "name").expect("a name"),
-                number("min"),
-                number("max"),
-            )
-        })
-        .collect()
 }
 
 #[test]

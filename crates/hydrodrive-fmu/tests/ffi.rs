@@ -8,7 +8,7 @@
 use hydrodrive_core::signals::Signal;
 use hydrodrive_fmu::guid;
 use hydrodrive_fmu::variables::{VR_LOAD_TORQUE, VR_OUTPUTS, VR_PRESET, VR_STAGE};
-use std::ffi::{CString, c_char, c_int, c_uint, c_void};
+use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
 
 const OK: c_int = 0;
 const CO_SIMULATION: c_int = 1;
@@ -55,6 +55,30 @@ unsafe extern "C" {
         value: *const *const c_char,
     ) -> c_int;
     fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, no_set_state_prior: c_int) -> c_int;
+}
+
+/// `fmi2Instantiate` for co-simulation, with no callbacks, not visible, not logging; `resources`
+/// the `resources/` folder's URI (a circuit's), if any.
+fn instantiate(name: &CStr, guid: &CStr, resources: Option<&CStr>) -> *mut c_void {
+    let callbacks = Callbacks {
+        logger: std::ptr::null(),
+        allocate_memory: std::ptr::null(),
+        free_memory: std::ptr::null(),
+        step_finished: std::ptr::null(),
+        component_environment: std::ptr::null_mut(),
+    };
+    // SAFETY: NUL-terminated strings and a callback struct alive for the call.
+    unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            CO_SIMULATION,
+            guid.as_ptr(),
+            resources.map_or(std::ptr::null(), CStr::as_ptr),
+            &callbacks,
+            0,
+            0,
+        )
+    }
 }
 
 /// What an instance is set up with.
@@ -112,25 +136,7 @@ impl Fmu {
     fn new(setup: &'static Setup) -> Self {
         let name = CString::new(setup.name).expect("a name");
         let guid = CString::new(guid()).expect("a GUID");
-        let callbacks = Callbacks {
-            logger: std::ptr::null(),
-            allocate_memory: std::ptr::null(),
-            free_memory: std::ptr::null(),
-            step_finished: std::ptr::null(),
-            component_environment: std::ptr::null_mut(),
-        };
-        // SAFETY: NUL-terminated strings and a callback struct alive for the call.
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &callbacks,
-                0,
-                0,
-            )
-        };
+        let c = instantiate(&name, &guid, None);
         assert!(!c.is_null(), "{}: instantiated", setup.name);
         Self {
             c,
@@ -304,25 +310,7 @@ impl CircuitFmu {
             CString::new(model.guid.clone()).expect("a GUID"),
             CString::new(name).expect("a name"),
         );
-        let callbacks = Callbacks {
-            logger: std::ptr::null(),
-            allocate_memory: std::ptr::null(),
-            free_memory: std::ptr::null(),
-            step_finished: std::ptr::null(),
-            component_environment: std::ptr::null_mut(),
-        };
-        // SAFETY: NUL-terminated strings and a callback struct alive for the call.
-        let c = unsafe {
-            fmi2Instantiate(
-                iname.as_ptr(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                uri.as_ptr(),
-                &callbacks,
-                0,
-                0,
-            )
-        };
+        let c = instantiate(&iname, &guid, Some(&uri));
         assert!(!c.is_null(), "{name}: instantiated from {}", dir.display());
         // The circuit is read at fmi2Instantiate: the folder may go.
         let _ = std::fs::remove_dir_all(&dir);

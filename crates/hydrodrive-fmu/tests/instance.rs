@@ -1,6 +1,9 @@
 //! The FMU's safe instance, driven as an importer would: the description it publishes, the
 //! unconnected run against `Simulation::run`, an input step, and the refusals of wrong calls.
 
+mod common;
+
+use common::declared_bounds;
 use hydrodrive_core::params::{Params, PresetSource, ROWS};
 use hydrodrive_core::signals::Signal;
 use hydrodrive_core::sim::Simulation;
@@ -339,40 +342,11 @@ fn without_a_stop_time_it_gives_the_same_run_and_stages() {
     assert!(seen[1..].iter().all(|n| *n > 0), "every stage: {seen:?}");
 }
 
-/// `(value reference, min, max)` of every Real parameter of `xml`, the bounds parsed back from
-/// the text.
-fn declared_bounds(xml: &str) -> Vec<(u32, String, f64, f64)> {
-    let attr = |s: &str, name: &str| -> Option<String> {
-        let start = s.find(&format!(" {name}=\""))? + name.len() + 3;
-        let len = s[start..].find('"')?;
-        Some(s[start..start + len].to_owned())
-    };
-    xml.split("<ScalarVariable")
-        .skip(1)
-        .filter(|v| v.contains("causality=\"parameter\"") && v.contains("<Real"))
-        .map(|v| {
-            let real = &v[v.find("<Real").expect("a Real")..];
-            let number = |name| {
-                attr(real, name)
-                    .unwrap_or_else(|| panic!("{name} in {v}"))
-                    .parse::<f64>()
-                    .expect("a number")
-            };
-            (
-                attr(v, "valueReference")
-                    .and_then(|r| r.parse().ok())
-                    .expect("a value reference"),
-                attr(v, "name").expect("a name"),
-                number("min"),
-                number("max"),
-            )
-        })
-        .collect()
-}
-
 #[test]
 fn every_parameter_is_accepted_at_its_declared_bounds_and_refused_past_them() {
-    let bounds = declared_bounds(&model_description_xml());
+    let bounds = declared_bounds(&model_description_xml(), |v| {
+        v.contains("causality=\"parameter\"") && v.contains("<Real")
+    });
     assert_eq!(bounds.len(), ROWS.len(), "a Real parameter per row");
     let mut fmu = Instance::instantiate(true, &guid()).expect("instantiates");
     for (vr, name, min, max) in bounds {
