@@ -1,6 +1,10 @@
 //! The command line as a user runs it: the built binary, its output and its exit status.
 
+#[path = "common/viewer.rs"]
+mod viewer;
+
 use std::process::{Command, Output};
+use viewer::silent_viewer;
 
 fn hydrodrive(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
@@ -257,16 +261,7 @@ fn connect_without_a_viewer_fails_at_once_with_one_line() {
 /// stream gives up with one line after its timeout instead of hanging.
 #[test]
 fn connect_to_a_viewer_that_never_answers_gives_up_with_one_line() {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("a free port");
-    let port = listener.local_addr().expect("bound").port();
-    // Accept every connection and hold it open, silent, until the test ends.
-    std::thread::spawn(move || {
-        let mut held = Vec::new();
-        for s in listener.incoming() {
-            held.push(s);
-        }
-    });
-    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let url = silent_viewer();
     let started = std::time::Instant::now();
     let o = hydrodrive(&["run", "--connect", &url]);
     let took = started.elapsed();

@@ -2,6 +2,9 @@
 //! `sim_time` timeline, the values against the run's trace, the preset document and the stage
 //! marks), and the paper's figures as PNG.
 
+#[path = "common/viewer.rs"]
+mod viewer;
+
 use hydrodrive::record::figure::{Curve, line_chart, write_paper_figures};
 use hydrodrive::record::rerun::{RunRecord, write_rrd};
 use hydrodrive_core::paper::Cases;
@@ -13,6 +16,7 @@ use rerun::log::{Chunk, LogMsg};
 use std::collections::BTreeMap;
 use std::io::BufReader;
 use std::path::Path;
+use viewer::silent_viewer;
 
 /// What a recording holds: every temporal scalar row on `sim_time` per entity, sorted by time
 /// (t s, value); the entities with static data; the text of every static text document; the
@@ -435,15 +439,7 @@ fn a_circuit_connects_without_a_viewer_in_one_line() {
 /// one line after its timeout, as the drive's does.
 #[test]
 fn a_circuit_gives_up_on_a_silent_viewer_in_one_line() {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("a free port");
-    let port = listener.local_addr().expect("bound").port();
-    std::thread::spawn(move || {
-        let mut held = Vec::new();
-        for s in listener.incoming() {
-            held.push(s);
-        }
-    });
-    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let url = silent_viewer();
     let started = std::time::Instant::now();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_hydrodrive"))
         .args(["run", "--preset", "circuit-water-hammer", "--connect", &url])
