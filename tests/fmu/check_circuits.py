@@ -8,16 +8,14 @@ The circuit is the FMU's modelName (a shipped circuit's name).
 """
 
 import contextlib
-import csv
 import io
-import os
-import subprocess
 import sys
-import tempfile
 
 import numpy as np
 from fmpy import dump, read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
+
+from checks import check, finish, run_csv
 
 BINARY, FMUS = sys.argv[1], sys.argv[2:]
 TOLERANCE = 1e-6  # of each output's range
@@ -33,22 +31,6 @@ STEPS = {
                             {"motor.load_torque_nm": True, "motor.load_rise_s": 0.0,
                              "motor.load_ripple_nm": 0.0}),
 }
-results = []
-
-
-def check(name, ok, detail=""):
-    results.append(ok)
-    print(f"{'ok' if ok else 'FAILED'}: {name}{': ' + detail if detail else ''}", flush=True)
-
-
-def run_csv(args):
-    """The columns of `hydrodrive run ARGS --csv`."""
-    with tempfile.TemporaryDirectory() as d:
-        path = os.path.join(d, "run.csv")
-        subprocess.run([BINARY, "run", *args, "--csv", path], check=True, capture_output=True)
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
 def worst(result, references, columns):
@@ -95,7 +77,7 @@ for fmu in FMUS:
 
     # Unconnected: `hydrodrive run`'s CSV, every column.
     result = simulate_fmu(fmu, stop_time=stop, output_interval=h, output=outputs)
-    reference = run_csv(["--preset", name])
+    reference = run_csv(BINARY, ["--preset", name])
     check(f"{name}: the outputs are the CSV's columns", outputs == [c for c in reference if c != "t_s"])
     err, column = worst(result, [(reference, slice(None))], outputs)
     check(f"{name} against `hydrodrive run --csv`", err <= TOLERANCE,
@@ -111,8 +93,8 @@ for fmu in FMUS:
     result = simulate_fmu(fmu, stop_time=stop, output_interval=h, input=table, output=outputs)
     sets = sum((["--set", f"{k}={v}"] for k, v in keys(spec, before).items()), [])
     changes = sum((["--change", f"{at}:{k}={v}"] for k, v in keys(spec, after).items()), [])
-    held = run_csv(["--preset", name, *sets])
-    changed = run_csv(["--preset", name, *sets, *changes])
+    held = run_csv(BINARY, ["--preset", name, *sets])
+    changed = run_csv(BINARY, ["--preset", name, *sets, *changes])
     t = changed["t_s"]
     upto = t <= at + 1e-9
     err, column = worst(result, [(held, upto), (changed, ~upto)], outputs)
@@ -163,6 +145,4 @@ if len(FMUS) >= 2:
           all(a == b for a, b in zip(alone, together)),
           ", ".join(f"{m}: {'the same' if a == b else 'DIFFERENT'}" for m, a, b in zip(names, alone, together)))
 
-failed = results.count(False)
-print(f"{len(results) - failed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+finish()

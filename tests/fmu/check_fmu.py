@@ -7,11 +7,7 @@ for 600 s of co-simulation with flat memory.
     python tests/fmu/check_fmu.py target/fmu/hydrodrive.fmu target/debug/hydrodrive
 """
 
-import csv
-import os
-import subprocess
 import sys
-import tempfile
 
 from ctypes import byref
 
@@ -22,27 +18,13 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
+from checks import check, finish, run_csv
+
 FMU, BINARY = sys.argv[1], sys.argv[2]
 OUTPUTS = ["p1_mpa", "m2_nm", "n2_rpm", "q1_lpm", "q2_lpm", "q3_lpm", "valve_x_mm", "e_mpa", "mc_nm"]
 TOLERANCE = 1e-4  # of each signal's range
 # A feed no line could take: the pressure runs away until the solver cannot step.
 SOLVER_BREAKING_FEED_LPM = 1e300
-results = []
-
-
-def check(name, ok, detail=""):
-    results.append(ok)
-    print(f"{'ok' if ok else 'FAILED'}: {name}{': ' + detail if detail else ''}", flush=True)
-
-
-def run_csv(args):
-    """The columns of `hydrodrive run ARGS --csv`."""
-    with tempfile.TemporaryDirectory() as d:
-        path = os.path.join(d, "run.csv")
-        subprocess.run([BINARY, "run", *args, "--csv", path], check=True, capture_output=True)
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
 def compare(name, fmu_result, reference, columns, rows=None):
@@ -75,7 +57,7 @@ for preset, sets in [
     start = {"preset": preset, **sets}
     result = simulate_fmu(FMU, start_values=start, stop_time=1.5, output_interval=5e-4,
                           output=OUTPUTS + ["stage"])
-    reference = run_csv(["--preset", preset, *sum((["--set", f"{k}={v}"] for k, v in sets.items()), [])])
+    reference = run_csv(BINARY, ["--preset", preset, *sum((["--set", f"{k}={v}"] for k, v in sets.items()), [])])
     compare(f"{preset} {sets or ''} against `hydrodrive run --csv`".replace("  ", " "), result,
             reference, OUTPUTS + ["stage"])
 
@@ -85,7 +67,7 @@ step = np.array([(0.0, 365.0), (1.0, 365.0), (1.0, 500.0), (1.5, 500.0)],
                 dtype=[("time", np.float64), ("load_torque_nm", np.float64)])
 result = simulate_fmu(FMU, start_values={"preset": "paper-160-ideal"}, stop_time=1.5,
                       output_interval=5e-4, input=step, output=OUTPUTS)
-reference = run_csv(["--preset", "paper-160-ideal", "--change", "1.0:load.torque_nm=500"])
+reference = run_csv(BINARY, ["--preset", "paper-160-ideal", "--change", "1.0:load.torque_nm=500"])
 compare("load torque step 365 -> 500 N·m at 1 s against the live engine's change", result, reference,
         ["m2_nm", "n2_rpm", "p1_mpa", "mc_nm"])
 after = reference["t_s"] > 1.05
@@ -188,7 +170,7 @@ s.exitInitializationMode()
 at_start = s.getReal(outputs) + s.getInteger([vr["stage"]])
 s.terminate()
 s.freeInstance()
-reference = run_csv(["--preset", "paper-160-operating", *sum((["--set", f"{k}={v}"] for k, v in sets.items()), [])])
+reference = run_csv(BINARY, ["--preset", "paper-160-operating", *sum((["--set", f"{k}={v}"] for k, v in sets.items()), [])])
 first = [reference[c][0] for c in OUTPUTS + ["stage"]]
 worst = max(abs(a - b) / max(np.ptp(reference[c]), 1e-12) for a, b, c in zip(in_init, first, OUTPUTS + ["stage"]))
 check("outputs and stage read in initialization mode are the start's", in_init == at_start and worst <= TOLERANCE,
@@ -203,7 +185,7 @@ for stop_time in [1.5, None]:
     runs[stop_time] = observed(s, h, n)
     s.terminate()
     s.freeInstance()
-reference = run_csv(["--preset", "paper-160-ideal"])
+reference = run_csv(BINARY, ["--preset", "paper-160-ideal"])
 stages = np.array([r[-1] for r in runs[None]])
 check("no stop time: the same outputs and stages as with one", runs[None] == runs[1.5]
       and np.array_equal(stages, reference["stage"]),
@@ -274,6 +256,4 @@ growth = marks[600_000] - marks[60_000]
 check("600 s at 1 ms steps keeps memory flat", growth < 2048 and np.all(np.isfinite(values)),
       f"RSS {marks[60_000]} kB at 60 s, {marks[600_000]} kB at 600 s ({growth:+d} kB)")
 
-failed = results.count(False)
-print(f"{len(results) - failed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+finish()
