@@ -397,16 +397,76 @@ fn plot_panel(
     group: Id,
     ppp: f32,
 ) -> (Pending, PanelBounds) {
-    let TimeAxis {
-        x_range,
-        reset_view,
-    } = axis;
-    let unit = panel.unit;
-    // No background or grid of egui_plot's: the canvas paints both into its image, and each
-    // coat of paint is what a software renderer pays for (see ARCHITECTURE.md).
     let plot_id = ui.make_persistent_id((id_salt, k));
-    let mut plot = Plot::new((id_salt, k))
-        .id(plot_id)
+    let plot = panel_plot(
+        Plot::new((id_salt, k)).id(plot_id),
+        &panel,
+        k + 1 == n_panels,
+        height,
+        axis,
+        group,
+    );
+    // The data layer (background, grid, stage bands, curves) is drawn on the CPU into one
+    // image per plot (see canvas.rs); its slot comes before the plot so that the labels,
+    // legend and hover marks lie on top of it.
+    let slot = ui.painter().add(egui::Shape::Noop);
+    let shown = plot.show(ui, |plot_ui| {
+        if let Some((a, b)) = axis.x_range {
+            plot_ui.set_plot_bounds_x(a..=b);
+        }
+        let bands = band_items(plot_ui, &panel.bands);
+        let mut values = (f64::INFINITY, f64::NEG_INFINITY);
+        let (curves, pinned) = curve_items(plot_ui, panel.series, &mut values);
+        measured_lines(plot_ui, panel.dashed, &mut values);
+        fit_value_axis(plot_ui, plot_id, values, panel.min_span);
+        for &t in &panel.marks {
+            plot_ui.vline(
+                VLine::new("", t)
+                    .color(Color32::from_gray(140))
+                    .style(LineStyle::dotted_dense()),
+            );
+        }
+        (bands, curves, pinned)
+    });
+    let (bands, curves, pinned) = shown.inner;
+    // Curves and stages hidden from the legend stay hidden in the canvas.
+    let hidden = egui_plot::PlotMemory::load(ui.ctx(), plot_id)
+        .map(|m| m.hidden_items)
+        .unwrap_or_default();
+    let mut curves = shown_items(curves, &hidden);
+    let pinned_from = curves.len();
+    curves.extend(shown_items(pinned, &hidden));
+    let pending = Pending {
+        slot,
+        id: plot_id.with("canvas"),
+        grid: grid_lines(ui, &shown.transform, ppp),
+        transform: shown.transform,
+        bands: shown_items(bands, &hidden),
+        curves,
+        pinned_from,
+    };
+    let b = shown.transform.bounds();
+    let bounds = PanelBounds {
+        x: (b.min()[0], b.max()[0]),
+        y: (b.min()[1], b.max()[1]),
+    };
+    (pending, bounds)
+}
+
+/// `plot` set up as a stacked panel: no background or grid of egui_plot's (the canvas paints
+/// both into its image, and each coat of paint is what a software renderer pays for, see
+/// ARCHITECTURE.md), the value axis and the hover in the panel's unit, the time axis linked in
+/// `group` and labelled on the `last` panel only, the time range and reset of `axis`.
+fn panel_plot<'a>(
+    plot: Plot<'a>,
+    panel: &PanelContent,
+    last: bool,
+    height: f32,
+    axis: TimeAxis,
+    group: Id,
+) -> Plot<'a> {
+    let unit = panel.unit;
+    let mut plot = plot
         .show_background(false)
         .show_grid(false)
         .height(height)
@@ -432,129 +492,128 @@ fn plot_panel(
             }
         })
         .allow_scroll(false);
-    if k + 1 == n_panels {
+    if last {
         plot = plot.x_axis_label("t [s]");
     } else {
         plot = plot.show_axes([false, true]);
     }
-    if let Some((a, b)) = x_range {
+    if let Some((a, b)) = axis.x_range {
         plot = plot.default_x_bounds(a, b);
     }
-    if reset_view {
+    if axis.reset_view {
         plot = plot.reset();
     }
-    // The data layer (background, grid, stage bands, curves) is drawn on the CPU into one
-    // image per plot (see canvas.rs); its slot comes before the plot so that the labels,
-    // legend and hover marks lie on top of it.
-    let slot = ui.painter().add(egui::Shape::Noop);
-    let mut bands = Vec::new();
-    let mut curves = Vec::new();
-    let mut pinned = Vec::new();
-    let shown = plot.show(ui, |plot_ui| {
-        if let Some((a, b)) = x_range {
-            plot_ui.set_plot_bounds_x(a..=b);
+    plot
+}
+
+/// The shaded spans: egui_plot keeps each band's label and legend entry; the band itself is
+/// the canvas's, returned by its item. (A span with neither fill nor border colour would get a
+/// colour of egui_plot's choosing; the border's, at no width, is the legend's.)
+fn band_items(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    bands: &[(&'static str, f64, f64, Color32)],
+) -> Vec<(egui_plot::ItemId, canvas::Band)> {
+    let mut items = Vec::with_capacity(bands.len());
+    for &(label, a, b, fill) in bands {
+        items.push((
+            egui_plot::ItemId::new(label),
+            canvas::Band {
+                from: a,
+                to: b,
+                fill,
+            },
+        ));
+        plot_ui.span(
+            Span::new(label, a..=b)
+                .fill(Color32::TRANSPARENT)
+                .border_color(fill)
+                .border_width(0.0),
+        );
+    }
+    items
+}
+
+/// A curve's items for the canvas by its egui_plot item: the current run's, and the pinned
+/// runs'.
+type CurveItems = Vec<(egui_plot::ItemId, canvas::Curve)>;
+
+/// The curves: egui_plot gets each without a width, and without the aggregation of dense
+/// points into bands it would do for drawing it (its legend and hover read it); the canvas
+/// draws it, returned by its item, the current run's and the pinned runs' apart. `values`
+/// grows to the least and greatest value drawn.
+fn curve_items(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    series: Vec<Series>,
+    values: &mut (f64, f64),
+) -> (CurveItems, CurveItems) {
+    let (mut curves, mut pinned) = (Vec::new(), Vec::new());
+    for s in series {
+        for p in &s.points {
+            *values = (values.0.min(p[1]), values.1.max(p[1]));
         }
-        for &(label, a, b, fill) in &panel.bands {
-            // egui_plot keeps the band's label and legend entry; the band itself is in the
-            // canvas. (A span with neither fill nor border colour would get a colour of
-            // egui_plot's choosing; the border's, at no width, is the legend's.)
-            bands.push((
-                egui_plot::ItemId::new(label),
-                canvas::Band {
-                    from: a,
-                    to: b,
-                    fill,
-                },
-            ));
-            plot_ui.span(
-                Span::new(label, a..=b)
-                    .fill(Color32::TRANSPARENT)
-                    .border_color(fill)
-                    .border_width(0.0),
-            );
+        let curve = (
+            egui_plot::ItemId::new(&s.name),
+            canvas::Curve {
+                points: s.points.clone(),
+                colour: s.colour,
+                width: s.width,
+            },
+        );
+        if s.pinned {
+            pinned.push(curve);
+        } else {
+            curves.push(curve);
         }
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for s in panel.series {
-            for p in &s.points {
-                (lo, hi) = (lo.min(p[1]), hi.max(p[1]));
-            }
-            // egui_plot gets the curve without a width, and without the aggregation of
-            // dense points into bands it would do for drawing it: its legend and hover
-            // read it, the canvas draws it.
-            let curve = (
-                egui_plot::ItemId::new(&s.name),
-                canvas::Curve {
-                    points: s.points.clone(),
-                    colour: s.colour,
-                    width: s.width,
-                },
-            );
-            if s.pinned {
-                pinned.push(curve);
-            } else {
-                curves.push(curve);
-            }
-            plot_ui.line(
-                Line::new(s.name, PlotPoints::from(s.points))
-                    .color(s.colour)
-                    .width(0.0)
-                    .allow_band(false),
-            );
+        plot_ui.line(
+            Line::new(s.name, PlotPoints::from(s.points))
+                .color(s.colour)
+                .width(0.0)
+                .allow_band(false),
+        );
+    }
+    (curves, pinned)
+}
+
+/// The dashed curves of a measured recording, drawn by egui_plot itself; `values` grows to
+/// their least and greatest value.
+fn measured_lines(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    dashed: Vec<(String, Vec<[f64; 2]>)>,
+    values: &mut (f64, f64),
+) {
+    for (name, pts) in dashed {
+        for p in &pts {
+            *values = (values.0.min(p[1]), values.1.max(p[1]));
         }
-        for (name, pts) in panel.dashed {
-            for p in &pts {
-                (lo, hi) = (lo.min(p[1]), hi.max(p[1]));
-            }
-            plot_ui.line(
-                Line::new(name, PlotPoints::from(pts))
-                    .color(MEASURED_COLOUR)
-                    .style(LineStyle::dashed_dense())
-                    .width(1.2),
-            );
-        }
-        // Fitted every frame (egui_plot's own fit is switched off for good by the first
-        // explicit bound, and a knob that moves a settled signal would leave it off-screen),
-        // in steps while anything is dragged (see `steady_value_range`), afresh otherwise.
-        let axis_id = plot_id.with("value axis");
-        let dragging = plot_ui.ctx().dragged_id().is_some();
-        let kept = plot_ui
-            .ctx()
-            .data(|d| d.get_temp::<(f64, f64)>(axis_id))
-            .filter(|_| dragging);
-        if let Some(y) = steady_value_range(kept, lo, hi, panel.min_span) {
-            plot_ui.ctx().data_mut(|d| d.insert_temp(axis_id, y));
-            plot_ui.set_plot_bounds_y(y.0..=y.1);
-        }
-        for &t in &panel.marks {
-            plot_ui.vline(
-                VLine::new("", t)
-                    .color(Color32::from_gray(140))
-                    .style(LineStyle::dotted_dense()),
-            );
-        }
-    });
-    // Curves and stages hidden from the legend stay hidden in the canvas.
-    let hidden = egui_plot::PlotMemory::load(ui.ctx(), plot_id)
-        .map(|m| m.hidden_items)
-        .unwrap_or_default();
-    let mut curves = shown_items(curves, &hidden);
-    let pinned_from = curves.len();
-    curves.extend(shown_items(pinned, &hidden));
-    let pending = Pending {
-        slot,
-        id: plot_id.with("canvas"),
-        grid: grid_lines(ui, &shown.transform, ppp),
-        transform: shown.transform,
-        bands: shown_items(bands, &hidden),
-        curves,
-        pinned_from,
-    };
-    let b = shown.transform.bounds();
-    let bounds = PanelBounds {
-        x: (b.min()[0], b.max()[0]),
-        y: (b.min()[1], b.max()[1]),
-    };
-    (pending, bounds)
+        plot_ui.line(
+            Line::new(name, PlotPoints::from(pts))
+                .color(MEASURED_COLOUR)
+                .style(LineStyle::dashed_dense())
+                .width(1.2),
+        );
+    }
+}
+
+/// The value axis fitted to `(lo, hi)` every frame (egui_plot's own fit is switched off for
+/// good by the first explicit bound, and a knob that moves a settled signal would leave it
+/// off-screen), in steps while anything is dragged (see `steady_value_range`), afresh
+/// otherwise; the range kept in the plot's memory.
+fn fit_value_axis(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    plot_id: Id,
+    (lo, hi): (f64, f64),
+    min_span: f64,
+) {
+    let axis_id = plot_id.with("value axis");
+    let dragging = plot_ui.ctx().dragged_id().is_some();
+    let kept = plot_ui
+        .ctx()
+        .data(|d| d.get_temp::<(f64, f64)>(axis_id))
+        .filter(|_| dragging);
+    if let Some(y) = steady_value_range(kept, lo, hi, min_span) {
+        plot_ui.ctx().data_mut(|d| d.insert_temp(axis_id, y));
+        plot_ui.set_plot_bounds_y(y.0..=y.1);
+    }
 }
 
 /// The plots' images, drawn on both cores, then put in their slots (see [`canvas`]).
