@@ -100,26 +100,7 @@ impl SensitivityPanel {
     pub fn ui(&mut self, ui: &mut egui::Ui, params: &Params) -> Option<&'static str> {
         self.ensure(params);
         self.poll();
-        let mut clicked = None;
-        ui.horizontal(|ui| {
-            ui.label("figure");
-            egui::ComboBox::from_id_salt("sensitivity-figure")
-                .selected_text(self.figure.label())
-                .show_ui(ui, |ui| {
-                    for f in Figure::ALL.into_iter().filter(|f| f.applies(params)) {
-                        ui.selectable_value(&mut self.figure, f, f.label());
-                    }
-                });
-            if let Some((_, job)) = &self.job {
-                let total = 1 + 2 * sensitivity::parameters(params).len();
-                super::job::busy(ui);
-                ui.label(format!(
-                    "recomputing: {} of {total} runs",
-                    job.done.load(Ordering::Relaxed)
-                ));
-                super::job::repaint_while_running(ui.ctx(), std::time::Duration::from_millis(100));
-            }
-        });
+        ui.horizontal(|ui| self.figure_ui(ui, params));
         if let Some(e) = &self.error {
             ui.label(RichText::new(e).color(Color32::from_rgb(200, 40, 40)));
         }
@@ -158,73 +139,102 @@ impl SensitivityPanel {
             .filter_map(|e| e.value.filter(|v| *v != 0.0).map(|v| (e.key, v)))
             .take(BARS)
             .collect();
-        let n = self.bars.len();
-        let names: Vec<String> = self
-            .bars
-            .iter()
-            .map(|(k, _)| {
-                row(k).map_or_else(|| (*k).to_owned(), |r| format!("{} {}", r.symbol, r.name))
-            })
-            .collect();
-        // Largest at the top: bar i sits at y = n − 1 − i.
-        let bar = |i: usize, v: f64| Bar::new((n - 1 - i) as f64, v).width(0.7);
-        let (pos, neg): (Vec<_>, Vec<_>) = self
-            .bars
-            .iter()
-            .enumerate()
-            .partition(|(_, (_, v))| *v > 0.0);
-        let up = BarChart::new(
-            "raises F",
-            pos.iter().map(|(i, (_, v))| bar(*i, *v)).collect(),
-        )
-        .horizontal()
-        .color(Color32::from_rgb(31, 119, 180));
-        let down = BarChart::new(
-            "lowers F",
-            neg.iter().map(|(i, (_, v))| bar(*i, *v)).collect(),
-        )
-        .horizontal()
-        .color(Color32::from_rgb(214, 39, 40));
-        let label_of = move |mark: GridMark, _: &std::ops::RangeInclusive<f64>| {
-            let k = mark.value.round();
-            if (mark.value - k).abs() > 1e-6 || k < 0.0 || k as usize >= n {
-                return String::new();
-            }
-            names[n - 1 - k as usize].clone()
-        };
-        let spacer = move |_input: egui_plot::GridInput| {
-            (0..n)
-                .map(|i| GridMark {
-                    value: i as f64,
-                    step_size: 1.0,
-                })
-                .collect::<Vec<_>>()
-        };
-        let shown = Plot::new("sensitivity-tornado")
-            .legend(Legend::default().position(egui_plot::Corner::RightBottom))
-            .x_axis_label("S (normalised sensitivity)")
-            .y_axis_formatter(label_of)
-            .y_grid_spacer(spacer)
-            .y_axis_min_width(190.0)
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .include_x(0.0)
-            .show(ui, |pu| {
-                pu.bar_chart(up);
-                pu.bar_chart(down);
-            });
-        self.transform = Some(shown.transform);
-        if shown.response.clicked()
-            && let Some(pos) = shown.response.interact_pointer_pos()
-        {
-            let y = shown.transform.value_from_position(pos).y.round();
-            if y >= 0.0 && (y as usize) < n {
-                clicked = Some(self.bars[n - 1 - y as usize].0);
-            }
-        }
+        let (transform, clicked) = tornado_ui(ui, &self.bars);
+        self.transform = Some(transform);
         clicked
     }
+
+    /// The figure's choice (those that apply to `params`), and the progress of a table being
+    /// recomputed.
+    fn figure_ui(&mut self, ui: &mut egui::Ui, params: &Params) {
+        ui.label("figure");
+        egui::ComboBox::from_id_salt("sensitivity-figure")
+            .selected_text(self.figure.label())
+            .show_ui(ui, |ui| {
+                for f in Figure::ALL.into_iter().filter(|f| f.applies(params)) {
+                    ui.selectable_value(&mut self.figure, f, f.label());
+                }
+            });
+        if let Some((_, job)) = &self.job {
+            let total = 1 + 2 * sensitivity::parameters(params).len();
+            super::job::busy(ui);
+            ui.label(format!(
+                "recomputing: {} of {total} runs",
+                job.done.load(Ordering::Relaxed)
+            ));
+            super::job::repaint_while_running(ui.ctx(), std::time::Duration::from_millis(100));
+        }
+    }
+}
+
+/// The tornado chart of `bars` (key and S, largest first: at the top), raising and lowering
+/// bars in their colours, each labelled with its parameter's symbol and name. Returns where it
+/// drew (plot coordinates to screen points) and the key of a bar clicked.
+fn tornado_ui(
+    ui: &mut egui::Ui,
+    bars: &[(&'static str, f64)],
+) -> (PlotTransform, Option<&'static str>) {
+    let n = bars.len();
+    let names: Vec<String> = bars
+        .iter()
+        .map(|(k, _)| {
+            row(k).map_or_else(|| (*k).to_owned(), |r| format!("{} {}", r.symbol, r.name))
+        })
+        .collect();
+    // Largest at the top: bar i sits at y = n − 1 − i.
+    let bar = |i: usize, v: f64| Bar::new((n - 1 - i) as f64, v).width(0.7);
+    let (pos, neg): (Vec<_>, Vec<_>) = bars.iter().enumerate().partition(|(_, (_, v))| *v > 0.0);
+    let up = BarChart::new(
+        "raises F",
+        pos.iter().map(|(i, (_, v))| bar(*i, *v)).collect(),
+    )
+    .horizontal()
+    .color(Color32::from_rgb(31, 119, 180));
+    let down = BarChart::new(
+        "lowers F",
+        neg.iter().map(|(i, (_, v))| bar(*i, *v)).collect(),
+    )
+    .horizontal()
+    .color(Color32::from_rgb(214, 39, 40));
+    let label_of = move |mark: GridMark, _: &std::ops::RangeInclusive<f64>| {
+        let k = mark.value.round();
+        if (mark.value - k).abs() > 1e-6 || k < 0.0 || k as usize >= n {
+            return String::new();
+        }
+        names[n - 1 - k as usize].clone()
+    };
+    let spacer = move |_input: egui_plot::GridInput| {
+        (0..n)
+            .map(|i| GridMark {
+                value: i as f64,
+                step_size: 1.0,
+            })
+            .collect::<Vec<_>>()
+    };
+    let shown = Plot::new("sensitivity-tornado")
+        .legend(Legend::default().position(egui_plot::Corner::RightBottom))
+        .x_axis_label("S (normalised sensitivity)")
+        .y_axis_formatter(label_of)
+        .y_grid_spacer(spacer)
+        .y_axis_min_width(190.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .include_x(0.0)
+        .show(ui, |pu| {
+            pu.bar_chart(up);
+            pu.bar_chart(down);
+        });
+    let mut clicked = None;
+    if shown.response.clicked()
+        && let Some(pos) = shown.response.interact_pointer_pos()
+    {
+        let y = shown.transform.value_from_position(pos).y.round();
+        if y >= 0.0 && (y as usize) < n {
+            clicked = Some(bars[n - 1 - y as usize].0);
+        }
+    }
+    (shown.transform, clicked)
 }
 
 /// The sensitivity table of `p` as a job's work (`job.rs`), each run through `runs`; a run not
