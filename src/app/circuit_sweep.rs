@@ -7,6 +7,7 @@
 use super::job::{Job, JobFailed};
 use eframe::egui::{self, RichText};
 use hydrodrive_core::circuit::figures::CircuitFigure;
+use hydrodrive_core::circuit::preset::NumericKey;
 use hydrodrive_core::circuit::sim::{CircuitSimulation, CircuitSummary};
 use hydrodrive_core::circuit::{Circuit, CircuitPreset};
 
@@ -119,63 +120,7 @@ impl CircuitSweep {
     pub fn ui(&mut self, ui: &mut egui::Ui, base: &CircuitPreset) {
         let progress = self.poll();
         let keys: Vec<_> = base.numeric_fields();
-        let unit_of = |key: &str| {
-            keys.iter()
-                .find(|(k, _)| k.key == key)
-                .map_or(String::new(), |(k, _)| k.unit.suffix())
-        };
-        ui.horizontal_wrapped(|ui| {
-            let label = ui.label("vary");
-            let mut picked = self.key.clone();
-            egui::ComboBox::from_id_salt("circuit-sweep-key")
-                .selected_text(picked.clone())
-                .height(400.0)
-                .show_ui(ui, |ui| {
-                    for (k, _) in keys.iter().filter(|(k, _)| !k.key.starts_with("run.")) {
-                        ui.selectable_value(&mut picked, k.key.clone(), &k.key)
-                            .on_hover_text(k.help);
-                    }
-                })
-                .response
-                .labelled_by(label.id);
-            if picked != self.key {
-                if let Some((k, v)) = keys.iter().find(|(k, _)| k.key == picked) {
-                    (self.from, self.to) = k.sweep.unwrap_or((0.5 * v, 1.5 * v));
-                }
-                self.key = picked;
-            }
-            let unit = unit_of(&self.key);
-            let (speed_from, speed_to) =
-                (self.from.abs() * 0.01 + 1e-3, self.to.abs() * 0.01 + 1e-3);
-            let label = ui.label("from");
-            ui.add(
-                egui::DragValue::new(&mut self.from)
-                    .speed(speed_from)
-                    .suffix(&unit),
-            )
-            .labelled_by(label.id);
-            let label = ui.label("to");
-            ui.add(
-                egui::DragValue::new(&mut self.to)
-                    .speed(speed_to)
-                    .suffix(&unit),
-            )
-            .labelled_by(label.id);
-            let label = ui.label("runs");
-            ui.add(egui::DragValue::new(&mut self.count).range(2..=200))
-                .labelled_by(label.id);
-            let text = format!("Run sweep ({} runs)", self.count.clamp(2, 200));
-            if ui
-                .add_enabled(progress.is_none(), egui::Button::new(text))
-                .on_hover_text("A run of the circuit at each value, in the background")
-                .clicked()
-            {
-                self.start(base);
-            }
-            if let Some((done, total)) = progress {
-                ui.label(format!("{done} of {total} runs"));
-            }
-        });
+        ui.horizontal_wrapped(|ui| self.setup_ui(ui, progress, base, &keys));
         if let Some(e) = &self.error {
             ui.label(RichText::new(e).color(egui::Color32::from_rgb(200, 40, 40)));
         }
@@ -185,6 +130,73 @@ impl CircuitSweep {
             );
             return;
         }
+        self.figure_ui(ui, &unit_of(&keys, &self.key));
+    }
+
+    /// The setup's row: the key varied (one of `keys`, the circuit's numeric keys, the run's
+    /// not offered), its range and the number of runs, and the button that starts the sweep on
+    /// `base`; a running sweep's `progress`.
+    fn setup_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        progress: Option<(usize, usize)>,
+        base: &CircuitPreset,
+        keys: &[(NumericKey, f64)],
+    ) {
+        let label = ui.label("vary");
+        let mut picked = self.key.clone();
+        egui::ComboBox::from_id_salt("circuit-sweep-key")
+            .selected_text(picked.clone())
+            .height(400.0)
+            .show_ui(ui, |ui| {
+                for (k, _) in keys.iter().filter(|(k, _)| !k.key.starts_with("run.")) {
+                    ui.selectable_value(&mut picked, k.key.clone(), &k.key)
+                        .on_hover_text(k.help);
+                }
+            })
+            .response
+            .labelled_by(label.id);
+        if picked != self.key {
+            if let Some((k, v)) = keys.iter().find(|(k, _)| k.key == picked) {
+                (self.from, self.to) = k.sweep.unwrap_or((0.5 * v, 1.5 * v));
+            }
+            self.key = picked;
+        }
+        let unit = unit_of(keys, &self.key);
+        let (speed_from, speed_to) = (self.from.abs() * 0.01 + 1e-3, self.to.abs() * 0.01 + 1e-3);
+        let label = ui.label("from");
+        ui.add(
+            egui::DragValue::new(&mut self.from)
+                .speed(speed_from)
+                .suffix(&unit),
+        )
+        .labelled_by(label.id);
+        let label = ui.label("to");
+        ui.add(
+            egui::DragValue::new(&mut self.to)
+                .speed(speed_to)
+                .suffix(&unit),
+        )
+        .labelled_by(label.id);
+        let label = ui.label("runs");
+        ui.add(egui::DragValue::new(&mut self.count).range(2..=200))
+            .labelled_by(label.id);
+        let text = format!("Run sweep ({} runs)", self.count.clamp(2, 200));
+        if ui
+            .add_enabled(progress.is_none(), egui::Button::new(text))
+            .on_hover_text("A run of the circuit at each value, in the background")
+            .clicked()
+        {
+            self.start(base);
+        }
+        if let Some((done, total)) = progress {
+            ui.label(format!("{done} of {total} runs"));
+        }
+    }
+
+    /// The figure's choice and its plot against the key (in `unit`), the runs that have none
+    /// said and left out.
+    fn figure_ui(&mut self, ui: &mut egui::Ui, unit: &str) {
         ui.horizontal(|ui| {
             let label = ui.label("figure");
             egui::ComboBox::from_id_salt("circuit-sweep-figure")
@@ -212,7 +224,7 @@ impl CircuitSweep {
                 "{refused} of the runs stopped or were refused: left out"
             ));
         }
-        let x_label = format!("{} [{}]", self.key, unit_of(&self.key).trim());
+        let x_label = format!("{} [{}]", self.key, unit.trim());
         egui_plot::Plot::new("circuit-sweep-plot")
             .x_axis_label(x_label)
             .y_axis_label(format!("{} [{}]", figure.key(), figure.unit()))
@@ -230,4 +242,11 @@ impl CircuitSweep {
                 );
             });
     }
+}
+
+/// The unit suffix of `key` among `keys` (`" m"`), empty for one not there.
+fn unit_of(keys: &[(NumericKey, f64)], key: &str) -> String {
+    keys.iter()
+        .find(|(k, _)| k.key == key)
+        .map_or(String::new(), |(k, _)| k.unit.suffix())
 }

@@ -184,66 +184,9 @@ impl SweepPanel {
     /// The panel; returns the parameters of a clicked point, to load into the explorer.
     pub fn ui(&mut self, ui: &mut egui::Ui, base: &Params) -> Option<Params> {
         let progress = self.poll();
-        let mut chosen = None;
-        egui::Grid::new("sweep-setup").num_columns(5).show(ui, |ui| {
-            let pick = |ui: &mut egui::Ui, id: &str, key: &mut usize| {
-                egui::ComboBox::from_id_salt(id)
-                    .selected_text(KEYS[*key].axis_label())
-                    .show_ui(ui, |ui| {
-                        for (i, k) in KEYS.iter().enumerate() {
-                            ui.selectable_value(key, i, k.axis_label());
-                        }
-                    });
-            };
-            ui.label("vary");
-            let before = self.key;
-            pick(ui, "sweep-key", &mut self.key);
-            if self.key != before {
-                (self.from, self.to) = default_range(self.key);
-            }
-            ui.add(egui::DragValue::new(&mut self.from).prefix("from "));
-            ui.add(egui::DragValue::new(&mut self.to).prefix("to "));
-            ui.add(egui::DragValue::new(&mut self.count).range(1..=50).prefix("points "));
-            ui.end_row();
-            let mut second = self.key2.is_some();
-            ui.checkbox(&mut second, "and");
-            if second != self.key2.is_some() {
-                self.key2 = second.then_some((self.key + 1) % KEYS.len());
-            }
-            if let Some(mut k2) = self.key2 {
-                let before = k2;
-                pick(ui, "sweep-key2", &mut k2);
-                if k2 != before {
-                    (self.from2, self.to2) = default_range(k2);
-                }
-                self.key2 = Some(k2);
-                ui.add(egui::DragValue::new(&mut self.from2).prefix("from "));
-                ui.add(egui::DragValue::new(&mut self.to2).prefix("to "));
-                ui.add(egui::DragValue::new(&mut self.count2).range(1..=12).prefix("curves "));
-            }
-            ui.end_row();
-            ui.label("show");
-            egui::ComboBox::from_id_salt("sweep-metric")
-                .selected_text(self.metric.label())
-                .show_ui(ui, |ui| {
-                    for m in Metric::ALL {
-                        ui.selectable_value(&mut self.metric, m, m.label());
-                    }
-                });
-            let runs = self.count * if self.key2.is_some() { self.count2 } else { 1 };
-            if ui
-                .add_enabled(progress.is_none(), egui::Button::new(format!("Run sweep ({runs} runs)")))
-                .on_hover_text(if cfg!(target_arch = "wasm32") {
-                    "Runs every combination from the explorer's current parameters, a few runs at a time between the page's frames (a browser has no threads)"
-                } else {
-                    "Runs every combination from the explorer's current parameters, on all cores, in the background"
-                })
-                .clicked()
-            {
-                self.start(base);
-            }
-            ui.end_row();
-        });
+        egui::Grid::new("sweep-setup")
+            .num_columns(5)
+            .show(ui, |ui| self.setup_ui(ui, progress.is_none(), base));
         if let Some((done, total)) = progress {
             ui.add(
                 egui::ProgressBar::new(done as f32 / total.max(1) as f32)
@@ -258,6 +201,84 @@ impl SweepPanel {
             return None;
         }
         ui.label("Click a point to load that run into the explorer.");
+        self.result_ui(ui)
+    }
+
+    /// The setup's rows: the key varied, its range and points; the second key's, with its
+    /// curves; what the points show, and the button that starts the sweep on `base` (`idle`:
+    /// none is running).
+    fn setup_ui(&mut self, ui: &mut egui::Ui, idle: bool, base: &Params) {
+        let pick = |ui: &mut egui::Ui, id: &str, key: &mut usize| {
+            egui::ComboBox::from_id_salt(id)
+                .selected_text(KEYS[*key].axis_label())
+                .show_ui(ui, |ui| {
+                    for (i, k) in KEYS.iter().enumerate() {
+                        ui.selectable_value(key, i, k.axis_label());
+                    }
+                });
+        };
+        ui.label("vary");
+        let before = self.key;
+        pick(ui, "sweep-key", &mut self.key);
+        if self.key != before {
+            (self.from, self.to) = default_range(self.key);
+        }
+        ui.add(egui::DragValue::new(&mut self.from).prefix("from "));
+        ui.add(egui::DragValue::new(&mut self.to).prefix("to "));
+        ui.add(
+            egui::DragValue::new(&mut self.count)
+                .range(1..=50)
+                .prefix("points "),
+        );
+        ui.end_row();
+        let mut second = self.key2.is_some();
+        ui.checkbox(&mut second, "and");
+        if second != self.key2.is_some() {
+            self.key2 = second.then_some((self.key + 1) % KEYS.len());
+        }
+        if let Some(mut k2) = self.key2 {
+            let before = k2;
+            pick(ui, "sweep-key2", &mut k2);
+            if k2 != before {
+                (self.from2, self.to2) = default_range(k2);
+            }
+            self.key2 = Some(k2);
+            ui.add(egui::DragValue::new(&mut self.from2).prefix("from "));
+            ui.add(egui::DragValue::new(&mut self.to2).prefix("to "));
+            ui.add(
+                egui::DragValue::new(&mut self.count2)
+                    .range(1..=12)
+                    .prefix("curves "),
+            );
+        }
+        ui.end_row();
+        ui.label("show");
+        egui::ComboBox::from_id_salt("sweep-metric")
+            .selected_text(self.metric.label())
+            .show_ui(ui, |ui| {
+                for m in Metric::ALL {
+                    ui.selectable_value(&mut self.metric, m, m.label());
+                }
+            });
+        let runs = self.count * if self.key2.is_some() { self.count2 } else { 1 };
+        if ui
+            .add_enabled(idle, egui::Button::new(format!("Run sweep ({runs} runs)")))
+            .on_hover_text(if cfg!(target_arch = "wasm32") {
+                "Runs every combination from the explorer's current parameters, a few runs at a time between the page's frames (a browser has no threads)"
+            } else {
+                "Runs every combination from the explorer's current parameters, on all cores, in the background"
+            })
+            .clicked()
+        {
+            self.start(base);
+        }
+        ui.end_row();
+    }
+
+    /// The curve family, a curve per value of the second key; the parameters of a point
+    /// clicked.
+    fn result_ui(&mut self, ui: &mut egui::Ui) -> Option<Params> {
+        let mut chosen = None;
         let mut series: Vec<f64> = self.points.iter().map(|p| p.series).collect();
         series.sort_by(f64::total_cmp);
         series.dedup();
