@@ -1270,7 +1270,6 @@ impl ExplorerApp {
     /// The window while a circuit is open: its toolbar and key figures, its lesson, signal
     /// list, events and knobs on the left, its traces or schematic in the middle.
     fn circuit_panels_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
         if let Some(c) = &mut self.circuits.open {
             c.poll();
         }
@@ -1285,70 +1284,65 @@ impl ExplorerApp {
             });
         egui::Panel::bottom("status")
             .frame(bare(egui::Frame::side_top_panel(style)))
+            .show(ui, |ui| ui.horizontal(|ui| self.circuit_status_ui(ui)));
+        knobs_panel(style).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.circuit_knobs_ui(ui));
+        });
+        self.circuit_central_ui(ui, style);
+    }
+
+    /// A circuit's status line: the frame rate, what the painter refused, the run's span and
+    /// steps or that it is computing, and a value not applied.
+    fn circuit_status_ui(&self, ui: &mut egui::Ui) {
+        if !self.reproducible {
+            ui.label(format!(
+                "{:.0} fps · {:.1} ms CPU",
+                fps_of(self.frame.dt_s),
+                self.frame.cpu_s * 1e3
+            ))
+            .on_hover_text("Frames per second of this window");
+            ui.separator();
+        }
+        painter_refusals_ui(ui);
+        let Some(c) = &self.circuits.open else { return };
+        if c.busy() {
+            ui.label("computing the run…");
+        } else if let Some(run) = &c.run {
+            ui.label(format!(
+                "t = 0 … {:.3} s · {} steps",
+                run.summary.t_end_s, run.summary.stats.steps
+            ));
+        }
+        if let Some(p) = c.problem() {
+            ui.label(
+                RichText::new(format!("Not applied: {p}")).color(Color32::from_rgb(200, 40, 40)),
+            );
+        }
+    }
+
+    /// A circuit's left panel: the pins, its lesson, the signal list, the events and the knobs.
+    fn circuit_knobs_ui(&mut self, ui: &mut egui::Ui) {
+        self.circuit_pins_ui(ui);
+        let Some(c) = &mut self.circuits.open else {
+            return;
+        };
+        lesson_header_ui(ui, &c.preset.lesson);
+        egui::CollapsingHeader::new(RichText::new("Signals").strong())
+            .id_salt("circuit-signals")
+            .default_open(true)
             .show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    if !self.reproducible {
-                        ui.label(format!(
-                            "{:.0} fps · {:.1} ms CPU",
-                            fps_of(self.frame.dt_s),
-                            self.frame.cpu_s * 1e3
-                        ))
-                        .on_hover_text("Frames per second of this window");
-                        ui.separator();
-                    }
-                    painter_refusals_ui(ui);
-                    let Some(c) = &self.circuits.open else { return };
-                    if c.busy() {
-                        ui.label("computing the run…");
-                    } else if let Some(run) = &c.run {
-                        ui.label(format!(
-                            "t = 0 … {:.3} s · {} steps",
-                            run.summary.t_end_s, run.summary.stats.steps
-                        ));
-                    }
-                    if let Some(p) = c.problem() {
-                        ui.label(
-                            RichText::new(format!("Not applied: {p}"))
-                                .color(Color32::from_rgb(200, 40, 40)),
-                        );
-                    }
-                });
+                c.signals_ui(ui);
             });
-        egui::Panel::left("knobs")
-            .frame(bare(egui::Frame::side_top_panel(style)))
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.circuit_pins_ui(ui);
-                    let Some(c) = &mut self.circuits.open else {
-                        return;
-                    };
-                    if !c.preset.lesson.is_empty() {
-                        let lesson = egui::CollapsingHeader::new("Lesson")
-                            .default_open(true)
-                            .show(ui, |ui| views::lesson_ui(ui, &c.preset.lesson));
-                        probe::widget(
-                            ui.ctx(),
-                            || "lesson".to_owned(),
-                            lesson.header_response.rect,
-                        );
-                        ui.separator();
-                    }
-                    egui::CollapsingHeader::new(RichText::new("Signals").strong())
-                        .id_salt("circuit-signals")
-                        .default_open(true)
-                        .show(ui, |ui| {
-                            c.signals_ui(ui);
-                        });
-                    egui::CollapsingHeader::new(RichText::new("Events").strong())
-                        .id_salt("circuit-events-header")
-                        .default_open(false)
-                        .show(ui, |ui| c.events_ui(ui));
-                    ui.separator();
-                    c.knobs_ui(ui);
-                });
-            });
+        egui::CollapsingHeader::new(RichText::new("Events").strong())
+            .id_salt("circuit-events-header")
+            .default_open(false)
+            .show(ui, |ui| c.events_ui(ui));
+        ui.separator();
+        c.knobs_ui(ui);
+    }
+
+    /// A circuit's central panel: the view picked in the toolbar.
+    fn circuit_central_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
         let view = self.view;
         let Some(c) = &mut self.circuits.open else {
             return;
@@ -1377,39 +1371,22 @@ impl ExplorerApp {
             });
     }
 
-    /// The whole window.
     /// The drive's left panel: its lesson, the pins and the knobs.
     fn knobs_panel_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
-        egui::Panel::left("knobs")
-            .frame(bare(egui::Frame::side_top_panel(style)))
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    if !self.params.lesson.is_empty() {
-                        let lesson = egui::CollapsingHeader::new("Lesson")
-                            .default_open(true)
-                            .show(ui, |ui| views::lesson_ui(ui, &self.params.lesson));
-                        probe::widget(
-                            ui.ctx(),
-                            || "lesson".to_owned(),
-                            lesson.header_response.rect,
-                        );
-                        ui.separator();
-                    }
-                    self.pins_ui(ui);
-                    let mut p = self.params.clone();
-                    if controls::controls_ui(ui, &mut p, &self.base, self.problem.as_ref()) {
-                        self.apply_params(p);
-                    }
-                });
+        knobs_panel(style).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                lesson_header_ui(ui, &self.params.lesson);
+                self.pins_ui(ui);
+                let mut p = self.params.clone();
+                if controls::controls_ui(ui, &mut p, &self.base, self.problem.as_ref()) {
+                    self.apply_params(p);
+                }
             });
+        });
     }
 
     /// The drive's central panel: the view picked in the toolbar.
     fn central_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
         egui::CentralPanel::default()
             .frame(bare(egui::Frame::central_panel(style)))
             .show(ui, |ui| {
@@ -1485,6 +1462,7 @@ impl ExplorerApp {
             });
     }
 
+    /// The whole window.
     pub fn explorer_ui(&mut self, ui: &mut egui::Ui) {
         self.drain_updates();
         let dt = ui.ctx().input(|i| i.unstable_dt).max(1e-4);
@@ -1499,7 +1477,6 @@ impl ExplorerApp {
             ui.painter()
                 .rect_filled(ctx.content_rect(), 0.0, style.visuals.extreme_bg_color);
         }
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
         if self.circuits.open.is_some() {
             self.circuit_panels_ui(ui, &style);
             self.dialog_ui(&ctx);
@@ -1697,6 +1674,37 @@ fn pins_list_ui<'a>(
     }
     ui.separator();
     remove
+}
+
+/// A panel's frame unfilled: the window is cleared once to the plots' colour, so that a
+/// software renderer pays for one coat.
+fn bare(frame: egui::Frame) -> egui::Frame {
+    frame.fill(Color32::TRANSPARENT)
+}
+
+/// The left panel of the knobs, the drive's or a circuit's.
+fn knobs_panel(style: &egui::Style) -> egui::Panel {
+    egui::Panel::left("knobs")
+        .frame(bare(egui::Frame::side_top_panel(style)))
+        .resizable(true)
+        .default_size(330.0)
+}
+
+/// A preset's lesson at the top of the left panel, open, with a separator under it; nothing
+/// without a lesson.
+fn lesson_header_ui(ui: &mut egui::Ui, lesson: &str) {
+    if lesson.is_empty() {
+        return;
+    }
+    let header = egui::CollapsingHeader::new("Lesson")
+        .default_open(true)
+        .show(ui, |ui| views::lesson_ui(ui, lesson));
+    probe::widget(
+        ui.ctx(),
+        || "lesson".to_owned(),
+        header.header_response.rect,
+    );
+    ui.separator();
 }
 
 /// What the software renderer's painter could not draw in the last frame, in red, if anything.
