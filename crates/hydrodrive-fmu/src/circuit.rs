@@ -622,10 +622,7 @@ impl Slave for CircuitInstance {
     }
 
     fn enter_initialization(&mut self) -> Result<(), FmuError> {
-        self.phase
-            .require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
-        self.phase = Phase::Initialization;
-        Ok(())
+        self.phase.enter_initialization()
     }
 
     /// The run starts from the parameters and inputs set so far: an input set before now
@@ -652,12 +649,7 @@ impl Slave for CircuitInstance {
     }
 
     fn terminate(&mut self) -> Result<(), FmuError> {
-        self.phase.require(
-            "fmi2Terminate",
-            &[Phase::StepComplete, Phase::Initialization, Phase::Failed],
-        )?;
-        self.phase = Phase::Terminated;
-        Ok(())
+        self.phase.terminate()
     }
 
     fn reset(&mut self) {
@@ -677,10 +669,7 @@ impl Slave for CircuitInstance {
         match var {
             Var::Parameter(i) => {
                 self.phase
-                    .require(
-                        "fmi2SetReal on a parameter",
-                        &[Phase::Instantiated, Phase::Initialization],
-                    )
+                    .require("fmi2SetReal on a parameter", Phase::BEFORE_STEPPING)
                     .map_err(|_| FmuError::Fixed {
                         name: self.name(var),
                     })?;
@@ -693,14 +682,8 @@ impl Slave for CircuitInstance {
                 self.set.push(i);
             }
             Var::Input(i) => {
-                self.phase.require(
-                    "fmi2SetReal on an input",
-                    &[
-                        Phase::Instantiated,
-                        Phase::Initialization,
-                        Phase::StepComplete,
-                    ],
-                )?;
+                self.phase
+                    .require("fmi2SetReal on an input", Phase::INPUTS_SETTABLE)?;
                 let key = &self.model.inputs[i].key;
                 if !key.range.contains(value) {
                     return Err(refuse(key));

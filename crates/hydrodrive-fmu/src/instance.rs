@@ -46,6 +46,34 @@ impl Phase {
         }
     }
 
+    /// Where a fixed parameter (or the drive's preset) may be set: before
+    /// `fmi2ExitInitializationMode`.
+    pub(crate) const BEFORE_STEPPING: &[Phase] = &[Phase::Instantiated, Phase::Initialization];
+
+    /// Where an input may be set: before stepping and while stepping.
+    pub(crate) const INPUTS_SETTABLE: &[Phase] = &[
+        Phase::Instantiated,
+        Phase::Initialization,
+        Phase::StepComplete,
+    ];
+
+    /// `fmi2EnterInitializationMode`: from instantiated to initialization.
+    pub(crate) fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        self.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
+        *self = Phase::Initialization;
+        Ok(())
+    }
+
+    /// `fmi2Terminate`: from initialization, stepping or a failure to terminated.
+    pub(crate) fn terminate(&mut self) -> Result<(), FmuError> {
+        self.require(
+            "fmi2Terminate",
+            &[Phase::StepComplete, Phase::Initialization, Phase::Failed],
+        )?;
+        *self = Phase::Terminated;
+        Ok(())
+    }
+
     /// `call` allowed if this phase is one of `allowed`, else refused.
     pub(crate) fn require(self, call: &'static str, allowed: &[Phase]) -> Result<(), FmuError> {
         if allowed.contains(&self) {
@@ -314,10 +342,7 @@ impl Instance {
     }
 
     pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
-        self.phase
-            .require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
-        self.phase = Phase::Initialization;
-        Ok(())
+        self.phase.enter_initialization()
     }
 
     /// The parameters the instance runs: the preset with the importer's values and tolerance.
@@ -440,12 +465,7 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> Result<(), FmuError> {
-        self.phase.require(
-            "fmi2Terminate",
-            &[Phase::StepComplete, Phase::Initialization, Phase::Failed],
-        )?;
-        self.phase = Phase::Terminated;
-        Ok(())
+        self.phase.terminate()
     }
 
     /// Back to the state after `fmi2Instantiate`: everything set is forgotten.
@@ -459,10 +479,7 @@ impl Instance {
         match var {
             Variable::Parameter(r) => {
                 self.phase
-                    .require(
-                        "fmi2SetReal on a parameter",
-                        &[Phase::Instantiated, Phase::Initialization],
-                    )
+                    .require("fmi2SetReal on a parameter", Phase::BEFORE_STEPPING)
                     .map_err(|_| FmuError::Fixed { name: r.key.into() })?;
                 if !r.range.contains(value) {
                     return Err(FmuError::BadValue {
@@ -477,14 +494,8 @@ impl Instance {
                 Ok(())
             }
             Variable::LoadTorque | Variable::PumpFeed => {
-                self.phase.require(
-                    "fmi2SetReal on an input",
-                    &[
-                        Phase::Instantiated,
-                        Phase::Initialization,
-                        Phase::StepComplete,
-                    ],
-                )?;
+                self.phase
+                    .require("fmi2SetReal on an input", Phase::INPUTS_SETTABLE)?;
                 if !(value.is_finite() && value >= 0.0) {
                     return Err(FmuError::BadValue {
                         name: var.name().into(),
@@ -591,10 +602,7 @@ impl Instance {
             return Err(FmuError::UnknownReference { kind: "String", vr });
         }
         self.phase
-            .require(
-                "fmi2SetString on preset",
-                &[Phase::Instantiated, Phase::Initialization],
-            )
+            .require("fmi2SetString on preset", Phase::BEFORE_STEPPING)
             .map_err(|_| FmuError::Fixed {
                 name: "preset".into(),
             })?;
