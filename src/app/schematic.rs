@@ -2,6 +2,9 @@
 //! and tank. The line is coloured by p1 on a stated scale, the valve's spool is drawn at its x
 //! with the port opening visible, the flow arrows are sized by Q1, Q2 and Q3, and the motor's
 //! shaft turns with n2 (its angle is the integral of ω2 over the trace).
+//!
+//! Drawn in parts: what the row shows (`Instant`), where each part stands in the rectangle
+//! (`Places`), and a `Draw` method per symbol group, painted in a fixed order.
 
 use eframe::egui::{
     self, Align2, Color32, FontId, Pos2, Rect, Stroke, StrokeKind, Vec2, pos2, vec2,
