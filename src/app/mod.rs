@@ -1153,15 +1153,7 @@ impl ExplorerApp {
     fn status_ui(&self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             painter_refusals_ui(ui);
-            if !self.reproducible {
-                ui.label(format!(
-                    "{:.0} fps · {:.1} ms CPU",
-                    fps_of(self.frame.dt_s),
-                    self.frame.cpu_s * 1e3
-                ))
-                .on_hover_text("Frames per second of this window");
-                ui.separator();
-            }
+            self.frame_rate_ui(ui);
             ui.label(format!("t = {:.3} s", self.status.t_s));
             match (
                 self.run_mode,
@@ -1291,9 +1283,9 @@ impl ExplorerApp {
         self.circuit_central_ui(ui, style);
     }
 
-    /// A circuit's status line: the frame rate, what the painter refused, the run's span and
-    /// steps or that it is computing, and a value not applied.
-    fn circuit_status_ui(&self, ui: &mut egui::Ui) {
+    /// The window's frame rate and CPU time a frame, for a status line (not in a reproducible
+    /// window: the tests' pictures).
+    fn frame_rate_ui(&self, ui: &mut egui::Ui) {
         if !self.reproducible {
             ui.label(format!(
                 "{:.0} fps · {:.1} ms CPU",
@@ -1303,6 +1295,12 @@ impl ExplorerApp {
             .on_hover_text("Frames per second of this window");
             ui.separator();
         }
+    }
+
+    /// A circuit's status line: the frame rate, what the painter refused, the run's span and
+    /// steps or that it is computing, and a value not applied.
+    fn circuit_status_ui(&self, ui: &mut egui::Ui) {
+        self.frame_rate_ui(ui);
         painter_refusals_ui(ui);
         let Some(c) = &self.circuits.open else { return };
         if c.busy() {
