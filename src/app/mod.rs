@@ -497,17 +497,7 @@ impl ExplorerApp {
     /// Loads a preset (shipped name or path) as the new base.
     pub fn load_preset(&mut self, name_or_path: &str) -> Result<(), ParamsError> {
         let source = PresetSource::find(name_or_path)?;
-        if source.is_circuit() {
-            let c = source.resolve_circuit(&[])?;
-            self.open_circuit(name_or_path, c);
-            return Ok(());
-        }
-        let p = source.resolve(&[])?;
-        self.close_circuit();
-        self.preset = name_or_path.to_owned();
-        self.base = p.clone();
-        self.apply_params(p);
-        Ok(())
+        self.load_source(name_or_path, &source)
     }
 
     /// Loads a preset from its text, `label` naming it (a file the browser read).
@@ -516,14 +506,19 @@ impl ExplorerApp {
             label: label.to_owned(),
             text,
         };
+        self.load_source(label, &source)
+    }
+
+    /// Opens `source`, named `name`: a circuit, or the drive's new base.
+    fn load_source(&mut self, name: &str, source: &PresetSource) -> Result<(), ParamsError> {
         if source.is_circuit() {
             let c = source.resolve_circuit(&[])?;
-            self.open_circuit(label, c);
+            self.open_circuit(name, c);
             return Ok(());
         }
         let p = source.resolve(&[])?;
         self.close_circuit();
-        self.preset = label.to_owned();
+        self.preset = name.to_owned();
         self.base = p.clone();
         self.apply_params(p);
         Ok(())
