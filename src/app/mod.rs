@@ -48,6 +48,7 @@ use hydrodrive_core::summary::{Summary, fixed};
 use hydrodrive_core::trace::Trace;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
+use views::{View, ViewButton};
 #[cfg(not(target_arch = "wasm32"))]
 use {
     clock::Instant,
@@ -63,6 +64,56 @@ const STREAM_SETTLE: Duration = Duration::from_millis(300);
 pub const NO_RERUN_IN_BROWSER: &str = "Not in a browser: the Rerun SDK does not log from a browser. Stream from the desktop explorer, or write a recording with `hydrodrive run --rrd`.";
 /// Why a circuit has no Live mode in the explorer.
 const CIRCUIT_TRANSIENT_ONLY: &str = "A circuit of elements runs as a transient from t = 0 here; `hydrodrive run --change T:KEY=VALUE` changes a value in the middle of its run.";
+
+/// The drive's view buttons, in the toolbar's order.
+const DRIVE_VIEWS: &[ViewButton] = &[
+    ViewButton::TRACES,
+    ViewButton::on(
+        View::Schematic,
+        "The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning",
+    ),
+    ViewButton::on(
+        View::Energy,
+        "Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run",
+    ),
+    ViewButton::on(
+        View::Sweep,
+        "Vary one or two parameters over ranges, in the background, and compare the runs",
+    ),
+    ViewButton::on(
+        View::Spectrum,
+        "Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked",
+    ),
+    ViewButton::on(
+        View::Sensitivity,
+        "Which parameter matters: each key figure's sensitivity to every parameter, recomputed as the knobs move",
+    ),
+];
+
+/// A circuit's view buttons, in the toolbar's order.
+const CIRCUIT_VIEWS: &[ViewButton] = &[
+    ViewButton::TRACES,
+    ViewButton::on(
+        View::Schematic,
+        "The circuit drawn from its elements, animated at the instant picked",
+    ),
+    ViewButton::on(
+        View::Energy,
+        "Each element's power and the energy it took from the circuit; every node's volume balance",
+    ),
+    ViewButton::on(
+        View::Spectrum,
+        "The spectrum of a node's pressure from a chosen instant (the run's second half to start with) to its end",
+    ),
+    ViewButton::on(
+        View::Sweep,
+        "Vary one of the circuit's keys over a range, in the background, and draw a figure against it",
+    ),
+    ViewButton::on(
+        View::Sensitivity,
+        "Which parameter matters: every key figure's sensitivity to every parameter of the circuit, in one table made in the background",
+    ),
+];
 
 /// Simulated time the web page's inline engine advances in its first frame at 1× [s]; then
 /// the time since the last frame (`web.rs`).
@@ -438,17 +489,7 @@ impl ExplorerApp {
     /// Loads a preset (shipped name or path) as the new base.
     pub fn load_preset(&mut self, name_or_path: &str) -> Result<(), ParamsError> {
         let source = PresetSource::find(name_or_path)?;
-        if source.is_circuit() {
-            let c = source.resolve_circuit(&[])?;
-            self.open_circuit(name_or_path, c);
-            return Ok(());
-        }
-        let p = source.resolve(&[])?;
-        self.close_circuit();
-        self.preset = name_or_path.to_owned();
-        self.base = p.clone();
-        self.apply_params(p);
-        Ok(())
+        self.load_source(name_or_path, &source)
     }
 
     /// Loads a preset from its text, `label` naming it (a file the browser read).
@@ -457,14 +498,19 @@ impl ExplorerApp {
             label: label.to_owned(),
             text,
         };
+        self.load_source(label, &source)
+    }
+
+    /// Opens `source`, named `name`: a circuit, or the drive's new base.
+    fn load_source(&mut self, name: &str, source: &PresetSource) -> Result<(), ParamsError> {
         if source.is_circuit() {
             let c = source.resolve_circuit(&[])?;
-            self.open_circuit(label, c);
+            self.open_circuit(name, c);
             return Ok(());
         }
         let p = source.resolve(&[])?;
         self.close_circuit();
-        self.preset = label.to_owned();
+        self.preset = name.to_owned();
         self.base = p.clone();
         self.apply_params(p);
         Ok(())
@@ -954,19 +1000,7 @@ impl ExplorerApp {
                 .on_disabled_hover_text(CIRCUIT_TRANSIENT_ONLY);
             ui.label("Transient").on_hover_text("Every change recomputes the whole run from t = 0, so dragging a knob sweeps the curves.");
             ui.separator();
-            let traces = ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
-            probe::widget(ui.ctx(), || "button:Traces".to_owned(), traces.rect);
-            ui.selectable_value(&mut self.view, views::View::Schematic, "Schematic")
-                .on_hover_text("The circuit drawn from its elements, animated at the instant picked");
-            ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
-                .on_hover_text("Each element's power and the energy it took from the circuit; every node's volume balance");
-            ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
-                .on_hover_text("The spectrum of a node's pressure from a chosen instant (the run's second half to start with) to its end");
-            ui.selectable_value(&mut self.view, views::View::Sweep, "Sweep")
-                .on_hover_text("Vary one of the circuit's keys over a range, in the background, and draw a figure against it");
-            let sensitivity = ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
-                .on_hover_text("Which parameter matters: every key figure's sensitivity to every parameter of the circuit, in one table made in the background");
-            probe::widget(ui.ctx(), || "button:Sensitivity".to_owned(), sensitivity.rect);
+            views::view_buttons_ui(ui, &mut self.view, CIRCUIT_VIEWS);
             ui.separator();
             let pin = ui.button("Pin").on_hover_text("Keep the current run on the plots for comparison (with other runs of this circuit, or another circuit's on the signals they share)");
             probe::widget(ui.ctx(), || "button:Pin".to_owned(), pin.rect);
@@ -1026,19 +1060,7 @@ impl ExplorerApp {
                     .on_hover_text("The first 60 ms: the pressure overshoot while the valve's spool still covers its port");
             }
             ui.separator();
-            let traces = ui.selectable_value(&mut self.view, views::View::Traces, "Traces");
-            probe::widget(ui.ctx(), || "button:Traces".to_owned(), traces.rect);
-            ui.selectable_value(&mut self.view, views::View::Schematic, "Schematic")
-                .on_hover_text("The circuit, animated: line coloured by p1, the spool at its travel, flows as arrows, the shaft turning");
-            ui.selectable_value(&mut self.view, views::View::Energy, "Energy")
-                .on_hover_text("Power of the pump, the motor shaft, the valve and the leakages, and the energy each took over the run");
-            ui.selectable_value(&mut self.view, views::View::Sweep, "Sweep")
-                .on_hover_text("Vary one or two parameters over ranges, in the background, and compare the runs");
-            ui.selectable_value(&mut self.view, views::View::Spectrum, "Spectrum")
-                .on_hover_text("Spectra of steady p1 and M2, with the feed- and load-ripple frequencies marked");
-            let sensitivity = ui.selectable_value(&mut self.view, views::View::Sensitivity, "Sensitivity")
-                .on_hover_text("Which parameter matters: each key figure's sensitivity to every parameter, recomputed as the knobs move");
-            probe::widget(ui.ctx(), || "button:Sensitivity".to_owned(), sensitivity.rect);
+            views::view_buttons_ui(ui, &mut self.view, DRIVE_VIEWS);
             ui.separator();
             if ui.button("Restart").on_hover_text("Back to t = 0 with the current knobs").clicked() {
                 self.backend.send(Command::Restart);
@@ -1121,15 +1143,7 @@ impl ExplorerApp {
     fn status_ui(&self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             painter_refusals_ui(ui);
-            if !self.reproducible {
-                ui.label(format!(
-                    "{:.0} fps · {:.1} ms CPU",
-                    fps_of(self.frame.dt_s),
-                    self.frame.cpu_s * 1e3
-                ))
-                .on_hover_text("Frames per second of this window");
-                ui.separator();
-            }
+            self.frame_rate_ui(ui);
             ui.label(format!("t = {:.3} s", self.status.t_s));
             match (
                 self.run_mode,
@@ -1238,7 +1252,6 @@ impl ExplorerApp {
     /// The window while a circuit is open: its toolbar and key figures, its lesson, signal
     /// list, events and knobs on the left, its traces or schematic in the middle.
     fn circuit_panels_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
         if let Some(c) = &mut self.circuits.open {
             c.poll();
         }
@@ -1253,70 +1266,71 @@ impl ExplorerApp {
             });
         egui::Panel::bottom("status")
             .frame(bare(egui::Frame::side_top_panel(style)))
+            .show(ui, |ui| ui.horizontal(|ui| self.circuit_status_ui(ui)));
+        knobs_panel(style).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.circuit_knobs_ui(ui));
+        });
+        self.circuit_central_ui(ui, style);
+    }
+
+    /// The window's frame rate and CPU time a frame, for a status line (not in a reproducible
+    /// window: the tests' pictures).
+    fn frame_rate_ui(&self, ui: &mut egui::Ui) {
+        if !self.reproducible {
+            ui.label(format!(
+                "{:.0} fps · {:.1} ms CPU",
+                fps_of(self.frame.dt_s),
+                self.frame.cpu_s * 1e3
+            ))
+            .on_hover_text("Frames per second of this window");
+            ui.separator();
+        }
+    }
+
+    /// A circuit's status line: the frame rate, what the painter refused, the run's span and
+    /// steps or that it is computing, and a value not applied.
+    fn circuit_status_ui(&self, ui: &mut egui::Ui) {
+        self.frame_rate_ui(ui);
+        painter_refusals_ui(ui);
+        let Some(c) = &self.circuits.open else { return };
+        if c.busy() {
+            ui.label("computing the run…");
+        } else if let Some(run) = &c.run {
+            ui.label(format!(
+                "t = 0 … {:.3} s · {} steps",
+                run.summary.t_end_s, run.summary.stats.steps
+            ));
+        }
+        if let Some(p) = c.problem() {
+            ui.label(
+                RichText::new(format!("Not applied: {p}")).color(Color32::from_rgb(200, 40, 40)),
+            );
+        }
+    }
+
+    /// A circuit's left panel: the pins, its lesson, the signal list, the events and the knobs.
+    fn circuit_knobs_ui(&mut self, ui: &mut egui::Ui) {
+        self.circuit_pins_ui(ui);
+        let Some(c) = &mut self.circuits.open else {
+            return;
+        };
+        lesson_header_ui(ui, &c.preset.lesson);
+        egui::CollapsingHeader::new(RichText::new("Signals").strong())
+            .id_salt("circuit-signals")
+            .default_open(true)
             .show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    if !self.reproducible {
-                        ui.label(format!(
-                            "{:.0} fps · {:.1} ms CPU",
-                            fps_of(self.frame.dt_s),
-                            self.frame.cpu_s * 1e3
-                        ))
-                        .on_hover_text("Frames per second of this window");
-                        ui.separator();
-                    }
-                    painter_refusals_ui(ui);
-                    let Some(c) = &self.circuits.open else { return };
-                    if c.busy() {
-                        ui.label("computing the run…");
-                    } else if let Some(run) = &c.run {
-                        ui.label(format!(
-                            "t = 0 … {:.3} s · {} steps",
-                            run.summary.t_end_s, run.summary.stats.steps
-                        ));
-                    }
-                    if let Some(p) = c.problem() {
-                        ui.label(
-                            RichText::new(format!("Not applied: {p}"))
-                                .color(Color32::from_rgb(200, 40, 40)),
-                        );
-                    }
-                });
+                c.signals_ui(ui);
             });
-        egui::Panel::left("knobs")
-            .frame(bare(egui::Frame::side_top_panel(style)))
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.circuit_pins_ui(ui);
-                    let Some(c) = &mut self.circuits.open else {
-                        return;
-                    };
-                    if !c.preset.lesson.is_empty() {
-                        let lesson = egui::CollapsingHeader::new("Lesson")
-                            .default_open(true)
-                            .show(ui, |ui| views::lesson_ui(ui, &c.preset.lesson));
-                        probe::widget(
-                            ui.ctx(),
-                            || "lesson".to_owned(),
-                            lesson.header_response.rect,
-                        );
-                        ui.separator();
-                    }
-                    egui::CollapsingHeader::new(RichText::new("Signals").strong())
-                        .id_salt("circuit-signals")
-                        .default_open(true)
-                        .show(ui, |ui| {
-                            c.signals_ui(ui);
-                        });
-                    egui::CollapsingHeader::new(RichText::new("Events").strong())
-                        .id_salt("circuit-events-header")
-                        .default_open(false)
-                        .show(ui, |ui| c.events_ui(ui));
-                    ui.separator();
-                    c.knobs_ui(ui);
-                });
-            });
+        egui::CollapsingHeader::new(RichText::new("Events").strong())
+            .id_salt("circuit-events-header")
+            .default_open(false)
+            .show(ui, |ui| c.events_ui(ui));
+        ui.separator();
+        c.knobs_ui(ui);
+    }
+
+    /// A circuit's central panel: the view picked in the toolbar.
+    fn circuit_central_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
         let view = self.view;
         let Some(c) = &mut self.circuits.open else {
             return;
@@ -1344,39 +1358,22 @@ impl ExplorerApp {
             });
     }
 
-    /// The whole window.
     /// The drive's left panel: its lesson, the pins and the knobs.
     fn knobs_panel_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
-        egui::Panel::left("knobs")
-            .frame(bare(egui::Frame::side_top_panel(style)))
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    if !self.params.lesson.is_empty() {
-                        let lesson = egui::CollapsingHeader::new("Lesson")
-                            .default_open(true)
-                            .show(ui, |ui| views::lesson_ui(ui, &self.params.lesson));
-                        probe::widget(
-                            ui.ctx(),
-                            || "lesson".to_owned(),
-                            lesson.header_response.rect,
-                        );
-                        ui.separator();
-                    }
-                    self.pins_ui(ui);
-                    let mut p = self.params.clone();
-                    if controls::controls_ui(ui, &mut p, &self.base, self.problem.as_ref()) {
-                        self.apply_params(p);
-                    }
-                });
+        knobs_panel(style).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                lesson_header_ui(ui, &self.params.lesson);
+                self.pins_ui(ui);
+                let mut p = self.params.clone();
+                if controls::controls_ui(ui, &mut p, &self.base, self.problem.as_ref()) {
+                    self.apply_params(p);
+                }
             });
+        });
     }
 
     /// The drive's central panel: the view picked in the toolbar.
     fn central_ui(&mut self, ui: &mut egui::Ui, style: &egui::Style) {
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
         egui::CentralPanel::default()
             .frame(bare(egui::Frame::central_panel(style)))
             .show(ui, |ui| {
@@ -1452,6 +1449,7 @@ impl ExplorerApp {
             });
     }
 
+    /// The whole window.
     pub fn explorer_ui(&mut self, ui: &mut egui::Ui) {
         let _drawing = job::Drawing::begin();
         self.drain_updates();
@@ -1467,7 +1465,6 @@ impl ExplorerApp {
             ui.painter()
                 .rect_filled(ctx.content_rect(), 0.0, style.visuals.extreme_bg_color);
         }
-        let bare = |f: egui::Frame| f.fill(Color32::TRANSPARENT);
         if self.circuits.open.is_some() {
             self.circuit_panels_ui(ui, &style);
             self.dialog_ui(&ctx);
@@ -1665,6 +1662,37 @@ fn pins_list_ui<'a>(
     }
     ui.separator();
     remove
+}
+
+/// A panel's frame unfilled: the window is cleared once to the plots' colour, so that a
+/// software renderer pays for one coat.
+fn bare(frame: egui::Frame) -> egui::Frame {
+    frame.fill(Color32::TRANSPARENT)
+}
+
+/// The left panel of the knobs, the drive's or a circuit's.
+fn knobs_panel(style: &egui::Style) -> egui::Panel {
+    egui::Panel::left("knobs")
+        .frame(bare(egui::Frame::side_top_panel(style)))
+        .resizable(true)
+        .default_size(330.0)
+}
+
+/// A preset's lesson at the top of the left panel, open, with a separator under it; nothing
+/// without a lesson.
+fn lesson_header_ui(ui: &mut egui::Ui, lesson: &str) {
+    if lesson.is_empty() {
+        return;
+    }
+    let header = egui::CollapsingHeader::new("Lesson")
+        .default_open(true)
+        .show(ui, |ui| views::lesson_ui(ui, lesson));
+    probe::widget(
+        ui.ctx(),
+        || "lesson".to_owned(),
+        header.header_response.rect,
+    );
+    ui.separator();
 }
 
 /// What the software renderer's painter could not draw in the last frame, in red, if anything.
