@@ -1455,6 +1455,19 @@ impl ExplorerApp {
             });
     }
 
+    /// What the drive's window and a circuit's share after their panels: the file dialog, the
+    /// files a browser's picker read, a file's error, and the probe's values for a test of the
+    /// page.
+    fn files_and_probe_ui(&mut self, ctx: &egui::Context) {
+        self.dialog_ui(ctx);
+        #[cfg(target_arch = "wasm32")]
+        self.open_picked_files();
+        self.file_error_ui(ctx);
+        if probe::on() {
+            self.probe_values();
+        }
+    }
+
     /// The whole window.
     pub fn explorer_ui(&mut self, ui: &mut egui::Ui) {
         self.drain_updates();
@@ -1472,13 +1485,7 @@ impl ExplorerApp {
         }
         if self.circuits.open.is_some() {
             self.circuit_panels_ui(ui, &style);
-            self.dialog_ui(&ctx);
-            #[cfg(target_arch = "wasm32")]
-            self.open_picked_files();
-            self.file_error_ui(&ctx);
-            if probe::on() {
-                self.probe_values();
-            }
+            self.files_and_probe_ui(&ctx);
             // An inline run (the web page) is made at the next frame, which nothing else would
             // ask for; tests step their frames themselves.
             if !self.reproducible && self.circuits.open.as_ref().is_some_and(|c| c.busy()) {
@@ -1498,13 +1505,7 @@ impl ExplorerApp {
             .show(ui, |ui| self.status_ui(ui));
         self.knobs_panel_ui(ui, &style);
         self.central_ui(ui, &style);
-        self.dialog_ui(&ctx);
-        #[cfg(target_arch = "wasm32")]
-        self.open_picked_files();
-        self.file_error_ui(&ctx);
-        if probe::on() {
-            self.probe_values();
-        }
+        self.files_and_probe_ui(&ctx);
         if let Some(p) = self.fit.window_ui(&ctx, &self.params) {
             self.apply_params(p);
         }
