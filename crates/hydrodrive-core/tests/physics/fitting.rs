@@ -7,22 +7,9 @@ use hydrodrive_core::params::Params;
 use hydrodrive_core::signals::Signal;
 use std::sync::atomic::AtomicBool;
 
-/// A seeded normal sample (xorshift64* and Box–Muller): the same noise on every run.
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
-        ((x >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.uniform(), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
+#[path = "../common/noise.rs"]
+mod noise;
+use noise::Noise;
 
 const TRUTH: [(&str, f64); 3] = [
     ("fluid.air_content_pct", 1.5),
