@@ -81,13 +81,7 @@ pub fn write_sweep(
     let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
     for r in runs {
         let mut row = vec![r.label.clone()];
-        row.extend(vary.iter().map(|v| {
-            r.settings
-                .iter()
-                .find(|(k, _)| *k == v.key)
-                .map(|(_, x)| x.clone())
-                .unwrap_or_default()
-        }));
+        row.extend(varied_cells(&r.settings, vary));
         match (r.summary(), &r.outcome) {
             (Some(s), _) => row.extend([
                 s.peak_p1_mpa.to_string(),
@@ -117,6 +111,20 @@ pub fn write_sweep(
     out.flush()
 }
 
+/// A run's value of each varied key, as its settings wrote it (empty where it set none).
+fn varied_cells<'a>(
+    settings: &'a [(String, String)],
+    vary: &'a [Variation],
+) -> impl Iterator<Item = String> + 'a {
+    vary.iter().map(|v| {
+        settings
+            .iter()
+            .find(|(k, _)| *k == v.key)
+            .map(|(_, x)| x.clone())
+            .unwrap_or_default()
+    })
+}
+
 /// The CSV of a circuit's sweep: one row per run, the varied values, then `figures` (every
 /// figure of the circuit, `CircuitFigure::all`), then the failure of a run that failed.
 pub fn write_circuit_sweep(
@@ -133,13 +141,7 @@ pub fn write_circuit_sweep(
     out.write_record(&header)?;
     for r in runs {
         let mut row = vec![r.label.clone()];
-        row.extend(vary.iter().map(|v| {
-            r.settings
-                .iter()
-                .find(|(k, _)| *k == v.key)
-                .map(|(_, x)| x.clone())
-                .unwrap_or_default()
-        }));
+        row.extend(varied_cells(&r.settings, vary));
         match &r.outcome {
             Ok(s) => {
                 row.extend(
