@@ -329,10 +329,11 @@ fn become_a_jobs_thread() {
 /// No run waits longer than [`Drawing::LONGEST_WAIT`] for one frame.
 pub struct Drawing(());
 
-#[cfg(not(target_arch = "wasm32"))]
-static DRAWING: (Mutex<bool>, std::sync::Condvar) = (Mutex::new(false), std::sync::Condvar::new());
+/// Whether a frame is being drawn; its lock and condition wake the runs waiting on it.
 #[cfg(not(target_arch = "wasm32"))]
 static DRAWING_NOW: AtomicBool = AtomicBool::new(false);
+#[cfg(not(target_arch = "wasm32"))]
+static FRAME_ENDS: (Mutex<()>, std::sync::Condvar) = (Mutex::new(()), std::sync::Condvar::new());
 
 impl Drawing {
     /// The longest a job's run waits for one frame, whatever the frame takes.
@@ -341,10 +342,7 @@ impl Drawing {
     /// The frame begins: the jobs wait until the value is dropped.
     pub fn begin() -> Self {
         #[cfg(not(target_arch = "wasm32"))]
-        {
-            *DRAWING.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
-            DRAWING_NOW.store(true, std::sync::atomic::Ordering::Release);
-        }
+        DRAWING_NOW.store(true, std::sync::atomic::Ordering::Release);
         Self(())
     }
 
@@ -354,10 +352,12 @@ impl Drawing {
         if !DRAWING_NOW.load(std::sync::atomic::Ordering::Acquire) {
             return;
         }
-        let drawing = DRAWING.0.lock().unwrap_or_else(|e| e.into_inner());
-        let _ = DRAWING
+        let lock = FRAME_ENDS.0.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = FRAME_ENDS
             .1
-            .wait_timeout_while(drawing, Self::LONGEST_WAIT, |drawing| *drawing);
+            .wait_timeout_while(lock, Self::LONGEST_WAIT, |_| {
+                DRAWING_NOW.load(std::sync::atomic::Ordering::Acquire)
+            });
     }
 }
 
@@ -365,10 +365,10 @@ impl Drop for Drawing {
     fn drop(&mut self) {
         #[cfg(not(target_arch = "wasm32"))]
         {
-            let mut drawing = DRAWING.0.lock().unwrap_or_else(|e| e.into_inner());
-            *drawing = false;
+            // Under the lock, so that a run about to wait sees the frame ended or is woken.
+            let _lock = FRAME_ENDS.0.lock().unwrap_or_else(|e| e.into_inner());
             DRAWING_NOW.store(false, std::sync::atomic::Ordering::Release);
-            DRAWING.1.notify_all();
+            FRAME_ENDS.1.notify_all();
         }
     }
 }
@@ -635,6 +635,31 @@ mod tests {
         assert_eq!(made.load(Ordering::Relaxed), 12, "no run made twice");
         assert_eq!(runs.remembered(), 12);
         assert_eq!(done.load(Ordering::Relaxed), 12);
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
+    fn a_jobs_run_waits_while_a_frame_is_drawn_and_goes_on_when_it_ends() {
+        use std::sync::atomic::Ordering;
+        // No frame: the wait returns at once.
+        Drawing::wait_for_the_frame();
+        let drawing = Drawing::begin();
+        let through = Arc::new(AtomicBool::new(false));
+        let waiter = {
+            let through = through.clone();
+            std::thread::spawn(move || {
+                Drawing::wait_for_the_frame();
+                through.store(true, Ordering::SeqCst);
+            })
+        };
+        std::thread::sleep(Duration::from_millis(30));
+        assert!(
+            !through.load(Ordering::SeqCst),
+            "went on while the frame was drawn"
+        );
+        drop(drawing);
+        waiter.join().expect("the waiter ends");
+        assert!(through.load(Ordering::SeqCst));
     }
 
     #[test]
