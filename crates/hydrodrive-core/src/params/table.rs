@@ -324,16 +324,11 @@ impl Row {
         self.unit.to_si(self.value(p))
     }
 
-    /// A place to edit the key's value in `p`; `None` for an element kind's row.
-    pub fn value_mut<'a>(&self, p: &'a mut Params) -> Option<&'a mut f64> {
-        self.place.map(|at| (at.get_mut)(p))
-    }
-
     /// Sets the key's value in `p`, in its engineering unit (an element kind's row has no
     /// place in `p`, and sets nothing).
     pub fn set(&self, p: &mut Params, value: f64) {
-        if let Some(v) = self.value_mut(p) {
-            *v = value;
+        if let Some(at) = self.place {
+            *(at.get_mut)(p) = value;
         }
     }
 
